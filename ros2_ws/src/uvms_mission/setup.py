@@ -1,0 +1,31 @@
+"""Install uvms_mission: library, node executables under lib/uvms_mission/, ament index marker."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "uvms_mission"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="UVMS motion planning maintainers",
+    maintainer_email="uvms@example.org",
+    description="Scenario model, task trajectories and operating-state machine of UVMS interventions, and the mission node.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            'mission_node = uvms_mission.mission_node:main',
+            'run_suite = uvms_mission.run_suite:entry_point',
+        ],
+    },
+)

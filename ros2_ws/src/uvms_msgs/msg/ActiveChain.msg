@@ -1,0 +1,16 @@
+# The closed kinematic chain and partition guidance must solve.
+# Published latched (transient_local, reliable, depth 1) on /uvms/active_chain.
+# Columns of the network matrix N (Davies' method, N qdot = 0) follow
+# variable_names; the circuit matrix B has one row per independent circuit.
+
+std_msgs/Header header
+uint32 revision                  # incremented at every repartitioning or reconfiguration
+uint8 screw_system_dimension     # lambda: 3 for planar scenes, 6 for spatial scenes
+string[] variable_names          # ordered chain variables (joint names), length F
+string[] subchain_of_variable    # sub-chain each variable belongs to, length F
+string[] subchain_names          # sub-chains of the scene in composition order
+uint32 circuit_count             # l, number of independent circuits
+int8[] circuit_matrix            # B, row-major l x F, entries -1, 0 or 1
+bool[] primary_mask              # true where the variable is primary (imposed), length F
+float64[] weights                # weighted pseudo-inverse weight per variable, length F
+float64[] clik_gains             # closed-loop IK gain per variable (1/s), 0 when not controlled

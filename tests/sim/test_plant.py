@@ -1,0 +1,54 @@
+"""The kinematic plant follows references and rejects bad ones whole."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from uvms_sim.plant import KinematicPlant, PlantInputError
+
+
+def test_follows_named_references_and_reports_velocity() -> None:
+    plant = KinematicPlant(["q_v1", "q_m1"], [0.0, 1.0])
+    report = plant.apply_reference(["q_m1"], [1.5], step=0.01)
+    assert report.applied == ["q_m1"] and report.unknown == []
+    assert plant.positions == [0.0, 1.5]
+    assert plant.velocities == pytest.approx([0.0, 50.0])
+
+
+def test_unknown_names_are_reported_not_applied() -> None:
+    plant = KinematicPlant(["q_v1"], [0.0])
+    report = plant.apply_reference(["q_v1", "q_x9"], [0.2, 3.0], step=0.1)
+    assert report.unknown == ["q_x9"]
+    assert plant.positions == [0.2]
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_reference_is_rejected_and_plant_unchanged(bad: float) -> None:
+    plant = KinematicPlant(["a", "b"], [0.1, 0.2])
+    with pytest.raises(PlantInputError, match="not finite for \\['b'\\]"):
+        plant.apply_reference(["a", "b"], [0.5, bad], step=0.01)
+    assert plant.positions == [0.1, 0.2]
+
+
+def test_length_mismatch_is_rejected() -> None:
+    plant = KinematicPlant(["a"], [0.0])
+    with pytest.raises(PlantInputError, match="1 names but 2 positions"):
+        plant.apply_reference(["a"], [0.0, 1.0], step=0.01)
+
+
+@pytest.mark.parametrize("step", [0.0, -0.01, math.nan])
+def test_bad_step_is_rejected(step: float) -> None:
+    plant = KinematicPlant(["a"], [0.0])
+    with pytest.raises(PlantInputError, match="step must be a positive finite time"):
+        plant.apply_reference(["a"], [1.0], step=step)
+
+
+def test_bad_construction_names_the_parameter() -> None:
+    with pytest.raises(PlantInputError, match="joint_names has 2 entries but initial_positions has 1"):
+        KinematicPlant(["a", "b"], [0.0])
+    with pytest.raises(PlantInputError, match="repeats \\['a'\\]"):
+        KinematicPlant(["a", "a"], [0.0, 0.0])
+    with pytest.raises(PlantInputError, match="initial_positions are not finite"):
+        KinematicPlant(["a"], [math.nan])

@@ -1,0 +1,53 @@
+"""Access to the built workspace for tests that start ROS 2 processes.
+
+These tests need ``./uvms setup`` to have run and the environment of
+``scripts/env.sh`` (``./uvms test`` provides both). Without it they fail with
+a message saying so, never skip silently.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+INSTALL = REPO / "ros2_ws" / "install"
+PYTHON_PACKAGES = ("uvms_guidance", "uvms_mission", "uvms_sim")
+EXECUTABLES = {
+    "uvms_guidance": "guidance_node",
+    "uvms_mission": "mission_node",
+    "uvms_sim": "sim_node",
+}
+
+
+def require_built_workspace() -> None:
+    """Fail the calling test with a clear message when the workspace is not built."""
+    if not (INSTALL / "setup.bash").is_file():
+        pytest.fail("ros2_ws is not built: run the tests with './uvms test'")
+    if "uvms_msgs" not in os.environ.get("AMENT_PREFIX_PATH", ""):
+        pytest.fail("the workspace environment is not sourced: run the tests with './uvms test'")
+
+
+def start(command: list[str], cwd: Path | None = None) -> subprocess.Popen[str]:
+    """Start a process of the suite with its output captured (stdout and stderr merged)."""
+    return subprocess.Popen(command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def python_command(*args: str) -> list[str]:
+    """A command running this interpreter (the venv's) with ``args``."""
+    return [sys.executable, *args]
+
+
+def wait_until(predicate, timeout: float, poll: float = 0.05) -> bool:
+    """Poll ``predicate`` until it is true or ``timeout`` s have passed."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(poll)
+    return bool(predicate())
