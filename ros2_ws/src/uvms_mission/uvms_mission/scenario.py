@@ -1,0 +1,634 @@
+"""Scenario files: one declarative YAML document per intervention, validated on load.
+
+A scenario lists the sub-chains of the scene in composition order (thesis
+§4.2: each chain's base is the world or a link of an earlier chain; a chain
+with an ``end`` closes a circuit), the systems (a vehicle and its arms) whose
+operating states the mission tracks, the task generators of the primary
+variables, the partition of every operating state, pseudo-inverse weights,
+closed-loop IK gains (Eqs. 7.2–7.3), state-machine events, scheduled faults,
+obstacles, step, duration and integrator.
+
+Nothing read from a file is evaluated: every value is data of a fixed type.
+Every error names the file, the key path, the YAML line and the reason, as a
+:class:`ScenarioError`. The schema reference with one example per feature is
+``docs/scenario-schema.md``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Iterable, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+SCHEMA_VERSION = 1
+NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
+WORLD = "world"
+KeyPath = tuple[Union[str, int], ...]
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed; says where (file, key path, line) and why."""
+
+    def __init__(self, file: str, key_path: KeyPath, reason: str, line: int | None = None) -> None:
+        self.file = file
+        self.key_path = key_path
+        self.reason = reason
+        self.line = line
+        where = f"{file}:{line}" if line is not None else file
+        super().__init__(f"{where}: {format_key_path(key_path) or '<document>'}: {reason}")
+
+
+def format_key_path(key_path: KeyPath) -> str:
+    """``('chains', 1, 'params')`` → ``chains[1].params``."""
+    text = ""
+    for key in key_path:
+        text += f"[{key}]" if isinstance(key, int) else (f".{key}" if text else str(key))
+    return text
+
+
+# --------------------------------------------------------------------------- YAML with line numbers
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """Safe YAML loader that refuses duplicate mapping keys (PyYAML keeps the last silently)."""
+
+
+def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (first at line {seen[key]})", key_node.start_mark
+            )
+        seen[key] = key_node.start_mark.line + 1
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _line_index(node: yaml.Node, path: KeyPath = (), index: dict[KeyPath, int] | None = None) -> dict[KeyPath, int]:
+    """Map every key path of a composed YAML tree to its 1-based line."""
+    index = {} if index is None else index
+    index[path] = node.start_mark.line + 1
+    if isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            child = (*path, key_node.value)
+            _line_index(value_node, child, index)
+            index[child] = key_node.start_mark.line + 1
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _line_index(item, (*path, i), index)
+    return index
+
+
+def _line_of(lines: dict[KeyPath, int], key_path: KeyPath) -> int | None:
+    """Line of the deepest prefix of ``key_path`` present in the file."""
+    for end in range(len(key_path), -1, -1):
+        if key_path[:end] in lines:
+            return lines[key_path[:end]]
+    return None
+
+
+# --------------------------------------------------------------------------- schema
+
+
+class _Strict(BaseModel):
+    """Base of every schema node: no unknown keys, no type coercion, no NaN/inf."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+
+
+Name = Annotated[str, Field(pattern=NAME_PATTERN, max_length=64)]
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class TimeSpec(_Strict):
+    """Simulation clock: fixed step and duration (s), secondary-variable integrator."""
+
+    step: PositiveFloat
+    duration: PositiveFloat
+    integrator: Literal["euler", "rk4"] = "euler"
+
+    @model_validator(mode="after")
+    def _duration_covers_a_step(self) -> "TimeSpec":
+        if self.duration < self.step:
+            raise ValueError(f"duration {self.duration} s is shorter than one step of {self.step} s")
+        return self
+
+
+class Mount(_Strict):
+    """Constant offset of a chain's base from the link it is mounted on (Eq. 4.18): m and rad (RPY)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+
+
+class PlanarSerialParams(_Strict):
+    """Planar serial arm: link lengths (m) from joint 1 to the end effector, joint kinds R/P."""
+
+    lengths: Annotated[list[PositiveFloat], Field(min_length=1, max_length=12)]
+    joints: Annotated[str, Field(pattern=r"^[RP]+$")] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind_per_link(self) -> "PlanarSerialParams":
+        if self.joints is not None and len(self.joints) != len(self.lengths):
+            raise ValueError(f"joints {self.joints!r} has {len(self.joints)} kinds for {len(self.lengths)} lengths")
+        return self
+
+
+class DHRow(_Strict):
+    """One standard Denavit–Hartenberg row: a, d in m; alpha, theta offset in rad."""
+
+    a: float
+    alpha: float
+    d: float
+    theta: float = 0.0
+
+
+class DHSerialParams(_Strict):
+    """Spatial serial arm from DH rows; joint kinds R/P (default all R)."""
+
+    rows: Annotated[list[DHRow], Field(min_length=1, max_length=12)]
+    joints: Annotated[str, Field(pattern=r"^[RP]+$")] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind_per_row(self) -> "DHSerialParams":
+        if self.joints is not None and len(self.joints) != len(self.rows):
+            raise ValueError(f"joints {self.joints!r} has {len(self.joints)} kinds for {len(self.rows)} rows")
+        return self
+
+
+class UrdfParams(_Strict):
+    """Serial arm read from a URDF through Pinocchio, between two of its links."""
+
+    file: Annotated[str, Field(min_length=1)]
+    base_link: Annotated[str, Field(min_length=1)]
+    tip_link: Annotated[str, Field(min_length=1)]
+
+
+class NoParams(_Strict):
+    """Chain types without parameters."""
+
+
+CHAIN_PARAMS: dict[str, type[_Strict]] = {
+    "vehicle_planar": NoParams,     # PPR virtual chain: x, y, yaw (§C.1.1)
+    "vehicle_spatial": NoParams,    # PPP + roll-pitch-yaw (SNAME, Eq. 3.6)
+    "planar_serial": PlanarSerialParams,
+    "dh_serial": DHSerialParams,
+    "urdf": UrdfParams,
+    "task": NoParams,               # virtual Cartesian chain of the task / piece (§A.3.2)
+    "grasp": NoParams,              # virtual chain from the piece to an end effector (r chains, §4.1.2)
+    "obstacle": NoParams,           # virtual distance chain (polar / spherical, §4.1.4)
+}
+VIRTUAL_CHAIN_TYPES = frozenset({"task", "grasp", "obstacle"})
+FIXED_DOF = {"vehicle_planar": 3, "vehicle_spatial": 6}
+
+
+class ChainSpec(_Strict):
+    """One sub-chain of the scene, connected base-to-end (thesis §4.2)."""
+
+    name: Name
+    type: Literal[tuple(CHAIN_PARAMS)] | None = None  # type: ignore[valid-type]
+    library: Name | None = None
+    params: dict[str, Any] = Field(default_factory=dict)
+    base: str = WORLD
+    end: str | None = None
+    mount: Mount = Field(default_factory=Mount)
+    variables: Annotated[list[Name], Field(min_length=1)]
+    initial: list[float] | None = None
+    limits: dict[Name, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _type_or_library(self) -> "ChainSpec":
+        if (self.type is None) == (self.library is None):
+            raise ValueError("give exactly one of 'type' (a chain type) or 'library' (a chain of config/chains)")
+        if self.initial is not None and len(self.initial) != len(self.variables):
+            raise ValueError(f"initial has {len(self.initial)} values for {len(self.variables)} variables")
+        for variable, (lower, upper) in self.limits.items():
+            if variable not in self.variables:
+                raise ValueError(f"limits names {variable!r}, which is not a variable of this chain")
+            if not lower < upper:
+                raise ValueError(f"limits of {variable!r}: lower {lower} is not below upper {upper}")
+        return self
+
+
+class SystemSpec(_Strict):
+    """A UVMS: its vehicle chain and arm chains (the unit whose operating state is tracked)."""
+
+    vehicle: Name
+    arms: list[Name] = Field(default_factory=list)
+
+
+class ConstGenerator(_Strict):
+    """Hold a value (default: the variable's initial position), TrajConst."""
+
+    generator: Literal["const"]
+    value: float | None = None
+
+
+class WaypointGenerator(_Strict):
+    """Waypoints at increasing times (s): quintic rest-to-rest per segment or cubic spline."""
+
+    generator: Literal["linear_poly", "spline", "sequence"]
+    times: Annotated[list[float], Field(min_length=2)]
+    positions: Annotated[list[float], Field(min_length=2)]
+    relative: bool = False                                 # positions are offsets from the initial value
+    boundary: Literal["clamped", "natural"] = "clamped"   # spline only
+    stops: bool = False                                    # sequence only: stop at every waypoint
+
+    @model_validator(mode="after")
+    def _waypoints_consistent(self) -> "WaypointGenerator":
+        if len(self.times) != len(self.positions):
+            raise ValueError(f"{len(self.times)} times but {len(self.positions)} positions")
+        if any(b <= a for a, b in zip(self.times, self.times[1:])):
+            raise ValueError(f"times must increase strictly, got {self.times}")
+        if self.generator != "spline" and self.boundary != "clamped":
+            raise ValueError("'boundary' applies to the spline generator only")
+        if self.generator != "sequence" and self.stops:
+            raise ValueError("'stops' applies to the sequence generator only")
+        return self
+
+
+Generator = Annotated[Union[ConstGenerator, WaypointGenerator], Field(discriminator="generator")]
+
+
+class StateSpec(_Strict):
+    """Partition of one operating state: primary variables and pseudo-inverse weights (Eq. 6.1)."""
+
+    primary: Annotated[list[Name], Field(min_length=1)]
+    weights: dict[Name, PositiveFloat] = Field(default_factory=dict)
+
+
+class Threshold(_Strict):
+    """``variable`` below or above a value (m or rad)."""
+
+    variable: Name
+    below: float | None = None
+    above: float | None = None
+
+    @model_validator(mode="after")
+    def _one_side(self) -> "Threshold":
+        if (self.below is None) == (self.above is None):
+            raise ValueError("give exactly one of 'below' or 'above'")
+        return self
+
+
+class RampSpec(_Strict):
+    """Generator of a variable made primary by an event: reach ``target`` in ``duration`` s."""
+
+    variable: Name
+    target: float
+    duration: PositiveFloat
+
+
+class EventSpec(_Strict):
+    """Guard of an operating state with hysteresis: enter on ``enter``, leave on ``leave``."""
+
+    name: Name
+    system: Name
+    state: Name
+    enter: Threshold
+    leave: Threshold
+    ramp: RampSpec | None = None
+
+    @model_validator(mode="after")
+    def _hysteresis(self) -> "EventSpec":
+        if self.enter.variable != self.leave.variable:
+            raise ValueError("enter and leave must watch the same variable")
+        if self.enter.below is not None:
+            if self.leave.above is None or self.leave.above <= self.enter.below:
+                raise ValueError("an event entered 'below' must leave 'above' a larger value (hysteresis)")
+        elif self.leave.below is None or self.leave.below >= (self.enter.above or 0.0):
+            raise ValueError("an event entered 'above' must leave 'below' a smaller value (hysteresis)")
+        return self
+
+
+class FaultSpec(_Strict):
+    """A scheduled fault: joint ``lock`` frozen from time ``at`` (s) on."""
+
+    at: Annotated[float, Field(ge=0.0)]
+    lock: Name
+    state: Name
+
+
+class ObstacleSpec(_Strict):
+    """A point obstacle (m) and the link that must keep ``safe_distance`` (m) from it."""
+
+    name: Name
+    position: Annotated[list[float], Field(min_length=2, max_length=3)]
+    link: str
+    safe_distance: PositiveFloat
+    state: Name
+
+
+class ScenarioSpec(_Strict):
+    """Root of a scenario file (schema version 1)."""
+
+    version: Literal[1]
+    name: Annotated[str, Field(min_length=1, max_length=200)]
+    description: str = ""
+    screw_system: Literal["planar", "spatial"]
+    time: TimeSpec
+    chains: Annotated[list[ChainSpec], Field(min_length=1)]
+    systems: dict[Name, SystemSpec] = Field(default_factory=dict)
+    task: dict[Name, Generator] = Field(default_factory=dict)
+    states: Annotated[dict[Name, StateSpec], Field(min_length=1)]
+    initial_state: Name
+    clik_gains: dict[Name, Annotated[float, Field(ge=0.0)]] = Field(default_factory=dict)
+    events: list[EventSpec] = Field(default_factory=list)
+    faults: list[FaultSpec] = Field(default_factory=list)
+    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+
+
+# --------------------------------------------------------------------------- cross-reference checks
+
+
+class _Problem(Exception):
+    """One cross-reference problem at a key path (turned into a ScenarioError)."""
+
+    def __init__(self, key_path: KeyPath, reason: str) -> None:
+        super().__init__(reason)
+        self.key_path = key_path
+        self.reason = reason
+
+
+def _link_chain(link: str) -> str:
+    """Chain named by a link spec ``world`` | ``<chain>`` | ``<chain>:<k>``."""
+    return link.partition(":")[0]
+
+
+def _check_link(link: str, known_chains: Iterable[str], key_path: KeyPath) -> None:
+    chain, sep, index = link.partition(":")
+    if link != WORLD and chain not in known_chains:
+        raise _Problem(key_path, f"link {link!r} names no earlier chain (known: {sorted(known_chains)}, or 'world')")
+    if sep and not re.fullmatch(r"\d+", index):
+        raise _Problem(key_path, f"link index in {link!r} must be a non-negative integer")
+
+
+def _check_references(spec: ScenarioSpec) -> None:
+    """Every name a scenario uses must exist, once."""
+    chains: list[str] = []
+    variables: dict[str, str] = {}
+    for i, chain in enumerate(spec.chains):
+        if chain.name in chains or chain.name == WORLD:
+            raise _Problem(("chains", i, "name"), f"duplicate chain name {chain.name!r}")
+        _check_link(chain.base, chains, ("chains", i, "base"))
+        if chain.end is not None:
+            _check_link(chain.end, chains, ("chains", i, "end"))
+        for j, variable in enumerate(chain.variables):
+            if variable in variables:
+                raise _Problem(("chains", i, "variables", j),
+                               f"variable {variable!r} already belongs to chain {variables[variable]!r}")
+            variables[variable] = chain.name
+        chains.append(chain.name)
+
+    def known_variable(name: str, key_path: KeyPath) -> None:
+        if name not in variables:
+            raise _Problem(key_path, f"unknown variable {name!r} (not a variable of any chain)")
+
+    def known_state(name: str, key_path: KeyPath) -> None:
+        if name not in spec.states:
+            raise _Problem(key_path, f"unknown operating state {name!r} (states: {sorted(spec.states)})")
+
+    for system, members in spec.systems.items():
+        for key, name in [("vehicle", members.vehicle), *(("arms", arm) for arm in members.arms)]:
+            if name not in chains:
+                raise _Problem(("systems", system, key), f"unknown chain {name!r}")
+    for variable in spec.task:
+        known_variable(variable, ("task", variable))
+    for state, partition in spec.states.items():
+        for k, variable in enumerate(partition.primary):
+            known_variable(variable, ("states", state, "primary", k))
+        if len(set(partition.primary)) != len(partition.primary):
+            raise _Problem(("states", state, "primary"), "a variable is listed twice")
+        for variable in partition.weights:
+            known_variable(variable, ("states", state, "weights", variable))
+            if variable in partition.primary:
+                raise _Problem(("states", state, "weights", variable),
+                               f"{variable!r} is primary in this state; weights apply to secondary variables")
+        missing = [v for v in partition.primary if v not in spec.task and not _held_by_event(spec, v)]
+        if missing:
+            raise _Problem(("states", state, "primary"), f"primary variables without a task generator: {missing}")
+    known_state(spec.initial_state, ("initial_state",))
+    for variable in spec.clik_gains:
+        known_variable(variable, ("clik_gains", variable))
+    for i, event in enumerate(spec.events):
+        if event.system not in spec.systems:
+            raise _Problem(("events", i, "system"), f"unknown system {event.system!r}")
+        known_state(event.state, ("events", i, "state"))
+        known_variable(event.enter.variable, ("events", i, "enter", "variable"))
+        if event.ramp is not None:
+            known_variable(event.ramp.variable, ("events", i, "ramp", "variable"))
+    for i, fault in enumerate(spec.faults):
+        known_variable(fault.lock, ("faults", i, "lock"))
+        known_state(fault.state, ("faults", i, "state"))
+        if fault.at > spec.time.duration:
+            raise _Problem(("faults", i, "at"), f"fault at {fault.at} s is after the end of the run ({spec.time.duration} s)")
+    for i, obstacle in enumerate(spec.obstacles):
+        _check_link(obstacle.link, chains, ("obstacles", i, "link"))
+        known_state(obstacle.state, ("obstacles", i, "state"))
+
+
+def _held_by_event(spec: ScenarioSpec, variable: str) -> bool:
+    """Variables an event ramps or a fault locks get their generator from that event."""
+    return any(e.ramp is not None and e.ramp.variable == variable for e in spec.events) or any(
+        f.lock == variable for f in spec.faults
+    )
+
+
+# --------------------------------------------------------------------------- chain library and typed params
+
+
+@dataclass(frozen=True)
+class ResolvedChain:
+    """A chain of the scenario with its library entry applied and its parameters typed."""
+
+    spec: ChainSpec
+    type: str
+    params: _Strict
+    limits: dict[str, list[float]]
+
+    @property
+    def name(self) -> str:
+        """The chain's name in the scene."""
+        return self.spec.name
+
+    @property
+    def virtual(self) -> bool:
+        """Virtual chains (task, grasp, obstacle) carry no hardware joints."""
+        return self.type in VIRTUAL_CHAIN_TYPES
+
+
+class LibraryEntry(_Strict):
+    """A reusable chain of ``config/chains/<name>.yaml``: type, parameters, joint limits by joint index."""
+
+    description: str = ""
+    type: Literal[tuple(CHAIN_PARAMS)]  # type: ignore[valid-type]
+    params: dict[str, Any] = Field(default_factory=dict)
+    limits: list[Annotated[list[float], Field(min_length=2, max_length=2)]] | None = None
+
+
+def default_library_dirs(scenario_file: Path) -> list[Path]:
+    """Where a scenario's ``library:`` chains are looked up: ``chains/`` beside its folder, then beside it."""
+    folder = scenario_file.resolve().parent
+    return [folder.parent / "chains", folder / "chains"]
+
+
+def _library_entry(name: str, dirs: Iterable[Path], key_path: KeyPath) -> tuple[LibraryEntry, Path]:
+    searched = []
+    for folder in dirs:
+        path = folder / f"{name}.yaml"
+        searched.append(str(folder))
+        if path.is_file():
+            try:
+                data = yaml.load(path.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)  # noqa: S506
+                return LibraryEntry.model_validate(data), path
+            except (yaml.YAMLError, ValidationError) as error:
+                raise _Problem(key_path, f"library chain {name!r} ({path}) is malformed: {error}") from None
+    raise _Problem(key_path, f"no library chain {name!r} in {searched}")
+
+
+def _expected_dof(chain_type: str, params: _Strict, order: int) -> int | None:
+    """Number of variables a chain type has (None: known only once the URDF is read)."""
+    if chain_type in FIXED_DOF:
+        return FIXED_DOF[chain_type]
+    if chain_type in VIRTUAL_CHAIN_TYPES:
+        return order
+    if isinstance(params, PlanarSerialParams):
+        return len(params.lengths)
+    if isinstance(params, DHSerialParams):
+        return len(params.rows)
+    return None
+
+
+def _resolve_chains(spec: ScenarioSpec, library_dirs: list[Path]) -> list[ResolvedChain]:
+    order = 3 if spec.screw_system == "planar" else 6
+    resolved = []
+    for i, chain in enumerate(spec.chains):
+        limits = dict(chain.limits)
+        if chain.library is not None:
+            entry, _ = _library_entry(chain.library, library_dirs, ("chains", i, "library"))
+            chain_type = entry.type
+            params_data = {**entry.params, **chain.params}
+            if entry.limits is not None:
+                if len(entry.limits) != len(chain.variables):
+                    raise _Problem(("chains", i, "variables"), f"library chain {chain.library!r} has "
+                                   f"{len(entry.limits)} joints but {len(chain.variables)} variables are named")
+                limits = {**dict(zip(chain.variables, entry.limits)), **limits}
+        else:
+            chain_type, params_data = str(chain.type), chain.params
+        try:
+            params = CHAIN_PARAMS[chain_type].model_validate(params_data)
+        except ValidationError as error:
+            sub_path, reason = _pydantic_problem(error.errors()[0], params_data)
+            raise _Problem(("chains", i, "params", *sub_path), f"{reason} (chain type {chain_type})") from None
+        dof = _expected_dof(chain_type, params, order)
+        if dof is not None and dof != len(chain.variables):
+            raise _Problem(("chains", i, "variables"),
+                           f"a {chain_type} chain has {dof} variables here, {len(chain.variables)} are named")
+        if chain_type in VIRTUAL_CHAIN_TYPES and chain.end is None:
+            raise _Problem(("chains", i, "end"), f"a virtual {chain_type} chain must close a circuit: give 'end'")
+        if spec.screw_system == "planar" and (chain.mount.z, chain.mount.roll, chain.mount.pitch) != (0.0, 0.0, 0.0):
+            raise _Problem(("chains", i, "mount"), "a planar scene's mounts have only x, y and yaw")
+        resolved.append(ResolvedChain(chain, chain_type, params, limits))
+    return resolved
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: the file's content and its chains resolved against the library."""
+
+    spec: ScenarioSpec
+    chains: list[ResolvedChain]
+    file: str
+
+    @property
+    def order(self) -> int:
+        """λ, the order of the screw system: 3 planar, 6 spatial."""
+        return 3 if self.spec.screw_system == "planar" else 6
+
+    def variables(self) -> list[str]:
+        """Every chain variable, in composition order (the columns of N)."""
+        return [v for chain in self.chains for v in chain.spec.variables]
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def _pydantic_problem(error: dict[str, Any], data: Any) -> tuple[KeyPath, str]:
+    """Key path (only keys that exist in the document) and reason of one pydantic error."""
+    path: list[str | int] = []
+    node = data
+    for key in error["loc"]:
+        if isinstance(node, dict) and key in node:
+            node = node[key]
+            path.append(key)
+        elif isinstance(node, list) and isinstance(key, int) and 0 <= key < len(node):
+            node = node[key]
+            path.append(key)
+        elif error["type"] == "missing" and key == error["loc"][-1]:
+            path.append(key)
+            break
+        # other loc entries are union tags or validator names, not document keys
+    reason = error["msg"].removeprefix("Value error, ")
+    if error["type"] == "missing":
+        reason = f"missing required key {error['loc'][-1]!r}"
+    elif error["type"] == "extra_forbidden":
+        reason = f"unknown key {error['loc'][-1]!r}"
+    elif "input" in error and error["type"] not in ("model_type", "dict_type"):
+        reason = f"{reason} (got {error['input']!r})"
+    return tuple(path), reason
+
+
+def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] | None = None) -> Scenario:
+    """Parse and validate scenario YAML ``text``.
+
+    ``file`` names it in errors; ``library_dirs`` are searched for ``library:`` chains.
+    """
+    try:
+        node = yaml.compose(text, Loader=_UniqueKeyLoader)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        line = None if mark is None else mark.line + 1
+        raise ScenarioError(file, (), f"not valid YAML: {error.problem or error}", line) from None
+    except yaml.YAMLError as error:
+        raise ScenarioError(file, (), f"not valid YAML: {error}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(file, (), f"a scenario is a mapping of keys, got {type(data).__name__}")
+    lines = _line_index(node) if node is not None else {}
+    try:
+        spec = ScenarioSpec.model_validate(data)
+    except ValidationError as error:
+        key_path, reason = _pydantic_problem(error.errors()[0], data)
+        raise ScenarioError(file, key_path, reason, _line_of(lines, key_path)) from None
+    try:
+        chains = _resolve_chains(spec, library_dirs or [])
+        _check_references(spec)
+    except _Problem as problem:
+        raise ScenarioError(file, problem.key_path, problem.reason, _line_of(lines, problem.key_path)) from None
+    return Scenario(spec, chains, file)
+
+
+def load_scenario(path: str | Path, library_dirs: list[Path] | None = None) -> Scenario:
+    """Read and validate the scenario file at ``path`` (library: :func:`default_library_dirs`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ScenarioError(str(path), (), f"cannot read the file: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise ScenarioError(str(path), (), f"not UTF-8 text: {error.reason} at byte {error.start}") from None
+    dirs = default_library_dirs(path) if library_dirs is None else library_dirs
+    return parse_scenario(text, str(path), dirs)

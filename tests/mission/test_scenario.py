@@ -1,0 +1,82 @@
+"""Scenario files: every shipped scenario loads; every malformed one gets a specific error."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from uvms_mission.scenario import ScenarioError, load_scenario, parse_scenario
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIOS = sorted((REPO / "config" / "scenarios").glob("*.yaml"))
+LIBRARY = [REPO / "config" / "chains"]
+BAD = sorted((Path(__file__).parent / "bad_scenarios").glob("*.yaml"))
+
+
+def _expectation(path: Path) -> tuple[str, str]:
+    header = dict(
+        re.match(r"# expect-(key|reason): ?(.*)", line).groups()  # type: ignore[union-attr]
+        for line in path.read_text().splitlines()[:2]
+    )
+    return header["key"], header["reason"]
+
+
+def test_there_are_enough_malformed_fixtures() -> None:
+    assert len(BAD) >= 25
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_shipped_scenario_loads(path: Path) -> None:
+    scenario = load_scenario(path)
+    assert scenario.variables(), path
+    assert scenario.spec.initial_state in scenario.spec.states
+
+
+@pytest.mark.parametrize("path", BAD, ids=lambda p: p.stem)
+def test_malformed_scenario_gets_a_specific_error(path: Path) -> None:
+    key, reason = _expectation(path)
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path, LIBRARY)
+    error = caught.value
+    message = str(error)
+    assert message.startswith(str(path)), message
+    assert reason in message, message
+    if key:
+        assert f": {key}: " in message, message
+    assert error.line is not None, f"no line number in {message}"
+
+
+def test_line_number_points_at_the_offending_key() -> None:
+    text = "version: 1\nname: x\nscrew_system: planar\ntime:\n  step: -1.0\n  duration: 1.0\n"
+    with pytest.raises(ScenarioError) as caught:
+        parse_scenario(text, "inline.yaml")
+    assert caught.value.line == 5
+    assert caught.value.key_path == ("time", "step")
+    assert str(caught.value).startswith("inline.yaml:5: time.step: ")
+
+
+def test_missing_file_is_reported_with_its_path(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.yaml"
+    with pytest.raises(ScenarioError, match="nope.yaml: <document>: cannot read the file"):
+        load_scenario(missing)
+
+
+def test_non_utf8_file_is_reported(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes("name: caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ScenarioError, match="not UTF-8 text"):
+        load_scenario(path)
+
+
+def test_library_chain_supplies_type_params_and_is_overridable() -> None:
+    scenario = load_scenario(REPO / "config" / "scenarios" / "7.1.1.yaml")
+    arm = next(chain for chain in scenario.chains if chain.name == "m1")
+    assert arm.type == "planar_serial"
+    assert arm.params.lengths == [2.0, 2.0, 2.15]
+    text = (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text().replace(
+        "    library: rrr_thesis_arm\n", "    library: rrr_thesis_arm\n    params: {lengths: [1.0, 1.0, 1.0]}\n"
+    )
+    overridden = parse_scenario(text, "override.yaml", LIBRARY)
+    assert next(c for c in overridden.chains if c.name == "m1").params.lengths == [1.0, 1.0, 1.0]
