@@ -25,7 +25,14 @@ chains:
     variables: [q_t1, q_t2, q_t3] # initial pose closed from the arm: (3.935576, 3.682089, 1.570796)
 
 systems:
-  uvms1: {vehicle: v1, arms: [m1]}
+  uvms1:
+    vehicle: v1
+    arms: [m1]
+    states:
+      stationary: {primary: [q_v1, q_v2, q_v3]}   # vehicle holds its pose, the arm solves
+    initial_state: stationary
+
+primary: [q_t1, q_t2, q_t3]       # the task is imposed in every state
 
 task:
   q_v1: {generator: const}
@@ -38,10 +45,5 @@ task:
     positions: [0.0, 2.2, 0.0, 2.2, 0.0]
   q_t2: {generator: const}
   q_t3: {generator: const}
-
-states:
-  stationary:
-    primary: [q_v1, q_v2, q_v3, q_t1, q_t2, q_t3]
-initial_state: stationary
 
 clik_gains: {q_t1: 100.0, q_t2: 100.0, q_t3: 10.0}   # K_p of Eqs. 7.2-7.3 (1/s)

@@ -31,7 +31,8 @@ def test_there_are_enough_malformed_fixtures() -> None:
 def test_shipped_scenario_loads(path: Path) -> None:
     scenario = load_scenario(path)
     assert scenario.variables(), path
-    assert scenario.spec.initial_state in scenario.spec.states
+    for system in scenario.spec.systems.values():
+        assert system.initial_state in system.states
 
 
 @pytest.mark.parametrize("path", BAD, ids=lambda p: p.stem)

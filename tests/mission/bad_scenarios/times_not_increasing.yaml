@@ -20,7 +20,13 @@ chains:
     end: m1
     variables: [q_t1, q_t2, q_t3]
 systems:
-  uvms1: {vehicle: v1, arms: [m1]}
+  uvms1:
+    vehicle: v1
+    arms: [m1]
+    states:
+      stationary: {primary: [q_v1, q_v2, q_v3]}
+    initial_state: stationary
+primary: [q_t1, q_t2, q_t3]
 task:
   q_v1: {generator: const}
   q_v2: {generator: const}
@@ -28,8 +34,4 @@ task:
   q_t1: {generator: linear_poly, relative: true, times: [2.0, 2.0], positions: [0.0, 0.5]}
   q_t2: {generator: const}
   q_t3: {generator: const}
-states:
-  stationary:
-    primary: [q_v1, q_v2, q_v3, q_t1, q_t2, q_t3]
-initial_state: stationary
 clik_gains: {q_t1: 100.0, q_t2: 100.0, q_t3: 10.0}

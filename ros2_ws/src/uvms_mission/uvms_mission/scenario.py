@@ -223,11 +223,24 @@ class ChainSpec(_Strict):
         return self
 
 
+class StateSpec(_Strict):
+    """One operating state of a system: its primary variables and pseudo-inverse weights (Eq. 6.1).
+
+    The partition of the scene is the scenario's ``primary`` variables plus the
+    primary variables of every system's current state; weights merge the same way.
+    """
+
+    primary: list[Name] = Field(default_factory=list)
+    weights: dict[Name, PositiveFloat] = Field(default_factory=dict)
+
+
 class SystemSpec(_Strict):
-    """A UVMS: its vehicle chain and arm chains (the unit whose operating state is tracked)."""
+    """A UVMS: its vehicle and arm chains and its operating states (tracked one system at a time)."""
 
     vehicle: Name
     arms: list[Name] = Field(default_factory=list)
+    states: Annotated[dict[Name, StateSpec], Field(min_length=1)]
+    initial_state: Name
 
 
 class ConstGenerator(_Strict):
@@ -261,13 +274,6 @@ class WaypointGenerator(_Strict):
 
 
 Generator = Annotated[Union[ConstGenerator, WaypointGenerator], Field(discriminator="generator")]
-
-
-class StateSpec(_Strict):
-    """Partition of one operating state: primary variables and pseudo-inverse weights (Eq. 6.1)."""
-
-    primary: Annotated[list[Name], Field(min_length=1)]
-    weights: dict[Name, PositiveFloat] = Field(default_factory=dict)
 
 
 class Threshold(_Strict):
@@ -315,10 +321,11 @@ class EventSpec(_Strict):
 
 
 class FaultSpec(_Strict):
-    """A scheduled fault: joint ``lock`` frozen from time ``at`` (s) on."""
+    """A scheduled fault: joint ``lock`` frozen from time ``at`` (s) on; ``system`` enters ``state``."""
 
     at: Annotated[float, Field(ge=0.0)]
     lock: Name
+    system: Name
     state: Name
 
 
@@ -329,6 +336,7 @@ class ObstacleSpec(_Strict):
     position: Annotated[list[float], Field(min_length=2, max_length=3)]
     link: str
     safe_distance: PositiveFloat
+    system: Name
     state: Name
 
 
@@ -341,10 +349,9 @@ class ScenarioSpec(_Strict):
     screw_system: Literal["planar", "spatial"]
     time: TimeSpec
     chains: Annotated[list[ChainSpec], Field(min_length=1)]
-    systems: dict[Name, SystemSpec] = Field(default_factory=dict)
+    systems: Annotated[dict[Name, SystemSpec], Field(min_length=1)]
+    primary: list[Name] = Field(default_factory=list)
     task: dict[Name, Generator] = Field(default_factory=dict)
-    states: Annotated[dict[Name, StateSpec], Field(min_length=1)]
-    initial_state: Name
     clik_gains: dict[Name, Annotated[float, Field(ge=0.0)]] = Field(default_factory=dict)
     events: list[EventSpec] = Field(default_factory=list)
     faults: list[FaultSpec] = Field(default_factory=list)
@@ -397,47 +404,58 @@ def _check_references(spec: ScenarioSpec) -> None:
         if name not in variables:
             raise _Problem(key_path, f"unknown variable {name!r} (not a variable of any chain)")
 
-    def known_state(name: str, key_path: KeyPath) -> None:
-        if name not in spec.states:
-            raise _Problem(key_path, f"unknown operating state {name!r} (states: {sorted(spec.states)})")
+    def known_state(system: str, state: str, key_path: KeyPath) -> None:
+        if system not in spec.systems:
+            raise _Problem(key_path[:-1] + ("system",), f"unknown system {system!r} (systems: {sorted(spec.systems)})")
+        if state not in spec.systems[system].states:
+            raise _Problem(key_path, f"unknown operating state {state!r} of {system} "
+                           f"(states: {sorted(spec.systems[system].states)})")
 
+    def has_generator(names: list[str], key_path: KeyPath) -> None:
+        missing = [v for v in names if v not in spec.task and not _held_by_event(spec, v)]
+        if missing:
+            raise _Problem(key_path, f"primary variables without a task generator: {missing}")
+
+    for variable in spec.task:
+        known_variable(variable, ("task", variable))
+    for k, variable in enumerate(spec.primary):
+        known_variable(variable, ("primary", k))
+    has_generator(spec.primary, ("primary",))
     for system, members in spec.systems.items():
         for key, name in [("vehicle", members.vehicle), *(("arms", arm) for arm in members.arms)]:
             if name not in chains:
                 raise _Problem(("systems", system, key), f"unknown chain {name!r}")
-    for variable in spec.task:
-        known_variable(variable, ("task", variable))
-    for state, partition in spec.states.items():
-        for k, variable in enumerate(partition.primary):
-            known_variable(variable, ("states", state, "primary", k))
-        if len(set(partition.primary)) != len(partition.primary):
-            raise _Problem(("states", state, "primary"), "a variable is listed twice")
-        for variable in partition.weights:
-            known_variable(variable, ("states", state, "weights", variable))
-            if variable in partition.primary:
-                raise _Problem(("states", state, "weights", variable),
-                               f"{variable!r} is primary in this state; weights apply to secondary variables")
-        missing = [v for v in partition.primary if v not in spec.task and not _held_by_event(spec, v)]
-        if missing:
-            raise _Problem(("states", state, "primary"), f"primary variables without a task generator: {missing}")
-    known_state(spec.initial_state, ("initial_state",))
+        own = {v for chain in spec.chains if chain.name in (members.vehicle, *members.arms) for v in chain.variables}
+        for state, partition in members.states.items():
+            where = ("systems", system, "states", state)
+            for k, variable in enumerate(partition.primary):
+                known_variable(variable, (*where, "primary", k))
+                if variable not in own:
+                    raise _Problem((*where, "primary", k), f"{variable!r} is not a variable of {system}'s chains")
+            if len(set(partition.primary)) != len(partition.primary):
+                raise _Problem((*where, "primary"), "a variable is listed twice")
+            for variable in partition.weights:
+                known_variable(variable, (*where, "weights", variable))
+                if variable in partition.primary or variable in spec.primary:
+                    raise _Problem((*where, "weights", variable),
+                                   f"{variable!r} is primary in this state; weights apply to secondary variables")
+            has_generator(partition.primary, (*where, "primary"))
+        known_state(system, members.initial_state, ("systems", system, "initial_state"))
     for variable in spec.clik_gains:
         known_variable(variable, ("clik_gains", variable))
     for i, event in enumerate(spec.events):
-        if event.system not in spec.systems:
-            raise _Problem(("events", i, "system"), f"unknown system {event.system!r}")
-        known_state(event.state, ("events", i, "state"))
+        known_state(event.system, event.state, ("events", i, "state"))
         known_variable(event.enter.variable, ("events", i, "enter", "variable"))
         if event.ramp is not None:
             known_variable(event.ramp.variable, ("events", i, "ramp", "variable"))
     for i, fault in enumerate(spec.faults):
         known_variable(fault.lock, ("faults", i, "lock"))
-        known_state(fault.state, ("faults", i, "state"))
+        known_state(fault.system, fault.state, ("faults", i, "state"))
         if fault.at > spec.time.duration:
             raise _Problem(("faults", i, "at"), f"fault at {fault.at} s is after the end of the run ({spec.time.duration} s)")
     for i, obstacle in enumerate(spec.obstacles):
         _check_link(obstacle.link, chains, ("obstacles", i, "link"))
-        known_state(obstacle.state, ("obstacles", i, "state"))
+        known_state(obstacle.system, obstacle.state, ("obstacles", i, "state"))
 
 
 def _held_by_event(spec: ScenarioSpec, variable: str) -> bool:
@@ -514,6 +532,7 @@ def _expected_dof(chain_type: str, params: _Strict, order: int) -> int | None:
 
 def _resolve_chains(spec: ScenarioSpec, library_dirs: list[Path]) -> list[ResolvedChain]:
     order = 3 if spec.screw_system == "planar" else 6
+    closed_on = {_link_chain(c.base) for c in spec.chains if c.end is not None}
     resolved = []
     for i, chain in enumerate(spec.chains):
         limits = dict(chain.limits)
@@ -537,8 +556,9 @@ def _resolve_chains(spec: ScenarioSpec, library_dirs: list[Path]) -> list[Resolv
         if dof is not None and dof != len(chain.variables):
             raise _Problem(("chains", i, "variables"),
                            f"a {chain_type} chain has {dof} variables here, {len(chain.variables)} are named")
-        if chain_type in VIRTUAL_CHAIN_TYPES and chain.end is None:
-            raise _Problem(("chains", i, "end"), f"a virtual {chain_type} chain must close a circuit: give 'end'")
+        if chain_type in VIRTUAL_CHAIN_TYPES and chain.end is None and chain.name not in closed_on:
+            raise _Problem(("chains", i, "end"), f"virtual chain {chain.name!r} leads nowhere: give 'end' to close "
+                           "a circuit, or base a closing chain (e.g. a grasp) on it")
         if spec.screw_system == "planar" and (chain.mount.z, chain.mount.roll, chain.mount.pitch) != (0.0, 0.0, 0.0):
             raise _Problem(("chains", i, "mount"), "a planar scene's mounts have only x, y and yaw")
         resolved.append(ResolvedChain(chain, chain_type, params, limits))

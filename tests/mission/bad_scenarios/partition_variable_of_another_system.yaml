@@ -1,7 +1,7 @@
-# expect-key: chains[2].end
-# expect-reason: must close a circuit
+# expect-key: systems.uvms1.states.stationary.primary[2]
+# expect-reason: not a variable of uvms1's chains
 version: 1
-name: virtual chain without end
+name: partition variable of another system
 screw_system: planar
 time: {step: 0.01, duration: 2.0}
 chains:
@@ -17,9 +17,16 @@ chains:
     initial: [-0.1745, 2.0944, -0.3491]
   - name: t
     type: task
+    end: m1
     variables: [q_t1, q_t2, q_t3]
 systems:
-  uvms1: {vehicle: v1, arms: [m1]}
+  uvms1:
+    vehicle: v1
+    arms: [m1]
+    states:
+      stationary: {primary: [q_v1, q_v2, q_t1]}
+    initial_state: stationary
+primary: [q_t1, q_t2, q_t3]
 task:
   q_v1: {generator: const}
   q_v2: {generator: const}
@@ -27,8 +34,4 @@ task:
   q_t1: {generator: linear_poly, relative: true, times: [0.0, 2.0], positions: [0.0, 0.5]}
   q_t2: {generator: const}
   q_t3: {generator: const}
-states:
-  stationary:
-    primary: [q_v1, q_v2, q_v3, q_t1, q_t2, q_t3]
-initial_state: stationary
 clik_gains: {q_t1: 100.0, q_t2: 100.0, q_t3: 10.0}
