@@ -81,3 +81,55 @@ def test_library_chain_supplies_type_params_and_is_overridable() -> None:
     )
     overridden = parse_scenario(text, "override.yaml", LIBRARY)
     assert next(c for c in overridden.chains if c.name == "m1").params.lengths == [1.0, 1.0, 1.0]
+
+
+def _write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def test_extends_merges_mappings_and_replaces_lists(tmp_path: Path) -> None:
+    base = (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text()
+    _write(tmp_path, "base.yaml", base)
+    child = _write(tmp_path, "child.yaml", "extends: base.yaml\nname: child\n"
+                   "systems:\n  uvms1:\n    states:\n      stationary: {primary: [q_v3]}\n")
+    scenario = load_scenario(child, LIBRARY)
+    assert scenario.spec.name == "child"
+    system = scenario.spec.systems["uvms1"]
+    assert system.states["stationary"].primary == ["q_v3"]
+    assert system.vehicle == "v1" and system.initial_state == "stationary"  # kept from the base
+    assert scenario.spec.clik_gains == {"q_t1": 100.0, "q_t2": 100.0, "q_t3": 10.0}
+
+
+def test_error_in_a_base_key_names_the_base_file_and_line(tmp_path: Path) -> None:
+    base = (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text().replace("q_t3: 10.0}", "q_t3: -1.0}")
+    base_path = _write(tmp_path, "base.yaml", base)
+    child = _write(tmp_path, "child.yaml", "extends: base.yaml\nname: child\n")
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(child, LIBRARY)
+    assert caught.value.file == str(base_path.resolve())
+    assert caught.value.key_path == ("clik_gains", "q_t3")
+    assert caught.value.line == base.splitlines().index(
+        next(line for line in base.splitlines() if line.startswith("clik_gains"))) + 1
+
+
+def test_error_in_an_overriding_key_names_the_child(tmp_path: Path) -> None:
+    _write(tmp_path, "base.yaml", (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text())
+    child = _write(tmp_path, "child.yaml", "extends: base.yaml\nname: child\ntime: {step: -0.5, duration: 1.0}\n")
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(child, LIBRARY)
+    assert (caught.value.file, caught.value.line) == (str(child), 3)
+
+
+def test_extends_cycle_is_refused(tmp_path: Path) -> None:
+    a = _write(tmp_path, "a.yaml", "extends: b.yaml\n")
+    _write(tmp_path, "b.yaml", "extends: a.yaml\n")
+    with pytest.raises(ScenarioError, match="a cycle"):
+        load_scenario(a, LIBRARY)
+
+
+def test_extends_missing_base_is_reported(tmp_path: Path) -> None:
+    child = _write(tmp_path, "child.yaml", "extends: nowhere.yaml\n")
+    with pytest.raises(ScenarioError, match=r"child.yaml:1: extends: base scenario nowhere.yaml: cannot read the file"):
+        load_scenario(child, LIBRARY)

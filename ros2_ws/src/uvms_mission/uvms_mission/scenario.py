@@ -19,7 +19,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Iterable, Literal, Union
+from typing import Annotated, Any, Callable, Iterable, Literal, Union
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -85,14 +85,6 @@ def _line_index(node: yaml.Node, path: KeyPath = (), index: dict[KeyPath, int] |
         for i, item in enumerate(node.value):
             _line_index(item, (*path, i), index)
     return index
-
-
-def _line_of(lines: dict[KeyPath, int], key_path: KeyPath) -> int | None:
-    """Line of the deepest prefix of ``key_path`` present in the file."""
-    for end in range(len(key_path), -1, -1):
-        if key_path[:end] in lines:
-            return lines[key_path[:end]]
-    return None
 
 
 # --------------------------------------------------------------------------- schema
@@ -206,15 +198,20 @@ class ChainSpec(_Strict):
     end: str | None = None
     mount: Mount = Field(default_factory=Mount)
     variables: Annotated[list[Name], Field(min_length=1)]
-    initial: list[float] | None = None
+    initial: list[float] | None = None          # omitted: solved so that every circuit closes
+    initial_guess: list[float] | None = None    # start (e.g. elbow branch) of that closure solve
     limits: dict[Name, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _type_or_library(self) -> "ChainSpec":
         if (self.type is None) == (self.library is None):
             raise ValueError("give exactly one of 'type' (a chain type) or 'library' (a chain of config/chains)")
-        if self.initial is not None and len(self.initial) != len(self.variables):
-            raise ValueError(f"initial has {len(self.initial)} values for {len(self.variables)} variables")
+        for key in ("initial", "initial_guess"):
+            values = getattr(self, key)
+            if values is not None and len(values) != len(self.variables):
+                raise ValueError(f"{key} has {len(values)} values for {len(self.variables)} variables")
+        if self.initial is not None and self.initial_guess is not None:
+            raise ValueError("give 'initial' (fixed) or 'initial_guess' (start of the closure solve), not both")
         for variable, (lower, upper) in self.limits.items():
             if variable not in self.variables:
                 raise ValueError(f"limits names {variable!r}, which is not a variable of this chain")
@@ -611,10 +608,44 @@ def _pydantic_problem(error: dict[str, Any], data: Any) -> tuple[KeyPath, str]:
     return tuple(path), reason
 
 
-def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] | None = None) -> Scenario:
-    """Parse and validate scenario YAML ``text``.
+# Where a key path of the merged document is written: (depth of the deepest
+# prefix found, file, line). The deepest match wins; a file beats its base on ties.
+Locator = Callable[[KeyPath], tuple[int, str, int | None]]
 
-    ``file`` names it in errors; ``library_dirs`` are searched for ``library:`` chains.
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ScenarioError(str(path), (), f"cannot read the file: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise ScenarioError(str(path), (), f"not UTF-8 text: {error.reason} at byte {error.start}") from None
+
+
+def _deepest_line(lines: dict[KeyPath, int], key_path: KeyPath) -> tuple[int, int | None]:
+    """(depth, line) of the deepest prefix of ``key_path`` present in ``lines``."""
+    for end in range(len(key_path), -1, -1):
+        if key_path[:end] in lines:
+            return end, lines[key_path[:end]]
+    return -1, None
+
+
+def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """Mappings merge key by key; lists and scalars of ``override`` replace the base's."""
+    merged = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = _deep_merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _document(text: str, file: str, ancestors: frozenset[Path]) -> tuple[dict[str, Any], Locator]:
+    """The data of a scenario file with its ``extends`` chain applied, and where each key came from.
+
+    ``extends: <path>`` (relative to the file's folder) names a base scenario;
+    the file's keys are merged over the base's (:func:`_deep_merge`).
     """
     try:
         node = yaml.compose(text, Loader=_UniqueKeyLoader)
@@ -628,27 +659,56 @@ def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] |
     if not isinstance(data, dict):
         raise ScenarioError(file, (), f"a scenario is a mapping of keys, got {type(data).__name__}")
     lines = _line_index(node) if node is not None else {}
+
+    def own(key_path: KeyPath) -> tuple[int, str, int | None]:
+        depth, line = _deepest_line(lines, key_path)
+        return depth, file, line
+
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data, own
+    if not isinstance(parent, str) or not parent:
+        raise ScenarioError(file, ("extends",), "extends names a scenario file path", lines.get(("extends",)))
+    parent_path = (Path(file).parent / parent).resolve()
+    if parent_path in ancestors:
+        raise ScenarioError(file, ("extends",), f"{parent} extends this file again (a cycle)", lines.get(("extends",)))
+    try:
+        parent_text = _read_text(parent_path)
+    except ScenarioError as error:
+        raise ScenarioError(file, ("extends",), f"base scenario {parent}: {error.reason}", lines.get(("extends",))) from None
+    base, base_locate = _document(parent_text, str(parent_path), ancestors | {parent_path})
+
+    def locate(key_path: KeyPath) -> tuple[int, str, int | None]:
+        mine, inherited = own(key_path), base_locate(key_path)
+        return mine if mine[0] >= inherited[0] else inherited
+
+    return _deep_merge(base, data), locate
+
+
+def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] | None = None) -> Scenario:
+    """Parse and validate scenario YAML ``text``.
+
+    ``file`` names it in errors and anchors a relative ``extends``;
+    ``library_dirs`` are searched for ``library:`` chains.
+    """
+    data, locate = _document(text, file, frozenset({Path(file).resolve()}))
     try:
         spec = ScenarioSpec.model_validate(data)
     except ValidationError as error:
         key_path, reason = _pydantic_problem(error.errors()[0], data)
-        raise ScenarioError(file, key_path, reason, _line_of(lines, key_path)) from None
+        _, where, line = locate(key_path)
+        raise ScenarioError(where, key_path, reason, line) from None
     try:
         chains = _resolve_chains(spec, library_dirs or [])
         _check_references(spec)
     except _Problem as problem:
-        raise ScenarioError(file, problem.key_path, problem.reason, _line_of(lines, problem.key_path)) from None
+        _, where, line = locate(problem.key_path)
+        raise ScenarioError(where, problem.key_path, problem.reason, line) from None
     return Scenario(spec, chains, file)
 
 
 def load_scenario(path: str | Path, library_dirs: list[Path] | None = None) -> Scenario:
     """Read and validate the scenario file at ``path`` (library: :func:`default_library_dirs`)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(str(path), (), f"cannot read the file: {error.strerror}") from None
-    except UnicodeDecodeError as error:
-        raise ScenarioError(str(path), (), f"not UTF-8 text: {error.reason} at byte {error.start}") from None
     dirs = default_library_dirs(path) if library_dirs is None else library_dirs
-    return parse_scenario(text, str(path), dirs)
+    return parse_scenario(_read_text(path), str(path), dirs)
