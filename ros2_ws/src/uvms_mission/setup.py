@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             'mission_node = uvms_mission.mission_node:main',
             'run_suite = uvms_mission.run_suite:entry_point',
+            'recorder_node = uvms_mission.recorder_node:main',
         ],
     },
 )

@@ -1,0 +1,224 @@
+"""Recorder node: writes the suite's topics to a rosbag2-compatible MCAP bag.
+
+Subscribes raw (serialised CDR, never deserialised) to every topic of the
+``topics`` parameter and appends each message, stamped with the node's clock
+at reception (sim time under ``use_sim_time``), to the bag folder ``output``
+(see :mod:`uvms_mission.bag`). Topics whose type the suite fixes are
+subscribed at start with the suite's QoS; any other topic (or one mapped
+with the ``topic_types`` parameter) is subscribed once the graph shows a
+publisher, with a QoS adapted to the publishers' offers as rosbag2 does.
+Each channel records the QoS its publishers offer. The bag is closed
+cleanly on shutdown; a killed recorder leaves every flushed chunk readable.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import rclpy.logging
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.topic_endpoint_info import TopicEndpointInfo
+
+from uvms_guidance import topics
+from uvms_guidance.node_support import run_node
+from uvms_mission.bag import (
+    BagError,
+    DEFAULT_CHUNK_SIZE,
+    QosProfileRecord,
+    UnknownMessageTypeError,
+    create_bag,
+    default_bag_name,
+    message_definition,
+)
+
+SUITE_TOPICS = [
+    topics.CLOCK,
+    topics.DIAGNOSTICS,
+    topics.JOINT_STATES,
+    topics.TASK_REFERENCE,
+    topics.REFERENCE_JOINT_STATES,
+    topics.ACTIVE_CHAIN,
+    topics.OPERATING_STATE,
+    topics.GUIDANCE_STATUS,
+    topics.ENVIRONMENT,
+]
+# Types the suite fixes; the other suite topics are typed from the graph.
+SUITE_TOPIC_TYPES = {
+    topics.CLOCK: "rosgraph_msgs/msg/Clock",
+    topics.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    topics.JOINT_STATES: "sensor_msgs/msg/JointState",
+    topics.REFERENCE_JOINT_STATES: "sensor_msgs/msg/JointState",
+    topics.ACTIVE_CHAIN: "uvms_msgs/msg/ActiveChain",
+    topics.OPERATING_STATE: "uvms_msgs/msg/OperatingState",
+    topics.GUIDANCE_STATUS: "uvms_msgs/msg/GuidanceStatus",
+}
+LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE})
+# Keep-last depth of the recorder's subscriptions: room for bursts between executor wake-ups.
+RECORD_DEPTH = 100
+GRAPH_POLL_PERIOD = 0.5  # s between graph look-ups (waiting topics, offers on silent topics)
+
+
+class RecorderConfigurationError(ValueError):
+    """A parameter of the recorder is invalid."""
+
+
+def message_class(type_name: str) -> type:
+    """The Python class of ``pkg/msg/Type``; :class:`UnknownMessageTypeError` when it is not installed."""
+    package, _kind, name = type_name.split("/")
+    try:
+        return getattr(importlib.import_module(f"{package}.msg"), name)
+    except (ImportError, AttributeError):
+        raise UnknownMessageTypeError(f"message type {type_name} is not installed (no Python module)") from None
+
+
+def qos_record(endpoint: TopicEndpointInfo) -> QosProfileRecord:
+    """The QoS a publisher offers, in the form rosbag2 records it."""
+    profile = endpoint.qos_profile
+    return QosProfileRecord(
+        history=profile.history.name.lower(),
+        depth=profile.depth,
+        reliability=profile.reliability.name.lower(),
+        durability=profile.durability.name.lower(),
+        deadline_ns=profile.deadline.nanoseconds,
+        lifespan_ns=profile.lifespan.nanoseconds,
+        liveliness=profile.liveliness.name.lower(),
+        liveliness_lease_duration_ns=profile.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions,
+    )
+
+
+def adapted_qos(publishers: list[TopicEndpointInfo]) -> QoSProfile:
+    """A subscription QoS every publisher is compatible with, as rosbag2 adapts it.
+
+    Reliable when every publisher is reliable, transient_local (receives latched
+    messages) when every publisher is transient_local.
+    """
+    offered = [endpoint.qos_profile for endpoint in publishers]
+    reliable = all(profile.reliability == ReliabilityPolicy.RELIABLE for profile in offered)
+    latched = all(profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for profile in offered)
+    return QoSProfile(
+        depth=RECORD_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def suite_qos(topic: str) -> QoSProfile:
+    """The QoS the suite publishes ``topic`` with, deepened to :data:`RECORD_DEPTH`."""
+    profile = topics.latched_qos() if topic in LATCHED_TOPICS else topics.stream_qos()
+    profile.depth = RECORD_DEPTH
+    return profile
+
+
+def parse_topic_types(entries: list[str]) -> dict[str, str]:
+    """``["/topic=pkg/msg/Type", ...]`` → {topic: type}."""
+    mapping = {}
+    for entry in entries:
+        topic, separator, type_name = entry.partition("=")
+        if not separator or not topic.strip() or type_name.strip().count("/") != 2:
+            raise RecorderConfigurationError(f"topic_types entry '{entry}' is not '/topic=pkg/msg/Type'")
+        mapping[topic.strip()] = type_name.strip()
+    return mapping
+
+
+class RecorderNode(Node):
+    """Raw subscriptions to the recorded topics, feeding a :class:`uvms_mission.bag.BagWriter`."""
+
+    def __init__(self) -> None:
+        super().__init__("uvms_recorder")
+        requested = list(self.declare_parameter("topics", SUITE_TOPICS).value)
+        output = str(self.declare_parameter("output", "").value) or str(Path("runs") / default_bag_name())
+        chunk_size = int(self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE).value)
+        compression = str(self.declare_parameter("compression", "zstd").value)
+        flush_period = float(self.declare_parameter("flush_period", 1.0).value)
+        # Typed without a default (a params file cannot hold an empty list): unset means none.
+        extra_types = parse_topic_types(self.declare_parameter("topic_types", Parameter.Type.STRING_ARRAY).value or [])
+        if not requested:
+            raise RecorderConfigurationError("topics must list at least one topic")
+        if flush_period <= 0.0:
+            raise RecorderConfigurationError(f"flush_period must be positive, got {flush_period}")
+        resolved = list(dict.fromkeys(self._resolve(topic) for topic in requested))
+        known_types = {self._resolve(topic): type_name for topic, type_name in {**SUITE_TOPIC_TYPES, **extra_types}.items()}
+        subscribe_now = {topic: known_types[topic] for topic in resolved if topic in known_types}
+        for type_name in set(subscribe_now.values()):
+            message_class(type_name)
+            message_definition(type_name)
+        self._bag = create_bag(output, chunk_size, compression)
+        self._types: dict[str, str] = {}
+        self._offered: dict[str, list[QosProfileRecord]] = {}
+        self._waiting = [topic for topic in resolved if topic not in subscribe_now]
+        for topic, type_name in subscribe_now.items():
+            self._subscribe(topic, type_name, suite_qos(topic))
+        self.create_timer(GRAPH_POLL_PERIOD, self._poll_graph)
+        self.create_timer(flush_period, self._bag.flush)
+        self.get_logger().info(
+            f"recording {len(resolved)} topics to {output} (chunks of {chunk_size} B, {compression})"
+        )
+
+    def _resolve(self, topic: str) -> str:
+        """The fully qualified name of ``topic`` after remapping."""
+        try:
+            return self.resolve_topic_name(topic)
+        except _rclpy.RCLError as error:
+            raise RecorderConfigurationError(f"invalid topic name '{topic}': {error}") from None
+
+    def _subscribe(self, topic: str, type_name: str, qos: QoSProfile) -> None:
+        self.create_subscription(
+            message_class(type_name), topic, lambda data: self._on_message(topic, data), qos, raw=True
+        )
+        self._types[topic] = type_name
+
+    def _poll_graph(self) -> None:
+        """Subscribe to waiting topics that now have a publisher; note the offers on silent ones."""
+        for topic in self._types:
+            if not self._bag.has_topic(topic):
+                self._offered[topic] = self._offered_qos(topic)
+        if not self._waiting:
+            return
+        graph = dict(self.get_topic_names_and_types())
+        for topic in [topic for topic in self._waiting if topic in graph]:
+            type_name = graph[topic][0]
+            if len(graph[topic]) > 1:
+                self.get_logger().warning(f"{topic} has several types {graph[topic]}: recording {type_name}")
+            try:
+                message_definition(type_name)
+                self._subscribe(topic, type_name, adapted_qos(self.get_publishers_info_by_topic(topic)))
+            except UnknownMessageTypeError as error:
+                self.get_logger().error(f"not recording {topic}: {error}")
+            self._waiting.remove(topic)
+
+    def _offered_qos(self, topic: str) -> list[QosProfileRecord]:
+        return [qos_record(endpoint) for endpoint in self.get_publishers_info_by_topic(topic)]
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if not self._bag.has_topic(topic):
+            self._bag.add_topic(topic, self._types[topic], self._offered_qos(topic))
+        self._bag.write(topic, data, self.get_clock().now().nanoseconds)
+
+    def destroy_node(self) -> None:
+        """Close the bag (silent topics listed with their last seen offers), then destroy the node.
+
+        At Ctrl-C the context is already shut down, so the graph cannot be asked any more.
+        """
+        for topic, type_name in self._types.items():
+            if not self._bag.has_topic(topic):
+                self._bag.add_topic(topic, type_name, self._offered.get(topic, []))
+        # Logged after the node is gone: its rosout publisher dies with the context at Ctrl-C.
+        logger = rclpy.logging.get_logger(self.get_name())
+        super().destroy_node()
+        try:
+            self._bag.close()
+        except BagError as error:
+            logger.error(f"closing the bag failed: {error}")
+            return
+        counts = self._bag.topic_counts()
+        logger.info(f"bag {self._bag.path.parent} closed: {sum(counts.values())} messages {counts}")
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run uvms_mission recorder_node``."""
+    run_node(RecorderNode, "uvms_recorder", (RecorderConfigurationError, BagError), args)
