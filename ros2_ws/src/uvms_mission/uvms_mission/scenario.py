@@ -19,7 +19,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Callable, Iterable, Literal, Union
+from typing import Annotated, Any, Callable, Iterable, Literal, Mapping, Union
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -578,6 +578,24 @@ class Scenario:
     def variables(self) -> list[str]:
         """Every chain variable, in composition order (the columns of N)."""
         return [v for chain in self.chains for v in chain.spec.variables]
+
+    def initial_states(self) -> dict[str, str]:
+        """The initial operating state of every system."""
+        return {name: system.initial_state for name, system in self.spec.systems.items()}
+
+    def partition(self, states: Mapping[str, str]) -> tuple[list[str], dict[str, float]]:
+        """Primary variables (column order) and weights when each system is in ``states[system]``.
+
+        The scenario's ``primary`` list plus each system's state's primary variables;
+        the states' weights merged (systems do not share variables).
+        """
+        chosen = set(self.spec.primary)
+        weights: dict[str, float] = {}
+        for system, state in states.items():
+            spec = self.spec.systems[system].states[state]
+            chosen.update(spec.primary)
+            weights.update(spec.weights)
+        return [v for v in self.variables() if v in chosen], weights
 
 
 # --------------------------------------------------------------------------- loading

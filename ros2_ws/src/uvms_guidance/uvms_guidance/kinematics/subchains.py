@@ -156,19 +156,28 @@ def planar_polar(role: ChainRole = ChainRole.OBSTACLE) -> SubChain:
 
 
 def planar_serial(lengths: Sequence[float], role: ChainRole = ChainRole.ARM,
-                  limits: Sequence[tuple[float, float]] | None = None) -> SubChain:
-    """Planar serial revolute arm (RRR for three lengths, §C.1.2).
+                  limits: Sequence[tuple[float, float]] | None = None, kinds: str | None = None) -> SubChain:
+    """Planar serial arm of revolute (``R``) and prismatic (``P``) joints; RRR by default (§C.1.2).
 
     Joint k sits at x = l₁ + … + l_{k−1} on the base x axis in the reference configuration
     (Table 14); link k's frame is at joint k+1 and the end-effector is l_n beyond the last
-    joint, so the end point is (Σ lᵢ c_{1..i}, Σ lᵢ s_{1..i}) — the corrected C.13.
+    joint, so the end point of an RRR arm is (Σ lᵢ c_{1..i}, Σ lᵢ s_{1..i}) — the corrected
+    C.13.  A prismatic joint k slides along link k (the base x axis at q = 0, Eq. A.5): its
+    variable (m) lengthens link k beyond lₖ.
     """
     lengths = [float(v) for v in lengths]
+    kinds = (kinds or "R" * len(lengths)).upper()
+    if len(kinds) != len(lengths) or set(kinds) - {"R", "P"}:
+        raise ChainDefinitionError(f"joint kinds {kinds!r} must be one R or P per link of {lengths}")
     offsets = np.concatenate([[0.0], np.cumsum(lengths)])
     lim = list(limits) if limits is not None else [(-np.inf, np.inf)] * len(lengths)
-    joints = tuple(Joint.revolute(f"q{k + 1}", _Z, (offsets[k], 0.0, 0.0), *lim[k]) for k in range(len(lengths)))
+    joints = tuple(
+        Joint.revolute(f"q{k + 1}", _Z, (offsets[k], 0.0, 0.0), *lim[k]) if kind == "R"
+        else Joint.prismatic(f"q{k + 1}", _X, *lim[k])
+        for k, kind in enumerate(kinds)
+    )
     links = np.array([translation(offsets[k + 1]) for k in range(len(lengths))])
-    return SubChain(joints, links, role, None, f"planar {'R' * len(lengths)} arm, links {lengths}")
+    return SubChain(joints, links, role, None, f"planar {kinds} arm, links {lengths}")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,0 +1,134 @@
+"""The task: trajectory generators mapped to the chain's primary variables (thesis §6.3, class Task).
+
+Only primary variables have a reference. When the partition changes
+(repartitioning, §4.3) the task follows it:
+
+- a variable that stays primary keeps its generator;
+- a variable that becomes secondary loses its generator (guidance solves it);
+- a variable that becomes primary gets a new generator: the one the caller
+  gives (an event's ramp, a fault's lock), else the scenario's generator for
+  it, else a hold at its current position.
+
+Switching is ``smooth`` by default: the new generator is entered through a
+quintic :class:`~uvms_mission.trajectories.Handoff` that starts from the
+variable's current position and velocity, so joint velocities have no jump at
+the switch. ``abrupt`` reproduces the thesis: the new generator starts at the
+current position with its own velocity (the spikes of the thesis's
+Figs. 45–51 and 65–69).
+"""
+
+from __future__ import annotations
+
+from typing import Iterable, Literal, Mapping
+
+from uvms_mission.scenario import ConstGenerator, ScenarioSpec, WaypointGenerator
+from uvms_mission.trajectories import (
+    Const,
+    Handoff,
+    LinearPoly,
+    Sample,
+    Sequence,
+    Spline,
+    TrajectoryGenerator,
+)
+
+SwitchingMode = Literal["smooth", "abrupt"]
+
+
+def generator_from_spec(spec: ConstGenerator | WaypointGenerator, initial: float, end_time: float) -> TrajectoryGenerator:
+    """The generator a scenario file describes, for a variable starting at ``initial`` (m or rad)."""
+    if isinstance(spec, ConstGenerator):
+        return Const(initial if spec.value is None else spec.value, 0.0, end_time)
+    offset = initial if spec.relative else 0.0
+    positions = [offset + p for p in spec.positions]
+    if spec.generator == "linear_poly":
+        return LinearPoly(spec.times, positions)
+    if spec.generator == "spline":
+        return Spline(spec.times, positions, boundary=spec.boundary)
+    return Sequence.through_waypoints(spec.times, positions, stops=spec.stops)
+
+
+def hold(position: float, start_time: float, end_time: float) -> Const:
+    """A hold at ``position`` (TrajConst) from ``start_time`` on."""
+    return Const(position, start_time, max(end_time, start_time + 1e-9))
+
+
+class Task:
+    """Generators of the primary variables, following the partition."""
+
+    def __init__(
+        self,
+        spec: ScenarioSpec,
+        initial: Mapping[str, float],
+        primary: Iterable[str],
+        switching: SwitchingMode = "smooth",
+        transition_time: float = 1.0,
+    ) -> None:
+        if switching not in ("smooth", "abrupt"):
+            raise ValueError(f"switching must be 'smooth' or 'abrupt', got {switching!r}")
+        if not transition_time > 0.0:
+            raise ValueError(f"transition_time must be positive (s), got {transition_time}")
+        self._end_time = spec.time.duration
+        self._file_generators = {
+            variable: generator_from_spec(generator, initial[variable], self._end_time)
+            for variable, generator in spec.task.items()
+        }
+        self.switching: SwitchingMode = switching
+        self.transition_time = transition_time
+        self._active: dict[str, TrajectoryGenerator] = {}
+        for variable in primary:
+            self._active[variable] = self._file_generators.get(variable) or hold(initial[variable], 0.0, self._end_time)
+
+    @property
+    def primary(self) -> list[str]:
+        """Variables that have a reference now."""
+        return list(self._active)
+
+    def generator(self, variable: str) -> TrajectoryGenerator:
+        """The generator now driving ``variable`` (KeyError when it is secondary)."""
+        return self._active[variable]
+
+    def set_primary(
+        self,
+        primary: Iterable[str],
+        t: float,
+        current: Mapping[str, Sample],
+        given: Mapping[str, TrajectoryGenerator] | None = None,
+    ) -> list[str]:
+        """Follow a new partition at time ``t`` (s); returns the variables that became primary.
+
+        ``current`` holds the state of every variable that becomes primary;
+        ``given`` supplies generators for some of them (ramps, locks).
+        """
+        primary = list(primary)
+        given = dict(given or {})
+        new = [v for v in primary if v not in self._active]
+        missing = [v for v in new if v not in current]
+        if missing:
+            raise KeyError(f"no current state for variables becoming primary: {missing}")
+        kept = {v: g for v, g in self._active.items() if v in primary}
+        for variable in new:
+            target = given.get(variable) or self._resumed(variable, t, current[variable])
+            kept[variable] = self._enter(current[variable], t, target)
+        for variable, generator in given.items():
+            if variable in kept and variable not in new:
+                kept[variable] = self._enter(current[variable], t, generator)
+        self._active = {v: kept[v] for v in primary}
+        return new
+
+    def _resumed(self, variable: str, t: float, state: Sample) -> TrajectoryGenerator:
+        """Generator of a variable that becomes primary without one given."""
+        from_file = self._file_generators.get(variable)
+        if from_file is not None and not isinstance(from_file, Const) and from_file.end_time > t:
+            return from_file
+        return hold(state.position, t, self._end_time)
+
+    def _enter(self, state: Sample, t: float, generator: TrajectoryGenerator) -> TrajectoryGenerator:
+        """The generator entered at ``t`` from ``state``: through a handoff (smooth) or directly."""
+        if self.switching == "abrupt":
+            return generator
+        return Handoff(state, t, generator, self.transition_time)
+
+    def reference(self, t: float) -> dict[str, Sample]:
+        """Position, velocity and acceleration of every primary variable at ``t``."""
+        return {variable: generator.at(t) for variable, generator in self._active.items()}
