@@ -126,17 +126,33 @@ class Mount(_Strict):
     yaw: float = 0.0
 
 
-class PlanarSerialParams(_Strict):
-    """Planar serial arm: link lengths (m) from joint 1 to the end effector, joint kinds R/P."""
+JointKinds = Annotated[str, Field(pattern=r"^[RP]+$")]
 
-    lengths: Annotated[list[PositiveFloat], Field(min_length=1, max_length=12)]
-    joints: Annotated[str, Field(pattern=r"^[RP]+$")] | None = None
+
+class _SerialParams(_Strict):
+    """A serial arm: one joint per link, kinds ``R`` (revolute) / ``P`` (prismatic), default all R."""
+
+    joints: JointKinds | None = None
+
+    def link_count(self) -> int:
+        """Number of links (= joints) of the arm."""
+        raise NotImplementedError
 
     @model_validator(mode="after")
-    def _one_kind_per_link(self) -> "PlanarSerialParams":
-        if self.joints is not None and len(self.joints) != len(self.lengths):
-            raise ValueError(f"joints {self.joints!r} has {len(self.joints)} kinds for {len(self.lengths)} lengths")
+    def _one_kind_per_link(self) -> "_SerialParams":
+        if self.joints is not None and len(self.joints) != self.link_count():
+            raise ValueError(f"joints {self.joints!r} has {len(self.joints)} kinds for {self.link_count()} links")
         return self
+
+
+class PlanarSerialParams(_SerialParams):
+    """Planar serial arm: link lengths (m) from joint 1 to the end effector."""
+
+    lengths: Annotated[list[PositiveFloat], Field(min_length=1, max_length=12)]
+
+    def link_count(self) -> int:
+        """One link per length."""
+        return len(self.lengths)
 
 
 class DHRow(_Strict):
@@ -148,17 +164,14 @@ class DHRow(_Strict):
     theta: float = 0.0
 
 
-class DHSerialParams(_Strict):
-    """Spatial serial arm from DH rows; joint kinds R/P (default all R)."""
+class DHSerialParams(_SerialParams):
+    """Spatial serial arm from standard DH rows."""
 
     rows: Annotated[list[DHRow], Field(min_length=1, max_length=12)]
-    joints: Annotated[str, Field(pattern=r"^[RP]+$")] | None = None
 
-    @model_validator(mode="after")
-    def _one_kind_per_row(self) -> "DHSerialParams":
-        if self.joints is not None and len(self.joints) != len(self.rows):
-            raise ValueError(f"joints {self.joints!r} has {len(self.joints)} kinds for {len(self.rows)} rows")
-        return self
+    def link_count(self) -> int:
+        """One link per DH row."""
+        return len(self.rows)
 
 
 class UrdfParams(_Strict):
@@ -520,10 +533,8 @@ def _expected_dof(chain_type: str, params: _Strict, order: int) -> int | None:
         return FIXED_DOF[chain_type]
     if chain_type in VIRTUAL_CHAIN_TYPES:
         return order
-    if isinstance(params, PlanarSerialParams):
-        return len(params.lengths)
-    if isinstance(params, DHSerialParams):
-        return len(params.rows)
+    if isinstance(params, _SerialParams):
+        return params.link_count()
     return None
 
 
