@@ -169,7 +169,8 @@ def test_sim_time_stamps_messages_with_the_sim_clock(tmp_path: Path) -> None:
     """Under use_sim_time the receive time is the sim's /clock, not the wall clock."""
     require_built_workspace()
     folder = tmp_path / "simtime"
-    sim = start([str(INSTALL / "uvms_sim" / "lib" / "uvms_sim" / "sim_node")])
+    # Real-time mode: the sim steps at wall-clock rate without a guidance node (lockstep would wait for one).
+    sim = start([str(INSTALL / "uvms_sim" / "lib" / "uvms_sim" / "sim_node"), "--ros-args", "-p", "mode:=realtime"])
     recorder = start_recorder(folder, "use_sim_time:=true", "topics:=[/clock, /uvms/joint_states]")
     try:
         assert wait_until(lambda: recorded_count(folder) >= 100, 30.0), "nothing flushed"  # flush_period 1 s

@@ -1,39 +1,27 @@
-"""The main job's verdict: every expected publisher seen, no node died."""
+"""The main job's summary and how it names a node's end."""
 
 from __future__ import annotations
 
-from uvms_mission.run_suite import TopicObservation, summarise
+import math
+
+from uvms_mission.run_suite import RunSummary, describe_exit
 
 
-def _healthy() -> list[TopicObservation]:
-    return [
-        TopicObservation("/clock", "uvms_sim", messages=10, publishers={"uvms_sim"}, first_arrival=0.1),
-        TopicObservation("/uvms/operating_state", "uvms_mission", messages=1, publishers={"uvms_mission"}, first_arrival=0.2),
-    ]
+def test_exit_descriptions_name_the_signal() -> None:
+    assert describe_exit(-9) == "killed by SIGKILL"
+    assert describe_exit(3) == "exit code 3"
 
 
-def test_healthy_run_passes() -> None:
-    lines, ok = summarise(_healthy(), {"uvms_sim/sim_node": None})
-    assert ok
-    assert lines[-1] == "suite talked over DDS: yes"
+def test_summary_lines_hold_the_figures() -> None:
+    summary = RunSummary("7.1.1", "run complete", True, ticks=3200, max_task_error=1e-5, max_closure_residual=2e-5,
+                         operating_state_changes=["revision 1: uvms1: stationary"], wall_time=2.0,
+                         total_wall_time=4.0, real_time_factor=16.0, bag="b.mcap", bag_complete=True,
+                         topic_counts={"/clock": 3201})
+    text = "\n".join(summary.lines())
+    assert "max task error: 1e-05" in text and "real-time factor 16.0" in text
+    assert "revision 1: uvms1: stationary" in text and "complete" in text
 
 
-def test_silent_topic_fails_and_is_marked() -> None:
-    observations = _healthy()
-    observations[1].messages = 0
-    lines, ok = summarise(observations, {})
-    assert not ok
-    assert any("/uvms/operating_state" in line and "expected messages from uvms_mission" in line for line in lines)
-
-
-def test_wrong_publisher_fails() -> None:
-    observations = _healthy()
-    observations[0].publishers = {"someone_else"}
-    _, ok = summarise(observations, {})
-    assert not ok
-
-
-def test_dead_node_fails_with_its_exit_code() -> None:
-    lines, ok = summarise(_healthy(), {"uvms_guidance/guidance_node": 2})
-    assert not ok
-    assert "node uvms_guidance/guidance_node exited early with code 2" in lines
+def test_truncated_bag_says_how_to_recover() -> None:
+    text = "\n".join(RunSummary("x", "node died", False, wall_time=math.nan).lines())
+    assert "TRUNCATED" in text and "recover" in text

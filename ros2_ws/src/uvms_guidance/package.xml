@@ -9,6 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
+  <!-- uvms_mission (scenario loader and scene builder) is needed at run time too; it is not
+       declared because uvms_mission depends on this package and colcon refuses the cycle. -->
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

@@ -15,6 +15,9 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+        # The repository's scenarios and chain library, so package://uvms_mission/scenarios/... resolves.
+        (f"share/{PACKAGE}/scenarios", glob("../../../config/scenarios/*.yaml")),
+        (f"share/{PACKAGE}/chains", glob("../../../config/chains/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
@@ -27,6 +30,7 @@ setup(
             'mission_node = uvms_mission.mission_node:main',
             'run_suite = uvms_mission.run_suite:entry_point',
             'recorder_node = uvms_mission.recorder_node:main',
+            'review = uvms_mission.review_cli:main',
         ],
     },
 )

@@ -1,4 +1,9 @@
 # Parameters of the guidance node.
 uvms_guidance:
   ros__parameters:
-    period: 0.01        # guidance tick (s)
+    scenario: package://uvms_mission/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
+    use_sim_time: true
+    mode: lockstep        # lockstep: a tick as soon as q_a(t_k) and step k's q_d are in | realtime: timer
+    rate: 100.0           # Hz of the realtime timer
+    stale_timeout: 0.1    # s of wall time after which realtime inputs are stale (hold + diagnostic)
+    executor: single_threaded   # single_threaded (rclpy default) | events (EventsExecutor: hangs in these wheels)

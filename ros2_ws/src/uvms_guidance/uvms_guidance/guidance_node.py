@@ -1,86 +1,188 @@
 """Guidance node: turns the task reference into a reference for every chain variable.
 
-Inputs: the latched active chain and operating state from the mission node,
-the task reference ``q_d`` and the actual joint states ``q_a``. Outputs: the
-reference joint states ``q_r`` for the plant and a guidance status per tick.
+Parameter ``scenario``: the scene is built from the same file the mission
+loads (the sub-chain geometry); the latched ``/uvms/active_chain`` says which
+partition and revision apply. A chain whose variable names differ from the
+scenario's is refused: diagnostic on ``/diagnostics`` and hold. A new revision
+is adopted at the next tick boundary.
 
-Until an active chain has arrived, or while the mission holds every system,
-guidance is in safe hold: it publishes the last actual positions as the
-reference (the plant keeps still) and flags the status with FLAG_HOLD and the
-reason.
+Per tick (:mod:`uvms_guidance.lockstep`, :class:`~uvms_guidance.guidance_core.GuidanceCore`)
+it takes ``q_a(t_k)`` from ``/uvms/joint_states`` and the q_d samples of step
+k from ``/uvms/task_reference``, integrates the step and publishes
+``q_r(t_{k+1})`` on ``/uvms/reference_joint_states`` (every chain variable,
+stamped ``t_k``) and ``/uvms/guidance_status``. In ``lockstep`` mode a tick
+runs as soon as its inputs are complete; in ``realtime`` mode a timer at
+``rate`` Hz runs it, and inputs older than ``stale_timeout`` s (wall time) or
+missing make guidance hold the last safe reference (FLAG_HOLD |
+FLAG_STALE_INPUT) with a diagnostic. In lockstep, a tick waits for the first
+active chain (latched, so it comes as soon as the mission is up); the sim's
+timeout ends a run whose mission never publishes one.
 """
 
 from __future__ import annotations
 
+import time
+
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from uvms_msgs.msg import ActiveChain, GuidanceStatus, OperatingState, SystemOperatingState
+from uvms_msgs.msg import ActiveChain, GuidanceStatus
 
-from uvms_guidance import topics
-from uvms_guidance.node_support import run_node
+from uvms_guidance import guidance_core, topics
+from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
+from uvms_guidance.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
+                                    step_nanoseconds, tick_count)
+from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+
+def _stamp_ns(msg: JointState) -> int:
+    return msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
 
 
 class GuidanceNode(Node):
-    """Per-tick guidance over DDS; holds safely while it has no model to solve."""
+    """Per-tick screw-theory guidance over DDS; holds safely on bad, stale or missing input."""
 
     def __init__(self) -> None:
         super().__init__("uvms_guidance")
-        self._period = float(self.declare_parameter("period", 0.01).value)
-        self._active_chain: ActiveChain | None = None
-        self._operating_state: OperatingState | None = None
+        # The scenario loader lives in uvms_mission, which depends on this package (see package.xml).
+        from uvms_mission.scenario import DEFAULT_SCENARIO
+        from uvms_mission.scene_builder import load_and_build
+
+        built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
+        spec = built.scenario.spec
+        self._mode = self.declare_parameter("mode", "lockstep").value
+        if self._mode not in ("lockstep", "realtime"):
+            raise NodeConfigurationError(f"mode must be 'lockstep' or 'realtime', got {self._mode!r}")
+        self._stale_timeout = float(self.declare_parameter("stale_timeout", 0.1).value)
+        rate = float(self.declare_parameter("rate", 100.0).value)
+        if not rate > 0:
+            raise NodeConfigurationError(f"rate must be positive (Hz), got {rate}")
+        self._core = GuidanceCore(built.scene, built.variables, built.scene_name, spec.time.integrator)
+        self._step = spec.time.step
+        self._step_ns = step_nanoseconds(self._step)
+        self._ticks = tick_count(spec.time.duration, self._step)
+        self._samples = ReferenceBuffer()
+        self._pending_chain: ActiveChain | None = None
+        self._chain_problem = f"no active chain received on {topics.ACTIVE_CHAIN}"
         self._actual: JointState | None = None
-        self._reference_pub = self.create_publisher(
-            JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos()
-        )
+        self._actual_arrival = 0.0
+        self._answered = -1
+        self._last_message = ""
+        self._chain_received = False
+        self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
+        self._diagnostics = DiagnosticsReporter(self, "solver")
         self.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
-        self.create_subscription(
-            OperatingState, topics.OPERATING_STATE, self._on_operating_state, topics.latched_qos()
-        )
+        self.create_subscription(JointState, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
-        self.create_timer(self._period, self._tick)
+        if self._mode == "realtime":
+            self.create_timer(1.0 / rate, self._realtime_tick)
 
+    # ------------------------------------------------------------------ inputs
     def _on_chain(self, msg: ActiveChain) -> None:
-        self._active_chain = msg
+        self._pending_chain, self._chain_received = msg, True
+        if self._mode == "lockstep":
+            self._lockstep_tick()
 
-    def _on_operating_state(self, msg: OperatingState) -> None:
-        self._operating_state = msg
+    def _on_task_reference(self, msg: JointState) -> None:
+        try:
+            self._samples.add(_stamp_ns(msg), msg.name, msg.position, msg.velocity)
+        except LockstepError as error:
+            self._report(f"task reference stamped {seconds(_stamp_ns(msg)):.9g} s refused: {error}")
+            return
+        if self._mode == "lockstep":
+            self._lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
-        self._actual = msg
+        self._actual, self._actual_arrival = msg, time.monotonic()
+        if self._mode == "lockstep":
+            self._lockstep_tick()
 
-    def _hold_reason(self) -> str:
-        """Why guidance must hold this tick; empty when it may solve."""
-        if self._operating_state is not None and self._operating_state.systems and all(
-            system.state == SystemOperatingState.HOLD for system in self._operating_state.systems
-        ):
-            reasons = "; ".join(f"{s.system}: {s.reason}" for s in self._operating_state.systems)
-            return f"mission holds every system ({reasons})"
-        if self._active_chain is None:
-            return f"no active chain received on {topics.ACTIVE_CHAIN}"
-        return "screw-based solver not configured for this chain"
+    def _adopt_chain(self) -> None:
+        """At a tick boundary: switch to the latest active chain, or hold with the reason it is refused."""
+        msg, self._pending_chain = self._pending_chain, None
+        try:
+            self._core.configure(ChainConfig.from_columns(msg.revision, msg.variable_names, msg.primary_mask,
+                                                          msg.weights, msg.clik_gains))
+            self._chain_problem = ""
+            self.get_logger().info(f"active chain revision {msg.revision} of {msg.scenario_name!r} adopted")
+        except (GuidanceInputError, LockstepError) as error:
+            self._core.config = None
+            self._chain_problem = f"active chain revision {msg.revision} refused: {error}"
+            self._report(self._chain_problem)
 
-    def _tick(self) -> None:
-        status = GuidanceStatus()
-        status.header.stamp = self.get_clock().now().to_msg()
-        if self._active_chain is not None:
-            status.chain_revision = self._active_chain.revision
-        if self._actual is None:
-            status.flags = GuidanceStatus.FLAG_HOLD | GuidanceStatus.FLAG_STALE_INPUT
-            status.message = f"waiting for {topics.JOINT_STATES}"
-            self._status_pub.publish(status)
+    # ------------------------------------------------------------------ ticks
+    def _tick_inputs_missing(self, k: int) -> list[int]:
+        config = self._core.config
+        return self._samples.missing(stage_stamps(k, self._step_ns, self._core.method), config.primary) if config else []
+
+    def _lockstep_tick(self) -> None:
+        """Run tick k as soon as ``q_a(t_k)`` and step k's samples are in (once per tick)."""
+        if self._actual is None or not self._chain_received:
             return
-        status.flags = GuidanceStatus.FLAG_HOLD
-        status.message = self._hold_reason()
-        reference = JointState()
-        reference.header.stamp = self._actual.header.stamp
-        reference.name = list(self._actual.name)
-        reference.position = list(self._actual.position)
-        reference.velocity = [0.0] * len(self._actual.name)
+        k = _stamp_ns(self._actual) // self._step_ns
+        if k <= self._answered or k >= self._ticks:
+            return
+        if self._pending_chain is not None:
+            self._adopt_chain()
+        if self._tick_inputs_missing(k):
+            return  # the mission's samples are still on their way
+        self._run_tick(k)
+
+    def _realtime_tick(self) -> None:
+        """Timer tick: solve the newest step, or hold when its inputs are stale or missing."""
+        if self._actual is None:
+            return
+        if self._pending_chain is not None:
+            self._adopt_chain()
+        k = _stamp_ns(self._actual) // self._step_ns
+        age = time.monotonic() - self._actual_arrival
+        if age > self._stale_timeout:
+            self._publish(k, self._core.hold(f"joint states are {age:.3f} s old (> {self._stale_timeout} s)",
+                                             guidance_core.FLAG_STALE_INPUT))
+        elif k > self._answered and k < self._ticks:
+            missing = self._tick_inputs_missing(k)
+            if missing:
+                self._publish(k, self._core.hold(f"no task reference at t = {seconds(missing[0]):.9g} s",
+                                                 guidance_core.FLAG_STALE_INPUT))
+            else:
+                self._run_tick(k)
+
+    def _run_tick(self, k: int) -> None:
+        t_k = k * self._step_ns
+        if self._core.config is None:
+            outcome = self._core.hold(self._chain_problem)
+        else:
+            outcome = self._core.step(seconds(t_k), self._step, self._actual.name, self._actual.position,
+                                      self._samples.reference())
+        self._samples.discard_before(t_k + self._step_ns)
+        self._answered = k
+        self._publish(k, outcome)
+
+    def _publish(self, k: int, outcome: TickOutcome) -> None:
+        stamp_sec, stamp_nanosec = divmod(k * self._step_ns, NANOSECONDS_PER_SECOND)
+        reference = JointState(name=outcome.names, position=outcome.positions, velocity=outcome.velocities)
+        reference.header.stamp.sec, reference.header.stamp.nanosec = stamp_sec, stamp_nanosec
         self._reference_pub.publish(reference)
+        status = GuidanceStatus(
+            chain_revision=self._core.config.revision if self._core.config else 0,
+            solve_time=outcome.solve_time, condition_number=outcome.condition_number, rank=outcome.rank,
+            closure_residual=outcome.closure_residual, velocity_residual=outcome.velocity_residual,
+            task_error=outcome.task_error, damping=outcome.damping, flags=outcome.flags, message=outcome.message)
+        status.header.stamp = reference.header.stamp
         self._status_pub.publish(status)
+        if outcome.held:
+            self._report(outcome.message)
+        else:
+            self._last_message = ""
+
+    def _report(self, message: str) -> None:
+        """A WARN diagnostic when the reason to hold or refuse changes (not once per tick)."""
+        if message != self._last_message:
+            self._last_message = message
+            self._diagnostics.report(DiagnosticsReporter.WARN, message)
 
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_guidance guidance_node``."""
-    run_node(GuidanceNode, "uvms_guidance", (), args)
+    from uvms_mission.scenario import ScenarioError
+
+    run_node(GuidanceNode, "uvms_guidance", (ScenarioError, LockstepError, NodeConfigurationError), args)

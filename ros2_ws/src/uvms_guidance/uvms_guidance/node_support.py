@@ -1,8 +1,14 @@
 """What every node executable of the suite shares: its ``main`` and diagnostics.
 
-:func:`run_node` initialises rclpy, builds the node, spins until Ctrl-C or
-shutdown, and turns configuration errors into a one-line fatal log and exit
-code 2 instead of a traceback. :class:`DiagnosticsReporter` logs a problem and
+:func:`run_node` initialises rclpy, builds the node, spins it with the
+executor its ``executor`` parameter names (``single_threaded``: rclpy's
+default executor, the default; ``events``: ``rclpy.experimental.EventsExecutor``,
+which in the Jazzy PyPI wheels never fires timers nor stops on SIGINT here,
+see ``scripts/bench_suite.py``)
+until Ctrl-C or shutdown, and turns configuration errors into a one-line
+fatal log and exit code 2 instead of a traceback. A node ends its own run by
+setting ``exit_code`` and calling ``rclpy.shutdown()``; that code becomes the
+process's. :class:`DiagnosticsReporter` logs a problem and
 publishes it on ``/diagnostics``.
 """
 
@@ -11,13 +17,22 @@ from __future__ import annotations
 from typing import Callable
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.executors import ExternalShutdownException
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 from uvms_guidance import topics
 
 EXIT_BAD_CONFIGURATION = 2
+
+
+class NodeConfigurationError(ValueError):
+    """A parameter every node shares (``executor``) or a node's own parameter is invalid."""
+
+
+EXECUTORS: dict[str, Callable[[], Executor]] = {"events": EventsExecutor, "single_threaded": SingleThreadedExecutor}
 
 
 def run_node(
@@ -30,17 +45,30 @@ def run_node(
     rclpy.init(args=args)
     try:
         node = make_node()
-    except configuration_errors as error:
+        executor_name = node.declare_parameter("executor", "single_threaded").value
+        if executor_name not in EXECUTORS:
+            node.destroy_node()
+            raise NodeConfigurationError(f"executor must be one of {sorted(EXECUTORS)}, got {executor_name!r}")
+    except (*configuration_errors, NodeConfigurationError) as error:
         rclpy.logging.get_logger(logger_name).fatal(f"bad parameters: {error}")
         rclpy.try_shutdown()
         raise SystemExit(EXIT_BAD_CONFIGURATION) from None
+    except KeyboardInterrupt:  # Ctrl-C while the node is still being built
+        rclpy.try_shutdown()
+        return
+    executor = EXECUTORS[executor_name]()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        exit_code = getattr(node, "exit_code", 0)
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
+    if exit_code:
+        raise SystemExit(exit_code)
 
 
 class DiagnosticsReporter:
@@ -55,12 +83,18 @@ class DiagnosticsReporter:
         self._name = f"{node.get_name()}: {component}"
         self._publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.stream_qos())
 
-    def report(self, level: bytes, message: str) -> None:
-        """Publish one status; WARN and ERROR are also logged as warnings/errors."""
+    def report(self, level: bytes, message: str, values: dict[str, str] | None = None) -> None:
+        """Publish one status (with ``values`` as key-value pairs); WARN and ERROR are also logged."""
         if level == self.ERROR:
             self._node.get_logger().error(message)
         elif level == self.WARN:
             self._node.get_logger().warning(message)
-        diagnostics = DiagnosticArray(status=[DiagnosticStatus(level=level, name=self._name, message=message)])
+        pairs = [KeyValue(key=key, value=value) for key, value in (values or {}).items()]
+        diagnostics = DiagnosticArray(status=[DiagnosticStatus(level=level, name=self._name, message=message,
+                                                               values=pairs)])
         diagnostics.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(diagnostics)
+
+    def wait_for_acknowledgement(self, timeout: float) -> bool:
+        """Block until every reliable subscriber has the diagnostics published so far (or ``timeout`` s)."""
+        return self._publisher.wait_for_all_acked(Duration(seconds=timeout))

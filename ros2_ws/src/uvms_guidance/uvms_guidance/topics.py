@@ -20,7 +20,9 @@ ENVIRONMENT = "/uvms/environment"
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
 
-STREAM_DEPTH = 10
+# Keep-last depth of streams: the slack (in ticks) a slow reliable reader, e.g. the recorder on a
+# loaded machine, has before a lockstep publisher overwrites samples it has not acknowledged.
+STREAM_DEPTH = 1000
 
 
 def latched_qos() -> QoSProfile:

@@ -1,4 +1,6 @@
 # Parameters of the mission node.
 uvms_mission:
   ros__parameters:
-    systems: [uvms1]    # systems whose operating state the mission publishes
+    scenario: package://uvms_mission/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
+    use_sim_time: true
+    executor: single_threaded   # single_threaded (rclpy default) | events (EventsExecutor: hangs in these wheels)

@@ -20,7 +20,7 @@ import rclpy.logging
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 from uvms_guidance import topics
@@ -51,14 +51,17 @@ SUITE_TOPIC_TYPES = {
     topics.CLOCK: "rosgraph_msgs/msg/Clock",
     topics.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     topics.JOINT_STATES: "sensor_msgs/msg/JointState",
+    topics.TASK_REFERENCE: "sensor_msgs/msg/JointState",
     topics.REFERENCE_JOINT_STATES: "sensor_msgs/msg/JointState",
     topics.ACTIVE_CHAIN: "uvms_msgs/msg/ActiveChain",
     topics.OPERATING_STATE: "uvms_msgs/msg/OperatingState",
     topics.GUIDANCE_STATUS: "uvms_msgs/msg/GuidanceStatus",
 }
 LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE})
-# Keep-last depth of the recorder's subscriptions: room for bursts between executor wake-ups.
-RECORD_DEPTH = 100
+# The recorder's subscriptions keep every sample until its callback has taken it
+# (KEEP_ALL), so a recorder that falls behind under load loses nothing while the
+# publishers' own history still holds the sample.
+RECORD_HISTORY = HistoryPolicy.KEEP_ALL
 GRAPH_POLL_PERIOD = 0.5  # s between graph look-ups (waiting topics, offers on silent topics)
 
 
@@ -101,16 +104,16 @@ def adapted_qos(publishers: list[TopicEndpointInfo]) -> QoSProfile:
     reliable = all(profile.reliability == ReliabilityPolicy.RELIABLE for profile in offered)
     latched = all(profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for profile in offered)
     return QoSProfile(
-        depth=RECORD_DEPTH,
+        history=RECORD_HISTORY,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
 
 
 def suite_qos(topic: str) -> QoSProfile:
-    """The QoS the suite publishes ``topic`` with, deepened to :data:`RECORD_DEPTH`."""
+    """The QoS the suite publishes ``topic`` with, with the recorder's :data:`RECORD_HISTORY`."""
     profile = topics.latched_qos() if topic in LATCHED_TOPICS else topics.stream_qos()
-    profile.depth = RECORD_DEPTH
+    profile.history = RECORD_HISTORY
     return profile
 
 

@@ -1,29 +1,35 @@
-"""The main job: start the suite's executables, watch them talk, record the run to MCAP.
+"""The main job: run a scenario end to end through the suite's nodes and record it to MCAP.
 
 Each node runs as its own process, started from the executable that
 ``ros2 run`` would start (``<prefix>/lib/<package>/<executable>``) with the
-parameter file its package installs; the recorder writes every suite topic to
-the bag folder ``<run>/bag``. A probe node in this process subscribes to the
-suite's topics for ``--duration`` seconds and reports, per topic, how many
-messages arrived and which nodes published them; after the nodes stop, the
-bag is read back and summarised. The run fails (exit 1) when a node dies, an
-expected topic stays silent, or the bag is incomplete or misses a topic.
+parameter file its package installs and ``-p scenario:=<file>``; the recorder
+writes every suite topic to ``<run>/bag``. In lockstep the sim advances one
+step per reference and exits 0 after the scenario's last step: that is the
+end of the run. Then mission and guidance get SIGINT, the recorder last. A
+node that dies before (or the sim ending with an error, or ``--timeout``)
+ends the run with a message naming it; the bag stays readable. The summary
+(``summary.txt`` and ``summary.json`` in the run folder, also printed) holds
+the max task error and closure residual (from ``/uvms/guidance_status``), the
+operating-state changes, wall time and real-time factor.
 """
-
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import os
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
 
-from uvms_mission.bag import BagError, BagInfo, bag_info, default_bag_name
+from uvms_mission.bag import BagError, bag_info, decode_messages
+from uvms_mission.scenario import ScenarioError, load_scenario
 
 
 @dataclass(frozen=True)
@@ -33,6 +39,11 @@ class NodeExecutable:
     package: str
     executable: str
     params_file: str
+
+    @property
+    def name(self) -> str:
+        """``<package>/<executable>``, how the run names the node in its messages."""
+        return f"{self.package}/{self.executable}"
 
     def command(self, *overrides: str) -> list[str]:
         """The command line that starts the node with its installed parameters.
@@ -52,104 +63,16 @@ class NodeExecutable:
         return command
 
 
-# The name the ROS graph gives an endpoint whose node is not discovered yet.
-UNDISCOVERED_NODE_NAME = "_NODE_NAME_UNKNOWN_"
-
 RECORDER = NodeExecutable("uvms_mission", "recorder_node", "recorder.yaml")
-SUITE = (
-    NodeExecutable("uvms_sim", "sim_node", "sim.yaml"),
+SIM = NodeExecutable("uvms_sim", "sim_node", "sim.yaml")
+PEERS = (
     NodeExecutable("uvms_mission", "mission_node", "mission.yaml"),
     NodeExecutable("uvms_guidance", "guidance_node", "guidance.yaml"),
 )
-
-
-@dataclass
-class TopicObservation:
-    """What the probe saw on one topic."""
-
-    topic: str
-    expected_publisher: str
-    messages: int = 0
-    publishers: set[str] = field(default_factory=set)
-    first_arrival: float | None = None  # s after the probe started
-
-
-def check_bag(info: BagInfo, expected_topics: Sequence[str]) -> tuple[list[str], bool]:
-    """Summarise the recorded bag; it must be complete and hold every expected topic."""
-    counts = {topic.name: topic.message_count for topic in info.topics}
-    missing = [topic for topic in expected_topics if not counts.get(topic)]
-    lines = [f"bag {info.path}: {info.message_count} messages on {len(counts)} topics, "
-             f"{info.duration / 1e9:.2f} s, {'complete' if info.complete else 'TRUNCATED'}"]
-    if missing:
-        lines.append(f"bag misses messages on {missing}")
-    return lines, info.complete and not missing
-
-
-def summarise(observations: Sequence[TopicObservation], exit_codes: dict[str, int | None]) -> tuple[list[str], bool]:
-    """Format the report and decide whether the suite talked as it should.
-
-    ``exit_codes`` maps node name to its exit code, ``None`` while it still
-    runs at the end of the observation window (a healthy node).
-    """
-    lines = [f"{'topic':32} {'messages':>8} {'first (s)':>9}  publishers"]
-    ok = True
-    for obs in observations:
-        first = "-" if obs.first_arrival is None else f"{obs.first_arrival:.3f}"
-        seen_expected = obs.expected_publisher in obs.publishers
-        mark = "" if obs.messages and seen_expected else f"   <-- expected messages from {obs.expected_publisher}"
-        ok = ok and bool(obs.messages) and seen_expected
-        lines.append(f"{obs.topic:32} {obs.messages:8d} {first:>9}  {', '.join(sorted(obs.publishers)) or '-'}{mark}")
-    for name, code in exit_codes.items():
-        if code is not None:
-            ok = False
-            lines.append(f"node {name} exited early with code {code}")
-    lines.append("suite talked over DDS: " + ("yes" if ok else "NO"))
-    return lines, ok
-
-
-def _observe(duration: float) -> list[TopicObservation]:
-    """Subscribe to the suite's topics for ``duration`` seconds (wall time)."""
-    import rclpy
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    from uvms_msgs.msg import GuidanceStatus, OperatingState
-
-    from uvms_guidance import topics
-
-    watched = [
-        (topics.CLOCK, Clock, "uvms_sim", topics.stream_qos()),
-        (topics.JOINT_STATES, JointState, "uvms_sim", topics.stream_qos()),
-        (topics.OPERATING_STATE, OperatingState, "uvms_mission", topics.latched_qos()),
-        (topics.REFERENCE_JOINT_STATES, JointState, "uvms_guidance", topics.stream_qos()),
-        (topics.GUIDANCE_STATUS, GuidanceStatus, "uvms_guidance", topics.stream_qos()),
-    ]
-    rclpy.init()
-    node = rclpy.create_node("uvms_run_suite_probe")
-    start = time.monotonic()
-    observations = []
-    for topic, msg_type, publisher, qos in watched:
-        obs = TopicObservation(topic, publisher)
-        observations.append(obs)
-
-        def on_message(_msg: object, obs: TopicObservation = obs) -> None:
-            obs.messages += 1
-            if obs.first_arrival is None:
-                obs.first_arrival = time.monotonic() - start
-
-        node.create_subscription(msg_type, topic, on_message, qos)
-    try:
-        while time.monotonic() - start < duration:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            for obs in observations:
-                obs.publishers.update(
-                    info.node_name
-                    for info in node.get_publishers_info_by_topic(obs.topic)
-                    if info.node_name != UNDISCOVERED_NODE_NAME
-                )
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return observations
+DEFAULT_SCENARIO = Path("config") / "scenarios" / "7.1.1.yaml"
+STOP_GRACE = 0.5   # s between the sim's end and stopping the other nodes (last messages reach the recorder)
+POLL = 0.05        # s between process checks
+SIGNAL_NAMES = {-s.value: s.name for s in signal.Signals}
 
 
 def _stop(processes: dict[str, subprocess.Popen[bytes]], timeout: float = 5.0) -> None:
@@ -166,43 +89,157 @@ def _stop(processes: dict[str, subprocess.Popen[bytes]], timeout: float = 5.0) -
             process.wait()
 
 
+def describe_exit(code: int) -> str:
+    """``exit code 3`` or ``killed by SIGKILL`` for a Popen return code."""
+    return f"killed by {SIGNAL_NAMES.get(code, f'signal {-code}')}" if code < 0 else f"exit code {code}"
+
+
+def resolve_scenario(argument: Path | None) -> Path:
+    """The scenario file: ``--scenario``, else 7.1.1 of the repository ($UVMS_ROOT or the working
+    directory), else the copy ``uvms_mission`` installs in its share folder."""
+    if argument is not None:
+        return argument.resolve()
+    roots = [Path(os.environ["UVMS_ROOT"])] if os.environ.get("UVMS_ROOT") else []
+    roots.append(Path.cwd())
+    for root in roots:
+        if (root / DEFAULT_SCENARIO).is_file():
+            return (root / DEFAULT_SCENARIO).resolve()
+    return Path(get_package_share_directory("uvms_mission")) / "scenarios" / DEFAULT_SCENARIO.name
+
+
+@dataclass
+class RunSummary:
+    """What a run leaves in ``summary.json`` (times in s; errors in m or rad)."""
+
+    scenario: str
+    outcome: str
+    ok: bool
+    ticks: int = 0
+    max_task_error: float = math.nan
+    max_closure_residual: float = math.nan
+    held_ticks: int = 0
+    operating_state_changes: list[str] = field(default_factory=list)
+    wall_time: float = math.nan         # of the sim's stepping (first tick to last)
+    total_wall_time: float = math.nan   # of the whole job, start-up and shut-down included
+    real_time_factor: float = math.nan  # simulated time / stepping wall time
+    bag: str = ""
+    bag_complete: bool = False
+    topic_counts: dict[str, int] = field(default_factory=dict)
+
+    def lines(self) -> list[str]:
+        """The human-readable summary."""
+        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}",
+               f"ticks: {self.ticks}   max task error: {self.max_task_error:.3g}   "
+               f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}",
+               f"operating-state changes: {len(self.operating_state_changes)}"]
+        out += [f"  {change}" for change in self.operating_state_changes]
+        out.append(f"wall time: {self.wall_time:.3f} s stepping, {self.total_wall_time:.3f} s in all; "
+                   f"real-time factor {self.real_time_factor:.1f}")
+        out.append(f"bag {self.bag}: {sum(self.topic_counts.values())} messages on {len(self.topic_counts)} topics, "
+                   f"{'complete' if self.bag_complete else 'TRUNCATED (python -m uvms_mission.bag recover <bag>)'}")
+        out += [f"  {topic:32} {count:8d}" for topic, count in sorted(self.topic_counts.items())]
+        return out
+
+
+def summarise_bag(summary: RunSummary, bag_dir: Path) -> None:
+    """Fill ``summary`` from the recorded bag (works on a truncated bag)."""
+    info = bag_info(bag_dir)
+    summary.bag, summary.bag_complete = str(info.path), info.complete
+    summary.topic_counts = {topic.name: topic.message_count for topic in info.topics}
+    task_errors, residuals = [], []
+    for message, decoded in decode_messages(bag_dir):
+        if message.topic == "/uvms/guidance_status":
+            task_errors.append(decoded.task_error)
+            residuals.append(decoded.closure_residual)
+            summary.held_ticks += bool(decoded.flags & 4)  # FLAG_HOLD
+        elif message.topic == "/uvms/operating_state":
+            states = ", ".join(f"{s.system}: {s.state_name}" for s in decoded.systems)
+            summary.operating_state_changes.append(f"revision {decoded.chain_revision}: {states}")
+        elif message.topic == "/diagnostics":
+            for status in decoded.status:
+                values = {kv.key: kv.value for kv in status.values}
+                if "real_time_factor" in values:
+                    summary.ticks = int(values["ticks"])
+                    summary.wall_time = float(values["wall_time"])
+                    summary.real_time_factor = float(values["real_time_factor"])
+    summary.max_task_error = max(task_errors, default=math.nan)
+    summary.max_closure_residual = max(residuals, default=math.nan)
+
+
+def _supervise(processes: dict[str, subprocess.Popen[bytes]], sim: str, timeout: float) -> tuple[bool, str]:
+    """Wait for the sim to end the run; (ok, outcome) naming the node that ended it otherwise."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for name, process in processes.items():
+            code = process.poll()
+            if code is None:
+                continue
+            if name == sim and code == 0:
+                return True, "run complete"
+            if name == sim:
+                return False, f"{name} ended the run with {describe_exit(code)} (its /diagnostics say why)"
+            return False, f"node {name} died mid-run ({describe_exit(code)}); run stopped"
+        time.sleep(POLL)
+    return False, f"run did not end within --timeout {timeout:g} s; stopped"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the suite for ``--duration`` s and print what talked to what."""
+    """Run a scenario end to end; print and store the summary; 0 when the run completed."""
     parser = argparse.ArgumentParser(prog="run_suite", description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=3.0, help="observation window in s (default 3)")
+    parser.add_argument("--scenario", type=Path, default=None,
+                        help=f"scenario file (default {DEFAULT_SCENARIO} of the repository)")
     parser.add_argument("--output", type=Path, default=None,
-                        help="run folder (default runs/<UTC time>); the bag goes to <run>/bag")
+                        help="run folder (default runs/<scenario>-<UTC time>); the bag goes to <run>/bag")
+    parser.add_argument("--timeout", type=float, default=300.0, help="wall-time limit of the run in s (default 300)")
+    parser.add_argument("--executor", choices=("single_threaded", "events"), default=None,
+                        help="executor of every node (default: each node's parameter file)")
     args = parser.parse_args(argv)
-    if not args.duration > 0:
-        parser.error(f"--duration must be positive, got {args.duration}")
-    run_dir = args.output if args.output is not None else Path("runs") / default_bag_name()
-    bag_dir = run_dir / "bag"
-    if bag_dir.exists() and any(bag_dir.iterdir()):
-        parser.error(f"{bag_dir} already holds a bag; choose another --output")
+    if not args.timeout > 0:
+        parser.error(f"--timeout must be positive, got {args.timeout}")
+    started = time.monotonic()
     try:
-        recorder = {"uvms_mission/recorder_node": RECORDER.command(f"output:={bag_dir}")}
-        commands = {f"{n.package}/{n.executable}": n.command() for n in SUITE}
+        scenario = resolve_scenario(args.scenario)
+        name = load_scenario(scenario).spec.name
+        stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+        run_dir = args.output if args.output is not None else Path("runs") / f"{scenario.stem}-{stamp}"
+        bag_dir = run_dir / "bag"
+        common = [f"scenario:={scenario}"] + ([f"executor:={args.executor}"] if args.executor else [])
+        recorder = {RECORDER.name: RECORDER.command(f"output:={bag_dir}", "use_sim_time:=true")}
+        nodes = {node.name: node.command(*common) for node in PEERS}
+        nodes[SIM.name] = SIM.command(*common, "expected_subscribers:=3")  # mission, guidance, recorder
     except PackageNotFoundError as error:
         print(f"run_suite: package {error} is not installed in this environment: "
               "run './uvms setup', then 'source scripts/env.sh'", file=sys.stderr)
         return 1
+    except ScenarioError as error:
+        print(f"run_suite: {error}", file=sys.stderr)
+        return 2
+    if bag_dir.exists() and any(bag_dir.iterdir()):
+        parser.error(f"{bag_dir} already holds a bag; choose another --output")
     run_dir.mkdir(parents=True, exist_ok=True)
     # The recorder starts first and stops last, so it sees the whole run.
-    recording = {name: subprocess.Popen(command) for name, command in recorder.items()}
-    processes = {name: subprocess.Popen(command) for name, command in commands.items()}
+    recording = {n: subprocess.Popen(c) for n, c in recorder.items()}
+    processes = {n: subprocess.Popen(c) for n, c in nodes.items()}
     try:
-        observations = _observe(args.duration)
-        exit_codes = {name: process.poll() for name, process in {**recording, **processes}.items()}
+        ok, outcome = _supervise({**recording, **processes}, SIM.name, args.timeout)
+        if ok:
+            time.sleep(STOP_GRACE)
     finally:
         _stop(processes)
         _stop(recording)
-    lines, ok = summarise(observations, exit_codes)
+    summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started)
     try:
-        bag_lines, bag_ok = check_bag(bag_info(bag_dir), [obs.topic for obs in observations])
+        summarise_bag(summary, bag_dir)
     except BagError as error:
-        bag_lines, bag_ok = [f"bag {bag_dir} unreadable: {error}"], False
-    print("\n".join(lines + bag_lines))
-    return 0 if ok and bag_ok else 1
+        summary.ok, summary.outcome = False, f"{outcome}; bag {bag_dir} unreadable: {error}"
+    if ok and not summary.bag_complete:
+        summary.ok, summary.outcome = False, f"{outcome}, but the bag is incomplete"
+    text = "\n".join(summary.lines())
+    (run_dir / "summary.txt").write_text(text + "\n")
+    (run_dir / "summary.json").write_text(json.dumps(asdict(summary), indent=2, allow_nan=True) + "\n")
+    print(text)
+    print(f"run folder: {run_dir}")
+    return 0 if summary.ok else 1
 
 
 def entry_point() -> None:

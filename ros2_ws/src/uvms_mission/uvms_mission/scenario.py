@@ -286,10 +286,18 @@ class WaypointGenerator(_Strict):
 Generator = Annotated[Union[ConstGenerator, WaypointGenerator], Field(discriminator="generator")]
 
 
-class Threshold(_Strict):
-    """``variable`` below or above a value (m or rad)."""
+MEASURES = ("manipulability", "min_singular_value", "limit_margin")
+"""Guard measures: of an arm chain (``manipulability`` = √det(J Jᵀ) and ``min_singular_value``
+σ_min of its screw matrix at the end effector) or of a variable (``limit_margin``: distance, m or
+rad, to the nearer of its limits)."""
 
-    variable: Name
+
+class Threshold(_Strict):
+    """A signal below or above a value: a ``variable`` (m or rad) or a ``measure`` ``of`` a chain/variable."""
+
+    variable: Name | None = None
+    measure: Literal[MEASURES] | None = None  # type: ignore[valid-type]
+    of: Name | None = None
     below: float | None = None
     above: float | None = None
 
@@ -297,7 +305,16 @@ class Threshold(_Strict):
     def _one_side(self) -> "Threshold":
         if (self.below is None) == (self.above is None):
             raise ValueError("give exactly one of 'below' or 'above'")
+        if (self.variable is None) == (self.measure is None):
+            raise ValueError("give exactly one of 'variable' or 'measure'")
+        if (self.measure is None) != (self.of is None):
+            raise ValueError("'of' names the chain or variable of a 'measure', and only of one")
         return self
+
+    @property
+    def signal(self) -> str:
+        """Name of the watched signal: the variable, or ``<measure>:<of>``."""
+        return self.variable if self.variable is not None else f"{self.measure}:{self.of}"
 
 
 class RampSpec(_Strict):
@@ -320,8 +337,8 @@ class EventSpec(_Strict):
 
     @model_validator(mode="after")
     def _hysteresis(self) -> "EventSpec":
-        if self.enter.variable != self.leave.variable:
-            raise ValueError("enter and leave must watch the same variable")
+        if self.enter.signal != self.leave.signal:
+            raise ValueError("enter and leave must watch the same variable or measure")
         if self.enter.below is not None:
             if self.leave.above is None or self.leave.above <= self.enter.below:
                 raise ValueError("an event entered 'below' must leave 'above' a larger value (hysteresis)")
@@ -339,6 +356,10 @@ class FaultSpec(_Strict):
     state: Name
 
 
+CLEAR_RATIO = 1.2
+"""Default ``clear_distance`` of an obstacle as a multiple of its ``safe_distance`` (hysteresis band)."""
+
+
 class ObstacleSpec(_Strict):
     """A point obstacle (m) and the link that must keep ``safe_distance`` (m) from it."""
 
@@ -346,8 +367,21 @@ class ObstacleSpec(_Strict):
     position: Annotated[list[float], Field(min_length=2, max_length=3)]
     link: str
     safe_distance: PositiveFloat
+    clear_distance: PositiveFloat | None = None   # guard leaves above it; default CLEAR_RATIO × safe_distance
     system: Name
     state: Name
+
+    @model_validator(mode="after")
+    def _hysteresis(self) -> "ObstacleSpec":
+        if self.clear_distance is not None and self.clear_distance <= self.safe_distance:
+            raise ValueError(f"clear_distance {self.clear_distance} m must exceed safe_distance "
+                             f"{self.safe_distance} m (hysteresis)")
+        return self
+
+    @property
+    def leave_distance(self) -> float:
+        """Distance (m) above which the obstacle guard clears."""
+        return CLEAR_RATIO * self.safe_distance if self.clear_distance is None else self.clear_distance
 
 
 class ScenarioSpec(_Strict):
@@ -453,9 +487,17 @@ def _check_references(spec: ScenarioSpec) -> None:
         known_state(system, members.initial_state, ("systems", system, "initial_state"))
     for variable in spec.clik_gains:
         known_variable(variable, ("clik_gains", variable))
+    arms = {arm for members in spec.systems.values() for arm in members.arms}
     for i, event in enumerate(spec.events):
         known_state(event.system, event.state, ("events", i, "state"))
-        known_variable(event.enter.variable, ("events", i, "enter", "variable"))
+        if event.enter.variable is not None:
+            known_variable(event.enter.variable, ("events", i, "enter", "variable"))
+        elif event.enter.measure == "limit_margin":
+            known_variable(str(event.enter.of), ("events", i, "enter", "of"))
+        elif event.enter.of not in chains or event.enter.of not in arms:
+            raise _Problem(("events", i, "enter", "of"),
+                           f"{event.enter.measure} is a measure of an arm chain; {event.enter.of!r} is not one "
+                           f"(arms: {sorted(arms)})")
         if event.ramp is not None:
             known_variable(event.ramp.variable, ("events", i, "ramp", "variable"))
     for i, fault in enumerate(spec.faults):
@@ -734,6 +776,24 @@ def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] |
         _, where, line = locate(problem.key_path)
         raise ScenarioError(where, problem.key_path, problem.reason, line) from None
     return Scenario(spec, chains, file)
+
+
+DEFAULT_SCENARIO = "package://uvms_mission/scenarios/7.1.1.yaml"
+
+
+def resolve_scenario_file(spec: str) -> Path:
+    """The file a node's ``scenario`` parameter names: ``package://<package>/<path>`` under the
+    package's installed share folder (``uvms_mission`` installs ``config/scenarios`` and
+    ``config/chains`` as ``scenarios/`` and ``chains/``), or a path (relative to the working directory)."""
+    if not spec.startswith("package://"):
+        return Path(spec)
+    package, _, relative = spec[len("package://"):].partition("/")
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    try:
+        return Path(get_package_share_directory(package)) / relative
+    except PackageNotFoundError:
+        raise ScenarioError(spec, (), f"package {package!r} is not installed (source the workspace)") from None
 
 
 def load_scenario(path: str | Path, library_dirs: list[Path] | None = None) -> Scenario:

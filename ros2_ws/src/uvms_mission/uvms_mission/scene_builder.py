@@ -51,6 +51,8 @@ from uvms_mission.scenario import (
     Scenario,
     ScenarioError,
     UrdfParams,
+    load_scenario,
+    resolve_scenario_file,
 )
 
 CLOSURE_TOLERANCE = 1e-10      # max |closure error| (m, rad) of the initial configuration
@@ -161,6 +163,11 @@ def build_scene(scenario: Scenario) -> BuiltScene:
     built = BuiltScene(scenario, scene, scene_name)
     _close_initial_configuration(built)
     return built
+
+
+def load_and_build(spec: str) -> BuiltScene:
+    """Load the scenario a node's ``scenario`` parameter names (path or ``package://``) and build its scene."""
+    return build_scene(load_scenario(resolve_scenario_file(spec)))
 
 
 def _close_initial_configuration(built: BuiltScene) -> None:

@@ -5,10 +5,13 @@
 
 std_msgs/Header header
 uint32 revision                  # incremented at every repartitioning or reconfiguration
+string scenario_name             # the scenario's name (its `name` key)
+string scenario_file             # path of the scenario file the mission loaded
 uint8 screw_system_dimension     # lambda: 3 for planar scenes, 6 for spatial scenes
 string[] variable_names          # ordered chain variables (joint names), length F
 string[] subchain_of_variable    # sub-chain each variable belongs to, length F
 string[] subchain_names          # sub-chains of the scene in composition order
+string[] active_subchains        # sub-chains of the active (composed) chain, composition order
 uint32 circuit_count             # l, number of independent circuits
 int8[] circuit_matrix            # B, row-major l x F, entries -1, 0 or 1
 bool[] primary_mask              # true where the variable is primary (imposed), length F

@@ -11,6 +11,7 @@ uint8 COOPERATIVE=5          # system joined to others through a shared object
 
 string system                # system name, e.g. "uvms1"
 uint8 state                  # one of the constants above
+string state_name            # the scenario's name of that state (e.g. "stationary")
 uint8[] conditions           # every state constant whose guard holds now (they compose)
 string reason                # why the system is in this state, human readable
 string[] locked_joints       # chain variable names locked by a fault

@@ -2,8 +2,17 @@
 #   --ros-args --params-file <share>/uvms_sim/config/sim.yaml).
 uvms_sim:
   ros__parameters:
-    # Chain variables the plant actuates, and where they start (m, rad):
-    # the planar vehicle chain PPR (x, y, yaw) and an RRR arm.
-    joint_names: [q_v1, q_v2, q_v3, q_m1, q_m2, q_m3]
-    initial_positions: [0.0, 0.0, 0.0, 0.7854, -1.5708, 0.7854]
-    step: 0.01          # simulation step (s)
+    # Scenario file: a path, or package://uvms_mission/scenarios/<name>.yaml (installed copies).
+    # The plant holds the variables of its non-virtual chains; step, duration and faults come from it.
+    scenario: package://uvms_mission/scenarios/7.1.1.yaml
+    mode: lockstep            # lockstep: step when the reference of the tick arrived | realtime: wall-clock rate
+    expected_subscribers: 2   # lockstep starts once /uvms/joint_states has this many subscriptions (mission, guidance)
+    start_delay: 0.3          # s of wall time between peers matched and the first tick
+    start_timeout: 30.0       # s of wall time to wait for the peers before giving up (exit 4)
+    reference_timeout: 5.0    # s of wall time a tick may wait for its reference before the run ends (exit 3)
+    executor: single_threaded   # single_threaded (rclpy default) | events (EventsExecutor: hangs in these wheels)
+    # Optional actuator models, per joint (parallel lists; omitted = ideal actuators):
+    # lag_joints: [q_m1, q_m2]          first-order lag tau q' + q = q_r
+    # lag_time_constants: [0.05, 0.05]  tau (s)
+    # rate_limit_joints: [q_m1]         |q'| <= limit, reported on /diagnostics when it bites
+    # rate_limits: [0.5]                (m/s or rad/s)

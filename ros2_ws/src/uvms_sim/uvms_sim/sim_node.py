@@ -1,22 +1,55 @@
-"""Simulated-vehicle node: stands in for thruster and arm hardware.
+"""Simulated-vehicle node: stands in for thruster and arm hardware, and owns ``/clock``.
 
-Publishes ``/clock`` and the actual joint states ``/uvms/joint_states`` once
-per step, and moves the kinematic plant to every reference received on
-``/uvms/reference_joint_states``. Rejected references leave the plant where it
-is and are reported on ``/diagnostics``.
+The plant (:class:`~uvms_sim.plant.KinematicPlant`) holds the hardware joints
+of the scenario (every variable of its non-virtual chains, scenario names) at
+their initial positions; faults of the scenario lock joints at their time.
+
+Modes (parameter ``mode``):
+
+- ``lockstep`` (default): once its peers are matched (``expected_subscribers``
+  subscriptions on ``/uvms/joint_states`` and a publisher of
+  ``/uvms/reference_joint_states``), the sim publishes ``/clock = t_k`` and
+  ``q_a(t_k)`` and waits for the reference stamped ``t_k``
+  (:class:`~uvms_guidance.lockstep.LockstepGate`); then it applies it, steps
+  and publishes ``t_{k+1}``. No reference within ``reference_timeout`` s of
+  wall time ends the run with an ERROR diagnostic and exit code 3.
+- ``realtime``: one step per Δt of wall time, applying the latest reference.
+
+After the last step the sim publishes ``q_a(t_N)``, an OK diagnostic
+``run complete`` with ticks, wall time and real-time factor, and exits 0:
+that is how the main job knows the run has ended.
 """
 
 from __future__ import annotations
 
+import time
+
+import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from uvms_guidance import topics
-from uvms_guidance.node_support import DiagnosticsReporter, run_node
-from uvms_sim.plant import KinematicPlant, PlantInputError
+from uvms_guidance.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
+from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_mission.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_mission.scene_builder import load_and_build
+from uvms_sim.plant import FaultSchedule, KinematicPlant, PlantInputError
 
-NANOSECONDS_PER_SECOND = 1_000_000_000
+EXIT_REFERENCE_TIMEOUT = 3
+EXIT_START_TIMEOUT = 4
+WATCHDOG_PERIOD = 0.05  # s of wall time between timeout checks
+
+
+def _pairs(node: Node, names_parameter: str, values_parameter: str) -> dict[str, float]:
+    """A per-joint mapping from two parallel list parameters (ROS parameters hold no mappings)."""
+    names = node.declare_parameter(names_parameter, Parameter.Type.STRING_ARRAY).value or []
+    values = node.declare_parameter(values_parameter, Parameter.Type.DOUBLE_ARRAY).value or []
+    if len(names) != len(values):
+        raise NodeConfigurationError(f"{names_parameter} has {len(names)} entries, {values_parameter} {len(values)}")
+    return dict(zip(names, (float(v) for v in values)))
 
 
 class SimNode(Node):
@@ -24,32 +57,69 @@ class SimNode(Node):
 
     def __init__(self) -> None:
         super().__init__("uvms_sim")
-        names = self.declare_parameter("joint_names", ["q_v1", "q_v2", "q_v3"]).value
-        positions = self.declare_parameter("initial_positions", [0.0, 0.0, 0.0]).value
-        self._step = float(self.declare_parameter("step", 0.01).value)
-        self._plant = KinematicPlant(names, positions)
-        self._sim_time_ns = 0
+        built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
+        scenario = built.scenario
+        spec = scenario.spec
+        self._mode = self.declare_parameter("mode", "lockstep").value
+        if self._mode not in ("lockstep", "realtime"):
+            raise NodeConfigurationError(f"mode must be 'lockstep' or 'realtime', got {self._mode!r}")
+        self._expected_subscribers = int(self.declare_parameter("expected_subscribers", 2).value)
+        self._start_delay = float(self.declare_parameter("start_delay", 0.3).value)
+        self._start_timeout = float(self.declare_parameter("start_timeout", 30.0).value)
+        self._gate = LockstepGate(float(self.declare_parameter("reference_timeout", 5.0).value))
+        lags = _pairs(self, "lag_joints", "lag_time_constants")
+        rates = _pairs(self, "rate_limit_joints", "rate_limits")
+        hardware = [v for chain in scenario.chains if not chain.virtual for v in chain.spec.variables]
+        initial = built.positions()
+        virtual = [v for chain in scenario.chains if chain.virtual for v in chain.spec.variables]
+        self._plant = KinematicPlant(hardware, [initial[v] for v in hardware], lags, rates, ignored=virtual)
+        self._faults = FaultSchedule([(f.at, f.lock) for f in spec.faults], hardware)
+        self._step = spec.time.step
+        self._step_ns = step_nanoseconds(self._step)
+        self._ticks = tick_count(spec.time.duration, self._step)
+        self._k = 0
+        self._limited: list[str] = []
+        self._latest_reference: JointState | None = None
+        self.exit_code = 0
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, topics.stream_qos())
         self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
         self._diagnostics = DiagnosticsReporter(self, "plant")
-        self.create_subscription(
-            JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.stream_qos()
-        )
-        self.create_timer(self._step, self._tick)
+        self._reference_sub = self.create_subscription(
+            JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.stream_qos())
+        self._created = time.monotonic()
+        self._ready_since: float | None = None
+        self._started: float | None = None
+        if self._mode == "lockstep":
+            self._watchdog = self.create_timer(WATCHDOG_PERIOD, self._lockstep_watchdog)
+        else:
+            self._watchdog = self.create_timer(self._step, self._realtime_tick)
+        self.get_logger().info(f"scenario {spec.name!r}: {self._ticks} steps of {self._step} s, mode {self._mode}, "
+                               f"joints {hardware}")
 
-    def _tick(self) -> None:
-        self._sim_time_ns += round(self._step * NANOSECONDS_PER_SECOND)
-        stamp = Clock()
-        stamp.clock.sec, stamp.clock.nanosec = divmod(self._sim_time_ns, NANOSECONDS_PER_SECOND)
-        self._clock_pub.publish(stamp)
+    # ------------------------------------------------------------------ ticks
+    def _publish_tick(self) -> None:
+        """Apply due faults, then publish ``/clock`` and ``q_a`` stamped ``t_k``."""
+        stamp_ns = self._k * self._step_ns
+        for joint in self._faults.due(seconds(stamp_ns)):
+            self._plant.lock(joint)
+            self._diagnostics.report(DiagnosticsReporter.WARN, f"fault: joint {joint} locked at t = {seconds(stamp_ns):g} s",
+                                     {"locked_joints": ",".join(self._plant.locked), "t": f"{seconds(stamp_ns):.9g}"})
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
+        self._clock_pub.publish(clock)
         state = JointState()
-        state.header.stamp = stamp.clock
+        state.header.stamp = clock.clock
         state.name = self._plant.names
         state.position = self._plant.positions
         state.velocity = self._plant.velocities
         self._state_pub.publish(state)
+        if self._k >= self._ticks:
+            self._finish()
+        elif self._mode == "lockstep":
+            self._gate.expect(stamp_ns, time.monotonic())
 
-    def _on_reference(self, msg: JointState) -> None:
+    def _apply(self, msg: JointState) -> None:
+        """Move the plant by one step towards ``msg``; report rejections, locks and rate limits that bite."""
         try:
             report = self._plant.apply_reference(msg.name, msg.position, self._step)
         except PlantInputError as error:
@@ -57,8 +127,78 @@ class SimNode(Node):
             return
         if report.unknown:
             self._diagnostics.report(DiagnosticsReporter.WARN, f"reference names unknown to the plant: {report.unknown}")
+        if report.rate_limited != self._limited:
+            self._limited = report.rate_limited
+            text = f"rate limit bites on {self._limited}" if self._limited else "rate limits no longer bite"
+            self._diagnostics.report(DiagnosticsReporter.WARN if self._limited else DiagnosticsReporter.OK, text,
+                                     {"rate_limited_joints": ",".join(self._limited)})
+
+    def _on_reference(self, msg: JointState) -> None:
+        if self._mode == "realtime":
+            self._latest_reference = msg
+            return
+        stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
+        if not self._gate.offer(stamp_ns):
+            return
+        self._apply(msg)
+        self._k += 1
+        self._publish_tick()
+
+    def _lockstep_watchdog(self) -> None:
+        """Start once the peers are matched; end the run when a reference or the start times out."""
+        now = time.monotonic()
+        if self._started is None:
+            ready = (self._state_pub.get_subscription_count() >= self._expected_subscribers
+                     and self._reference_sub.get_publisher_count() >= 1)
+            if ready and self._ready_since is None:
+                self._ready_since = now
+            if ready and now - self._ready_since >= self._start_delay:
+                self._started = now
+                self._publish_tick()
+            elif now - self._created > self._start_timeout:
+                self._end(EXIT_START_TIMEOUT,
+                          f"lockstep could not start within {self._start_timeout} s: "
+                          f"{self._state_pub.get_subscription_count()}/{self._expected_subscribers} subscribers on "
+                          f"{topics.JOINT_STATES}, {self._reference_sub.get_publisher_count()} publisher(s) on "
+                          f"{topics.REFERENCE_JOINT_STATES} (is uvms_guidance running with an active chain?)")
+        elif self._gate.timed_out(now):
+            self._end(EXIT_REFERENCE_TIMEOUT,
+                      f"no reference stamped t = {seconds(self._gate.expected_stamp):.9g} s on "
+                      f"{topics.REFERENCE_JOINT_STATES} within {self._gate.timeout} s: run ended at step "
+                      f"{self._k}/{self._ticks} (did uvms_guidance or uvms_mission stop?)")
+
+    def _realtime_tick(self) -> None:
+        if self._started is None:
+            self._started = time.monotonic()
+        elif self._latest_reference is not None:
+            self._apply(self._latest_reference)
+            self._k += 1
+        if self._k <= self._ticks:
+            self._publish_tick()
+
+    # ------------------------------------------------------------------ end of run
+    def _finish(self) -> None:
+        wall = time.monotonic() - (self._started or time.monotonic())
+        sim_time = self._ticks * self._step
+        factor = sim_time / wall if wall > 0 else float("inf")
+        self._diagnostics.report(
+            DiagnosticsReporter.OK, f"run complete: {self._ticks} steps, {sim_time:g} s simulated in {wall:.3f} s "
+            f"(real-time factor {factor:.1f})",
+            {"ticks": str(self._ticks), "sim_time": f"{sim_time:.9g}", "wall_time": f"{wall:.6f}",
+             "real_time_factor": f"{factor:.6g}", "locked_joints": ",".join(self._plant.locked)})
+        self._end(0, "")
+
+    def _end(self, code: int, message: str) -> None:
+        """Publish the reason (if any), let subscribers receive everything, and stop spinning."""
+        if message:
+            self._diagnostics.report(DiagnosticsReporter.ERROR, message)
+        self._diagnostics.wait_for_acknowledgement(2.0)
+        self._state_pub.wait_for_all_acked(Duration(seconds=2.0))
+        self.exit_code = code
+        self._watchdog.cancel()
+        rclpy.shutdown()
 
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_sim sim_node``."""
-    run_node(SimNode, "uvms_sim", (PlantInputError,), args)
+    run_node(SimNode, "uvms_sim", (PlantInputError, ScenarioError, LockstepError, NodeConfigurationError), args)

@@ -1,0 +1,158 @@
+"""One guidance tick without ROS: Davies + partition + CLIK + integration, or a safe hold.
+
+Per step k (thesis §A.4, Eqs. 3.33, 6.1, 7.2–7.3):
+
+1. the variables the plant measures are set to the actual joints ``q_a(t_k)``
+   (the others keep guidance's own integrated values);
+2. :class:`~uvms_guidance.kinematics.ClikIntegrator` integrates the secondary
+   positions from ``t_k`` to ``t_{k+1}`` with ``q̇_p = q̇_d + K_p (q_d − q_a)``
+   and ``N_s q̇_s = −N_p q̇_p`` (Euler or RK4); primaries end at ``q_d(t_{k+1})``;
+3. the reference ``q_r(t_{k+1})`` of every chain variable is the scene's
+   positions after the step; its velocity is the Davies ``q̇`` at ``t_k``.
+
+Any bad input (names that do not match the scenario, NaN, a singular solve,
+missing samples) gives a hold instead: the last safe reference with zero
+velocity, never an exception to the node.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from uvms_guidance.kinematics import ClikIntegrator, DaviesSolver, KinematicsError, Scene
+from uvms_guidance.lockstep import LockstepError, Reference, require_finite_values
+
+FLAG_DAMPED = 1
+FLAG_RANK_DEFICIENT = 2
+FLAG_HOLD = 4
+FLAG_STALE_INPUT = 8
+FLAG_NONFINITE_INPUT = 16
+
+
+class GuidanceInputError(ValueError):
+    """An input of guidance does not fit its scenario (the message says how)."""
+
+
+@dataclass(frozen=True)
+class ChainConfig:
+    """The partition an active-chain message selects (names are scenario variable names)."""
+
+    revision: int
+    variable_names: list[str]
+    primary: list[str]                  # column order
+    weights: dict[str, float]           # secondary weights of Eq. 6.1 (1 when absent)
+    clik_gains: dict[str, float]        # K_p of Eq. 7.2, 1/s, primary variables only
+
+    @classmethod
+    def from_columns(cls, revision: int, names: Sequence[str], primary_mask: Sequence[bool],
+                     weights: Sequence[float], gains: Sequence[float]) -> "ChainConfig":
+        """Build from the per-column arrays of ``uvms_msgs/ActiveChain``; lengths must agree."""
+        names = list(names)
+        if not (len(primary_mask) == len(weights) == len(gains) == len(names)):
+            raise GuidanceInputError(f"active chain arrays differ in length: {len(names)} names, "
+                                     f"{len(primary_mask)} primary flags, {len(weights)} weights, {len(gains)} gains")
+        w = require_finite_values("active chain weights", names, weights)
+        k = require_finite_values("active chain CLIK gains", names, gains)
+        return cls(int(revision), names, [n for n, p in zip(names, primary_mask) if p],
+                   {n: float(v) for n, v in zip(names, w) if v != 1.0},
+                   {n: float(v) for n, v in zip(names, k) if v != 0.0})
+
+
+@dataclass
+class TickOutcome:
+    """What guidance publishes for one tick: ``q_r`` (scenario names) and the status fields."""
+
+    names: list[str]
+    positions: list[float]
+    velocities: list[float]
+    solve_time: float = 0.0         # s, wall time of the step
+    condition_number: float = 0.0
+    rank: int = 0
+    closure_residual: float = 0.0   # max |closure error| from position kinematics after the step (m or rad)
+    velocity_residual: float = 0.0  # ‖N q̇‖ of the solve
+    task_error: float = 0.0         # ‖e_d‖ = ‖wrap(q_d − q_a)‖ over the primaries at t_k
+    damping: float = 0.0
+    flags: int = 0
+    message: str = ""
+    held: bool = field(default=False)
+
+
+class GuidanceCore:
+    """Guidance of one scenario's scene; configured by the mission's active chain."""
+
+    def __init__(self, scene: Scene, variables: Sequence[str], scene_name: Mapping[str, str], method: str) -> None:
+        self.scene = scene
+        self.variables = list(variables)
+        self._columns = {name: i for i, name in enumerate(self.variables)}
+        self._scene_name = dict(scene_name)
+        self.method = method
+        self.config: ChainConfig | None = None
+        self._integrator: ClikIntegrator | None = None
+        self._last_safe: np.ndarray = scene.positions.copy()
+
+    def configure(self, config: ChainConfig) -> None:
+        """Adopt a partition (at a tick boundary); :class:`GuidanceInputError` if it is not this scenario's."""
+        if config.variable_names != self.variables:
+            raise GuidanceInputError(f"active chain variables {config.variable_names} are not this scenario's "
+                                     f"{self.variables}")
+        try:
+            solver = DaviesSolver(self.scene, self._to_scene(config.primary),
+                                  weights=dict(zip(self._to_scene(config.weights), config.weights.values())) or None)
+            integrator = ClikIntegrator(solver, dict(zip(self._to_scene(config.clik_gains), config.clik_gains.values())),
+                                        self.method)
+            integrator.gains  # validates the gains against the partition now
+        except KinematicsError as error:
+            raise GuidanceInputError(f"active chain revision {config.revision} is not solvable: {error}") from None
+        self.config, self._integrator = config, integrator
+
+    def _to_scene(self, names: Sequence[str] | Mapping[str, float]) -> list[str]:
+        return [self._scene_name[n] for n in names]
+
+    def step(self, t: float, dt: float, measured_names: Sequence[str], measured: Sequence[float],
+             reference: Reference) -> TickOutcome:
+        """Integrate step [t, t + dt] from the measured joints; a hold outcome on any bad input."""
+        if self._integrator is None:
+            return self.hold("no active chain yet")
+        try:
+            q_a = require_finite_values("actual joint positions", measured_names, measured)
+        except LockstepError as error:
+            return self.hold(str(error), FLAG_NONFINITE_INPUT)
+        unknown = [n for n in measured_names if n not in self._columns]
+        if unknown or len(measured_names) != len(measured):
+            return self.hold(f"actual joint states name variables unknown to the scenario: {unknown}"
+                             if unknown else "actual joint states: names and positions differ in length")
+        saved = self.scene.positions.copy()
+        start = time.perf_counter()
+        try:
+            self.scene.set_position_values(np.array([self._columns[n] for n in measured_names], dtype=int), q_a)
+            step = self._integrator.step(t, dt, reference)
+            closure = self.scene.closure_errors()
+        except (KinematicsError, KeyError, FloatingPointError, np.linalg.LinAlgError) as error:
+            self.scene.set_positions(saved)
+            reason = f"missing task reference sample at t = {error.args[0] / 1e9:.9g} s" \
+                if isinstance(error, KeyError) else f"solve failed: {error}"
+            return self.hold(reason)
+        elapsed = time.perf_counter() - start
+        solve = step.solve
+        positions = self.scene.positions
+        if not np.all(np.isfinite(positions)):
+            self.scene.set_positions(saved)
+            return self.hold("the step produced non-finite positions")
+        self._last_safe = positions.copy()
+        flags = (FLAG_DAMPED if solve.damping > 0 else 0) | (FLAG_RANK_DEFICIENT if solve.rank < solve.rows else 0)
+        return TickOutcome(
+            self.variables, positions.tolist(), solve.qdot.tolist(), elapsed, solve.condition, solve.rank,
+            float(np.max(np.abs(closure))) if closure.size else 0.0, solve.residual,
+            float(math.sqrt(step.error @ step.error)), solve.damping, flags,
+            f"{solve.method} solve" if flags else "",
+        )
+
+    def hold(self, reason: str, extra_flags: int = 0) -> TickOutcome:
+        """The last safe reference, zero velocity, FLAG_HOLD and ``reason``."""
+        return TickOutcome(self.variables, self._last_safe.tolist(), [0.0] * len(self.variables),
+                           flags=FLAG_HOLD | extra_flags, message=reason, held=True)

@@ -1,0 +1,152 @@
+"""Lockstep bookkeeping shared by the sim, mission and guidance nodes (no rclpy).
+
+Time is integer nanoseconds of simulated time; tick k is at ``t_k = k Δt``.
+Step k integrates from ``t_k`` to ``t_{k+1}``. Per tick (lockstep mode):
+
+1. the sim publishes ``/clock = t_k`` and the actual joint states ``q_a(t_k)``,
+   both stamped ``t_k``, then waits for the reference stamped ``t_k``;
+2. the mission, on ``q_a(t_k)`` with ``k < N``, publishes the task-reference
+   samples ``(q_d, q̇_d)`` at the stage times of step k it has not published
+   yet (:func:`new_sample_stamps`: ``t_{k+1}`` for Euler, ``t_k + Δt/2`` and
+   ``t_{k+1}`` for RK4; at k = 0 also ``t_0``);
+3. guidance, once it holds ``q_a(t_k)`` and every stage sample of step k
+   (:class:`ReferenceBuffer`), integrates the step and publishes ``q_r(t_{k+1})``
+   stamped ``t_k`` (the step it answers);
+4. the sim applies it, advances to ``t_{k+1}`` and goes back to 1; after the
+   last step (k = N − 1) it publishes ``q_a(t_N)`` and ends the run.
+
+:class:`LockstepGate` is the sim's side of step 3–4, including the wall-time
+timeout that ends a run whose reference never comes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+NANOSECONDS_PER_SECOND = 1_000_000_000
+STAGE_FRACTIONS = {"euler": (0.0, 1.0), "rk4": (0.0, 0.5, 1.0)}  # stage times of a step, in units of Δt
+
+
+class LockstepError(ValueError):
+    """A lockstep input is inconsistent (the message says what and why)."""
+
+
+def step_nanoseconds(step: float) -> int:
+    """Δt in integer nanoseconds; it must be a positive whole number of 2 ns (RK4 needs Δt/2)."""
+    if not (math.isfinite(step) and step > 0.0):
+        raise LockstepError(f"step must be a positive time in s, got {step}")
+    ns = round(step * NANOSECONDS_PER_SECOND)
+    if ns < 2 or ns % 2:
+        raise LockstepError(f"step {step} s is not a positive even number of nanoseconds")
+    return ns
+
+
+def tick_count(duration: float, step: float) -> int:
+    """N = duration / Δt, the number of steps of a run (the scenario's duration must be a whole number of steps)."""
+    n = round(duration / step)
+    if n < 1 or abs(n * step - duration) > 1e-9 * max(1.0, duration):
+        raise LockstepError(f"duration {duration} s is not a whole number of steps of {step} s")
+    return n
+
+
+def stage_stamps(k: int, step_ns: int, method: str) -> list[int]:
+    """Stamps (ns) of the reference samples step k needs: ``t_k + c Δt`` for the method's stages c."""
+    try:
+        fractions = STAGE_FRACTIONS[method]
+    except KeyError:
+        raise LockstepError(f"unknown integration method {method!r} (use 'euler' or 'rk4')") from None
+    return [k * step_ns + round(c * step_ns) for c in fractions]
+
+
+def new_sample_stamps(k: int, step_ns: int, method: str) -> list[int]:
+    """Stamps the mission publishes at tick k: step k's stage stamps except ``t_k``, sent at tick k − 1."""
+    stamps = stage_stamps(k, step_ns, method)
+    return stamps if k == 0 else stamps[1:]
+
+
+def seconds(stamp_ns: int) -> float:
+    """A stamp in s (the float time the task and the integrator are evaluated at)."""
+    return stamp_ns / NANOSECONDS_PER_SECOND
+
+
+def stamp_of(t: float) -> int:
+    """The nanosecond stamp of the float time ``t`` (s), rounded to the nearest ns."""
+    return round(t * NANOSECONDS_PER_SECOND)
+
+
+def require_finite_values(what: str, names: Sequence[str], values: Sequence[float]) -> np.ndarray:
+    """``values`` as an array; :class:`LockstepError` naming the variables when any is NaN or infinite."""
+    array = np.asarray(values, dtype=float)
+    bad = [name for name, value in zip(names, array) if not math.isfinite(value)]
+    if bad:
+        raise LockstepError(f"{what} are not finite for {bad}")
+    return array
+
+
+Reference = Callable[[float], tuple[np.ndarray, np.ndarray]]
+
+
+class ReferenceBuffer:
+    """Task-reference samples ``(q_d, q̇_d)`` of the primary variables by stamp (guidance side)."""
+
+    def __init__(self) -> None:
+        self._samples: dict[int, tuple[tuple[str, ...], np.ndarray, np.ndarray]] = {}
+
+    def add(self, stamp_ns: int, names: Sequence[str], positions: Sequence[float], velocities: Sequence[float]) -> None:
+        """Store one sample; :class:`LockstepError` (nothing stored) if its lengths or values are bad."""
+        if len(positions) != len(names) or len(velocities) != len(names):
+            raise LockstepError(f"task reference has {len(names)} names, {len(positions)} positions and "
+                                f"{len(velocities)} velocities")
+        self._samples[stamp_ns] = (tuple(names),
+                                   require_finite_values("task reference positions", names, positions),
+                                   require_finite_values("task reference velocities", names, velocities))
+
+    def missing(self, stamps: Sequence[int], names: Sequence[str]) -> list[int]:
+        """The stamps of ``stamps`` without a sample over exactly ``names`` (the primaries, column order)."""
+        wanted = tuple(names)
+        return [s for s in stamps if s not in self._samples or self._samples[s][0] != wanted]
+
+    def reference(self) -> Reference:
+        """t ↦ (q_d(t), q̇_d(t)) from the stored samples (KeyError carrying the stamp when absent)."""
+        def at(t: float) -> tuple[np.ndarray, np.ndarray]:
+            _, positions, velocities = self._samples[stamp_of(t)]
+            return positions, velocities
+        return at
+
+    def discard_before(self, stamp_ns: int) -> None:
+        """Forget samples older than ``stamp_ns`` (steps already integrated)."""
+        for stamp in [s for s in self._samples if s < stamp_ns]:
+            del self._samples[stamp]
+
+
+@dataclass
+class LockstepGate:
+    """The sim's wait for the reference of the tick it published (wall-time timeout in s)."""
+
+    timeout: float
+    expected_stamp: int | None = None
+    deadline: float = math.inf
+
+    def expect(self, stamp_ns: int, now: float) -> None:
+        """Tick ``stamp_ns`` was published at wall time ``now``: wait for its reference."""
+        self.expected_stamp = stamp_ns
+        self.deadline = now + self.timeout
+
+    def offer(self, stamp_ns: int) -> bool:
+        """True (and stop waiting) when a reference stamped ``stamp_ns`` answers the pending tick.
+
+        References for other stamps (late duplicates, another tick) are refused.
+        """
+        if self.expected_stamp is None or stamp_ns != self.expected_stamp:
+            return False
+        self.expected_stamp = None
+        self.deadline = math.inf
+        return True
+
+    def timed_out(self, now: float) -> bool:
+        """True when a tick waits longer than ``timeout`` for its reference."""
+        return self.expected_stamp is not None and now > self.deadline
