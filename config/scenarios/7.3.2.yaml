@@ -3,8 +3,15 @@
 # arm's q_m2 = 0 singularity: vehicle secondary (plain pseudo-inverse),
 # q_m2 primary, ramped to the 0.78 rad safety limit in 3 s; back to
 # stationary above the exit threshold. Reported episodes: UVMS1 31.32-33.76 s,
-# UVMS2 17.81-20.24 s and 25.66-28.09 s. Not given by the thesis: entry 0.1 rad
-# and exit 0.745 rad (they reproduce the reported times), weights 1.
+# UVMS2 17.81-20.24 s and 25.66-28.09 s. Not given by the thesis: the entry
+# and exit thresholds and the weights (1). UVMS2 enters below 0.1 rad and
+# leaves above 0.745 rad; UVMS1 enters below 0.19 rad and leaves above
+# 0.76 rad. UVMS1 had 0.1/0.745 too, but library runs (tests/states) showed its
+# q_m1_2 falling so fast before 31.3 s (condition number of N_s ~ 540 with the
+# vehicle still stationary) that the Euler grasp error reached 2.7e-3 m in the
+# last tick before the switch, above the 2e-3 m bound; entering one tick
+# earlier (0.19 rad) keeps it at 1.1e-3 m and the exit at 0.76 rad keeps the
+# episode's end within 0.05 s of the thesis.
 extends: 7.3.1.yaml
 name: "7.3.2 two UVMS with one arm each: task requiring vehicle motion"
 time: {step: 0.01, duration: 34.0, integrator: euler}
@@ -25,8 +32,8 @@ events:
   - name: uvms1_near_singularity
     system: uvms1
     state: mobile
-    enter: {variable: q_m1_2, below: 0.1}
-    leave: {variable: q_m1_2, above: 0.745}
+    enter: {variable: q_m1_2, below: 0.19}
+    leave: {variable: q_m1_2, above: 0.76}
     ramp: {variable: q_m1_2, target: 0.78, duration: 3.0}
   - name: uvms2_near_singularity
     system: uvms2

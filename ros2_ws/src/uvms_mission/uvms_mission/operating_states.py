@@ -1,0 +1,455 @@
+"""Hybrid operating-state model of the mission (thesis §4.3, §6.3 ``Mission.verifyState``, §7.1.2–§7.3.2).
+
+The thesis changes the kinematic model while the task runs: near the arm
+singularity q_m2 = 0 the vehicle becomes secondary and q_m2 primary with a
+polynomial ramp (§7.1.2: to 0.78 rad in 1 s; §7.3.2: in 3 s); a locked joint
+becomes primary at its lock value (§7.1.3); an obstacle adds a virtual chain
+(§4.1.4, reconfiguration). It wrote one ``Mission`` subclass per simulation;
+here one pure-Python machine reads everything from the scenario file.
+
+Conditions
+    Every reason for a system to leave its ``initial_state`` is a *condition*:
+
+    * ``fault`` -- a joint lock, scheduled by the scenario (``faults[].at``) or
+      reported from the plant (:meth:`OperatingStateMachine.report_fault`).
+      Permanent: a locked joint stays locked for the rest of the run.
+    * ``obstacle`` -- the distance from a link to an obstacle (signal
+      ``distance:<obstacle>``) below ``safe_distance``; cleared above
+      ``clear_distance``.
+    * ``event`` -- a guard on a signal (a variable position, m or rad, or a
+      measure ``<measure>:<of>``: arm manipulability, smallest singular value,
+      joint-limit margin), entered below (above) ``enter`` and left above
+      (below) ``leave``.
+
+    Each guard has hysteresis: between the two thresholds the guard keeps its
+    value, so a signal oscillating inside the band cannot make it chatter
+    (:class:`Hysteresis`).
+
+Composition and precedence
+    Several conditions may hold at once on one system. The *state* of the
+    system is the state of its dominant condition, by precedence
+    ``fault > obstacle > event`` (ties: the earlier one, then declaration
+    order); with none it is ``initial_state``. The partition is composed so
+    that no condition undoes another:
+
+    * primary = scenario ``primary`` ∪ primary variables of every system's
+      state ∪ every variable *held* by an active condition (a locked joint, an
+      event's ramped variable); a held variable is never made secondary by a
+      weaker condition;
+    * a variable held by two conditions takes the generator of the stronger
+      one (a locked joint cannot follow a singularity ramp);
+    * weights are those of the states, restricted to secondary variables.
+
+Output
+    :meth:`OperatingStateMachine.update` is called once per tick boundary
+    with the current signals and returns a :class:`ModelUpdate`: the state of
+    every system with its reason, the partition (primary list in scenario
+    column order and weights), which variables changed role, the generators
+    the changed variables need, the chain changes to apply (reconfiguration)
+    and a revision counter incremented at every change of the model.
+
+Reconfiguration
+    :meth:`OperatingStateMachine.add_chain` / :meth:`~OperatingStateMachine.remove_chain`
+    queue a :class:`ChainChange` (e.g. the virtual obstacle chain o between a
+    point and the link that may collide, §4.1.4, Eqs. 4.13–4.15; or the
+    circuit of a UVMS joining, Eqs. 4.22–4.23). It is reported at the next tick
+    boundary with a new revision; its primary variables join the partition.
+
+Nothing here touches ROS or the kinematics; the caller applies the update
+(:mod:`uvms_mission.mission_run` for library runs, the mission node over DDS).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from enum import IntEnum
+from typing import Iterable, Literal, Mapping
+
+import numpy as np
+
+from uvms_mission.scenario import Scenario, Threshold
+from uvms_mission.trajectories import Const, LinearPoly, Sample, TrajectoryGenerator
+
+OBSTACLE_SIGNAL_PREFIX = "distance:"
+"""Signal name of the distance (m) from an obstacle's link to the obstacle: ``distance:<obstacle>``."""
+
+
+class OperatingStateError(ValueError):
+    """Bad input to the operating-state model (unknown variable, system or state, missing signal)."""
+
+
+class Precedence(IntEnum):
+    """Strength of a condition kind: a lower value dominates the system's state."""
+
+    FAULT = 0
+    OBSTACLE = 1
+    EVENT = 2
+
+
+# --------------------------------------------------------------------------- guards
+
+
+@dataclass(frozen=True)
+class Hysteresis:
+    """A two-threshold guard on a scalar signal.
+
+    With ``enter_below`` the guard becomes active when the signal drops below
+    ``enter`` and inactive when it rises above ``leave`` (``leave > enter``);
+    otherwise the converse (``leave < enter``). Inside the band the guard keeps
+    its value, so the number of switches of a signal oscillating around one
+    threshold is bounded by the number of times it crosses the whole band.
+    """
+
+    enter: float
+    leave: float
+    enter_below: bool
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.enter) and math.isfinite(self.leave)):
+            raise OperatingStateError(f"guard thresholds must be finite, got {self.enter}, {self.leave}")
+        if (self.leave <= self.enter) if self.enter_below else (self.leave >= self.enter):
+            side = "above" if self.enter_below else "below"
+            raise OperatingStateError(f"a guard entered at {self.enter} must leave {side} it (hysteresis), "
+                                      f"got leave = {self.leave}")
+
+    @classmethod
+    def from_thresholds(cls, enter: Threshold, leave: Threshold) -> "Hysteresis":
+        """The guard of a scenario event (``enter: {below|above}``, ``leave: {above|below}``)."""
+        if enter.below is not None:
+            return cls(enter.below, float(leave.above), True)
+        return cls(float(enter.above), float(leave.below), False)
+
+    def next(self, active: bool, value: float) -> bool:
+        """Guard value after seeing ``value`` (m, rad, ...) while it was ``active``."""
+        if not math.isfinite(value):
+            raise OperatingStateError(f"guard signal is not finite: {value}")
+        if self.enter_below:
+            return value <= self.leave if active else value < self.enter
+        return value >= self.leave if active else value > self.enter
+
+
+# --------------------------------------------------------------------------- model data
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One active reason for a system's state.
+
+    ``held`` are the variables the condition keeps primary and ``generators``
+    their references (a ramp, a lock's constant).
+    """
+
+    kind: Precedence
+    name: str
+    system: str
+    state: str
+    since: float
+    reason: str
+    held: Mapping[str, TrajectoryGenerator] = field(default_factory=dict)
+    order: int = 0  # declaration order, the last tie-break of the precedence
+
+
+@dataclass(frozen=True)
+class SystemState:
+    """Current operating state of one system, why, since when (s), and every condition holding."""
+
+    system: str
+    state: str
+    reason: str
+    since: float
+    conditions: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ChainChange:
+    """A reconfiguration (thesis §4.3, Fig. 29): add or remove a sub-chain at a tick boundary.
+
+    For ``add``: ``kind`` names the virtual chain type (``obstacle``, ``task``,
+    ``grasp``) built by the caller, with its base/end link specs (``world``,
+    ``<chain>``, ``<chain>:<k>``), ``mount`` (4×4, m and rad), the scenario
+    names of its variables and those of them that are primary (with a hold at
+    their closed value as generator). ``remove`` needs only ``chain``.
+    """
+
+    action: Literal["add", "remove"]
+    chain: str
+    reason: str
+    kind: str = "obstacle"
+    base: str = "world"
+    end: str | None = None
+    mount: np.ndarray | None = None
+    variables: tuple[str, ...] = ()
+    primary: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class ModelUpdate:
+    """What changed at one tick boundary, and the model now in force.
+
+    Attributes:
+        t: tick time, s.
+        revision: incremented at every change of the model (state, partition, chains).
+        changed: whether this tick changed the model.
+        states: current state of every system.
+        primary: primary variables (scenario column order, then added chains').
+        weights: pseudo-inverse weights of secondary variables (Eq. 6.1; default 1).
+        became_primary, became_secondary: the variables that changed role now.
+        generators: references the changed variables need (ramps, lock constants),
+            including held variables whose holder changed.
+        current: state overrides for variables entering their generator: a locked
+            joint is at rest at its lock value whatever it did before.
+        chain_changes: reconfigurations to apply before repartitioning.
+        switched_systems: systems whose state changed now.
+    """
+
+    t: float
+    revision: int
+    changed: bool
+    states: Mapping[str, SystemState]
+    primary: tuple[str, ...]
+    weights: Mapping[str, float]
+    became_primary: tuple[str, ...] = ()
+    became_secondary: tuple[str, ...] = ()
+    generators: Mapping[str, TrajectoryGenerator] = field(default_factory=dict)
+    current: Mapping[str, Sample] = field(default_factory=dict)
+    chain_changes: tuple[ChainChange, ...] = ()
+    switched_systems: tuple[str, ...] = ()
+
+
+# --------------------------------------------------------------------------- the machine
+
+
+@dataclass
+class _Guard:
+    """A scenario event or obstacle guard with its current value."""
+
+    kind: Precedence
+    name: str
+    system: str
+    state: str
+    signal: str
+    hysteresis: Hysteresis
+    order: int
+    ramp: tuple[str, float, float] | None = None  # (variable, target, duration s)
+    active: bool = False
+
+
+class OperatingStateMachine:
+    """Per-system hybrid state machine driven by a validated :class:`Scenario`.
+
+    Per tick (the mission node, or :class:`uvms_mission.mission_run.MissionStepper`):
+
+    1. plant-reported locks → :meth:`report_fault`; chain requests →
+       :meth:`add_chain` / :meth:`remove_chain` (any time between ticks);
+    2. ``update = machine.update(t, signals)`` at the tick boundary, with
+       ``signals`` ⊇ :meth:`signals_needed` (variable positions, obstacle distances);
+    3. if ``update.changed``: apply ``update.chain_changes``, repartition the
+       solver with ``update.primary``, set ``update.weights`` (others 1), call
+       ``Task.set_primary(update.primary, t, current, update.generators)`` with
+       ``current`` the measured position/velocity overridden by ``update.current``,
+       and publish ``update.states`` (latched) with ``update.revision``.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        spec = scenario.spec
+        self._scenario = scenario
+        self._end_time = spec.time.duration
+        self._variables = list(scenario.variables())
+        self._owner = {v: name for name, system in spec.systems.items() for chain in scenario.chains
+                       if chain.name in (system.vehicle, *system.arms) for v in chain.spec.variables}
+        self._guards: list[_Guard] = []
+        for i, event in enumerate(spec.events):
+            ramp = None if event.ramp is None else (event.ramp.variable, event.ramp.target, event.ramp.duration)
+            self._guards.append(_Guard(Precedence.EVENT, event.name, event.system, event.state, event.enter.signal,
+                                       Hysteresis.from_thresholds(event.enter, event.leave), i, ramp))
+        for i, obstacle in enumerate(spec.obstacles):
+            self._guards.append(_Guard(Precedence.OBSTACLE, obstacle.name, obstacle.system, obstacle.state,
+                                       OBSTACLE_SIGNAL_PREFIX + obstacle.name,
+                                       Hysteresis(obstacle.safe_distance, obstacle.leave_distance, True), i))
+        self._scheduled = sorted(enumerate(spec.faults), key=lambda item: (item[1].at, item[0]))
+        self._reported: list[tuple[float, str, float, str, str]] = []
+        self._conditions: dict[tuple[Precedence, str], Condition] = {}
+        self._added_chains: dict[str, ChainChange] = {}
+        self._pending_chains: list[ChainChange] = []
+        self._revision = 0
+        self._states = {name: SystemState(name, s.initial_state, "initial state", 0.0, ())
+                        for name, s in spec.systems.items()}
+        self._primary, self._weights, self._holder = self._compose()
+        self._last: ModelUpdate = ModelUpdate(0.0, 0, False, dict(self._states), self._primary, self._weights)
+
+    # ------------------------------------------------------------------ inputs
+
+    @property
+    def revision(self) -> int:
+        """Model revision: 0 at start, +1 at every tick boundary that changed the model."""
+        return self._revision
+
+    @property
+    def current(self) -> ModelUpdate:
+        """The model now in force (the last update)."""
+        return self._last
+
+    def signals_needed(self) -> list[str]:
+        """Signal names :meth:`update` reads: guarded variables or measures, ramped and locked
+        variables, obstacle distances."""
+        names = [g.signal for g in self._guards] + [g.ramp[0] for g in self._guards if g.ramp is not None]
+        names += [spec.lock for _, spec in self._scheduled]
+        return list(dict.fromkeys(names))
+
+    def report_fault(self, t: float, variable: str, position: float, system: str | None = None,
+                     state: str | None = None) -> None:
+        """A joint lock observed by the plant at ``t`` (s), the joint stopped at ``position`` (m or rad).
+
+        Applied at the next tick boundary. ``system`` and ``state`` default to a
+        scenario fault of the same variable (else to the variable's system, and
+        ``state`` must be given).
+        """
+        if variable not in self._owner:
+            raise OperatingStateError(f"cannot lock {variable!r}: not a joint of any system")
+        spec = next((f for _, f in self._scheduled if f.lock == variable), None)
+        system = system or (spec.system if spec is not None else self._owner[variable])
+        state = state or (spec.state if spec is not None else None)
+        if state is None or state not in self._scenario.spec.systems[system].states:
+            raise OperatingStateError(f"no operating state {state!r} of {system} for the lock of {variable!r}")
+        if not math.isfinite(position):
+            raise OperatingStateError(f"lock position of {variable!r} is not finite: {position}")
+        self._reported.append((float(t), variable, float(position), system, state))
+
+    def add_chain(self, change: ChainChange) -> None:
+        """Request a reconfiguration (add a sub-chain); applied at the next tick boundary."""
+        if change.action != "add":
+            raise OperatingStateError(f"add_chain needs action 'add', got {change.action!r}")
+        if change.chain in self._added_chains or any(c.name == change.chain for c in self._scenario.chains):
+            raise OperatingStateError(f"a chain named {change.chain!r} already exists")
+        clash = set(change.variables) & (set(self._variables) | {v for c in self._added_chains.values()
+                                                                 for v in c.variables})
+        if clash or not set(change.primary) <= set(change.variables):
+            raise OperatingStateError(f"chain {change.chain!r}: variables {sorted(clash)} already exist, or "
+                                      f"primary {list(change.primary)} not among {list(change.variables)}")
+        self._pending_chains.append(change)
+
+    def remove_chain(self, chain: str, reason: str) -> None:
+        """Request the removal of a chain added by :meth:`add_chain`; applied at the next tick boundary."""
+        if chain not in self._added_chains and not any(c.chain == chain for c in self._pending_chains):
+            raise OperatingStateError(f"chain {chain!r} was not added at run time (only those can be removed)")
+        self._pending_chains.append(ChainChange("remove", chain, reason))
+
+    # ------------------------------------------------------------------ the tick
+
+    def update(self, t: float, signals: Mapping[str, float]) -> ModelUpdate:
+        """Evaluate faults and guards at tick ``t`` (s) from ``signals`` (name → value) and compose the model.
+
+        ``signals`` holds at least :meth:`signals_needed` (every variable position
+        is the simplest). Returns the :class:`ModelUpdate` now in force.
+        """
+        missing = [name for name in self.signals_needed() if name not in signals]
+        if missing:
+            raise OperatingStateError(f"signals missing at t = {t} s: {missing}")
+        current: dict[str, Sample] = {}
+        for _, fault in [item for item in self._scheduled if item[1].at <= t + 1e-9]:
+            self._reported.append((fault.at, fault.lock, float(signals[fault.lock]), fault.system, fault.state))
+        self._scheduled = [item for item in self._scheduled if item[1].at > t + 1e-9]
+        for when, variable, position, system, state in self._reported:
+            key = (Precedence.FAULT, variable)
+            if key not in self._conditions:
+                self._conditions[key] = Condition(
+                    Precedence.FAULT, f"lock_{variable}", system, state, t,
+                    f"joint {variable} locked at {position:.4f} (fault at {when:.2f} s)",
+                    {variable: Const(position, t, max(self._end_time, t + 1e-9))}, len(self._conditions))
+                current[variable] = Sample(position, 0.0)
+        self._reported.clear()
+        for guard in self._guards:
+            value = float(signals[guard.signal])
+            active = guard.hysteresis.next(guard.active, value)
+            key = (guard.kind, guard.name)
+            if active and not guard.active:
+                held = {}
+                if guard.ramp is not None:
+                    variable, target, duration = guard.ramp
+                    held[variable] = LinearPoly([t, t + duration], [float(signals[variable]), target])
+                self._conditions[key] = Condition(guard.kind, guard.name, guard.system, guard.state, t,
+                                                  _guard_reason(guard, value), held, guard.order)
+            elif guard.active and not active:
+                del self._conditions[key]
+            guard.active = active
+        chain_changes = tuple(self._pending_chains)
+        for change in chain_changes:
+            if change.action == "add":
+                self._added_chains[change.chain] = change
+            else:
+                self._added_chains.pop(change.chain, None)
+        self._pending_chains.clear()
+        return self._publish(t, current, chain_changes)
+
+    # ------------------------------------------------------------------ composition
+
+    def _dominant(self, system: str) -> Condition | None:
+        mine = [c for c in self._conditions.values() if c.system == system]
+        return min(mine, key=lambda c: (c.kind, c.since, c.order), default=None)
+
+    def _compose(self) -> tuple[tuple[str, ...], dict[str, float], dict[str, Condition]]:
+        """Primary variables, weights and the holder of every held variable (see the module doc)."""
+        spec = self._scenario.spec
+        states = {name: s.state for name, s in self._states.items()}
+        chosen = set(spec.primary)
+        weights: dict[str, float] = {}
+        for system, state in states.items():
+            chosen.update(spec.systems[system].states[state].primary)
+            weights.update(spec.systems[system].states[state].weights)
+        holder: dict[str, Condition] = {}
+        for condition in sorted(self._conditions.values(), key=lambda c: (c.kind, c.since, c.order), reverse=True):
+            holder.update({v: condition for v in condition.held})  # stronger conditions written last
+        chosen.update(holder)
+        for change in self._added_chains.values():
+            chosen.update(change.primary)
+        order = self._variables + [v for c in self._added_chains.values() for v in c.variables]
+        primary = tuple(v for v in order if v in chosen)
+        return primary, {v: w for v, w in weights.items() if v not in chosen}, holder
+
+    def _publish(self, t: float, current: dict[str, Sample], chain_changes: tuple[ChainChange, ...]) -> ModelUpdate:
+        switched = []
+        for system, previous in self._states.items():
+            dominant = self._dominant(system)
+            state = self._scenario.spec.systems[system].initial_state if dominant is None else dominant.state
+            reason = "no condition holds" if dominant is None else dominant.reason
+            conditions = tuple(c.name for c in sorted(self._conditions.values(), key=lambda c: (c.kind, c.since))
+                               if c.system == system)
+            if state != previous.state:
+                switched.append(system)
+                self._states[system] = SystemState(system, state, reason, t, conditions)
+            elif conditions != previous.conditions:
+                self._states[system] = replace(previous, reason=reason, conditions=conditions)
+        before, before_holder = self._primary, self._holder
+        old_weights = self._weights
+        self._primary, self._weights, self._holder = self._compose()
+        became_primary = tuple(v for v in self._primary if v not in before)
+        became_secondary = tuple(v for v in before if v not in self._primary)
+        generators = {v: c.held[v] for v, c in self._holder.items()
+                      if v in became_primary or before_holder.get(v) is not c}
+        changed = bool(switched or became_primary or became_secondary or generators or chain_changes
+                       or old_weights != self._weights
+                       or any(s.conditions != self._last.states[n].conditions for n, s in self._states.items()))
+        if changed:
+            self._revision += 1
+        self._last = ModelUpdate(t, self._revision, changed, dict(self._states), self._primary, dict(self._weights),
+                                 became_primary, became_secondary, generators,
+                                 {v: s for v, s in current.items() if v in generators}, chain_changes,
+                                 tuple(switched))
+        return self._last
+
+
+def _guard_reason(guard: _Guard, value: float) -> str:
+    """Why a guard fired, for the published state."""
+    side = "below" if guard.hysteresis.enter_below else "above"
+    return f"{guard.name}: {guard.signal} = {value:.4f} {side} {guard.hysteresis.enter}"
+
+
+def count_switches(hysteresis: Hysteresis, values: Iterable[float]) -> int:
+    """Number of guard changes over a signal (for tests and diagnostics of the hysteresis)."""
+    active, switches = False, 0
+    for value in values:
+        new = hysteresis.next(active, value)
+        switches += new != active
+        active = new
+    return switches
