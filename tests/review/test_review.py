@@ -1,0 +1,307 @@
+"""The run review: KPIs against values computed here from the raw messages, report, compare, bad input."""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+
+from support.message_samples import message_class
+from support.ros_env import require_built_workspace
+from uvms_mission import bag
+from uvms_mission.review import ReviewError, compare, load_run, review
+from uvms_mission.review_cli import main
+
+from .synthetic import REPO, SCENARIO, TOPICS, RunSpec, planar_end_effector, truncate, write_run, write_scenario_run
+
+IMAGES = {"task.png", "joints.png", "trajectories.png", "scene.png", "guidance.png", "animation.gif"}
+
+
+def raw_messages(run: Path) -> dict[str, list[tuple[int, Any]]]:
+    """(log time ns, message) per topic, deserialised with rclpy from the bag's raw CDR."""
+    out: dict[str, list[tuple[int, Any]]] = defaultdict(list)
+    for record in bag.read_messages(run / "bag"):
+        out[record.topic].append((record.log_time, deserialize_message(record.data, message_class(record.type_name))))
+    return out
+
+
+def stamp(message: Any) -> float:
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
+def wrap(angle: float) -> float:
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def expected_kpis(raw: dict[str, list[tuple[int, Any]]]) -> dict[str, Any]:
+    """The KPIs of a synthetic 7.1.1-like run computed directly from its messages."""
+    joints = [m for _log, m in raw["/uvms/joint_states"]]
+    by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): dict(zip(m.name, m.position)) for m in joints}
+    task_norms, ee_position, ee_orientation = [], [], []
+    for _log, desired in raw["/uvms/task_reference"]:
+        actual = by_stamp[(desired.header.stamp.sec, desired.header.stamp.nanosec)]
+        wanted = dict(zip(desired.name, desired.position))
+        task_norms.append(np.sqrt(sum((wanted[n] - actual[n]) ** 2 for n in wanted)))
+        pose = planar_end_effector(np.array([actual[n] for n in ("q_v1", "q_v2", "q_v3")]),
+                                   np.array([actual[n] for n in ("q_m1", "q_m2", "q_m3")]))
+        ee_position.append(np.hypot(wanted["q_t1"] - pose[0], wanted["q_t2"] - pose[1]))
+        ee_orientation.append(abs(wrap(wanted["q_t3"] - pose[2])))
+    closure, vehicle = [], []
+    for message in joints:
+        q = dict(zip(message.name, message.position))
+        pose = planar_end_effector(np.array([q["q_v1"], q["q_v2"], q["q_v3"]]), np.array([q["q_m1"], q["q_m2"], q["q_m3"]]))
+        closure.append(max(abs(q["q_t1"] - pose[0]), abs(q["q_t2"] - pose[1]), abs(wrap(q["q_t3"] - pose[2]))))
+        vehicle.append((q["q_v1"], q["q_v2"], q["q_v3"]))
+    vehicle_array = np.array(vehicle)
+    times = np.array([stamp(m) for m in joints])
+    dt = np.diff(times)
+    steps = np.hypot(*np.diff(vehicle_array[:, :2], axis=0).T)
+    moving = (steps > 0.01 * dt) | (np.abs(np.diff(vehicle_array[:, 2])) > 0.01 * dt)
+    states = [(stamp(m), m.systems[0].state) for _log, m in raw["/uvms/operating_state"]]
+    switch_times = [t for (t, s), (_t0, s0) in zip(states[1:], states[:-1]) if s != s0]
+    velocities = np.array([m.velocity for m in joints])
+    jumps = []
+    for switch in switch_times:
+        later = [k for k in range(1, len(joints)) if abs(times[k] - switch) <= 0.05]
+        jumps.append(max(np.max(np.abs(velocities[k] - velocities[k - 1])) for k in later))
+    status = [m for _log, m in raw["/uvms/guidance_status"]]
+    solve = np.array([m.solve_time for m in status])
+    logs = np.array([log for log, _m in raw["/uvms/joint_states"]]) * 1e-9
+    return {
+        "task_error_max": max(task_norms),
+        "task_error_rms": float(np.sqrt(np.mean(np.square(task_norms)))),
+        "ee_position_error_max": max(ee_position),
+        "ee_position_error_rms": float(np.sqrt(np.mean(np.square(ee_position)))),
+        "ee_orientation_error_max": max(ee_orientation),
+        "closure_residual_fk_max": max(closure),
+        "vehicle_travel": float(np.sum(steps)),
+        "vehicle_time_moving": float(np.sum(dt[moving])),
+        "state_switches": len(switch_times),
+        "velocity_jump_at_switch_max": max(jumps) if jumps else None,
+        "solve_time_median": float(np.median(solve)) * 1e3,
+        "solve_time_p99": float(np.percentile(solve, 99)) * 1e3,
+        "condition_number_max": max(m.condition_number for m in status),
+        "closure_residual_max": max(m.closure_residual for m in status),
+        "real_time_factor": (times[-1] - times[0]) / (logs[-1] - logs[0]),
+        "switch_times": switch_times,
+    }
+
+
+def check_kpis(kpis_file: Path, expected: dict[str, Any]) -> None:
+    kpis = json.loads(kpis_file.read_text())["kpis"]
+    for name, value in expected.items():
+        if name == "switch_times":
+            assert [s["time"] for s in kpis["state_switches"]["detail"]] == pytest.approx(value, abs=1e-9)
+        else:
+            assert kpis[name]["value"] == pytest.approx(value, rel=1e-7, abs=1e-10), name
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """An abrupt-like run (big velocity jump), a gentler one, and a truncated copy of the first."""
+    require_built_workspace()
+    root = tmp_path_factory.mktemp("review")
+    first = write_run(root / "abrupt")
+    second = write_run(root / "smooth", RunSpec(jump=0.05, task_offset=0.02))
+    return {"abrupt": first, "smooth": second, "truncated": truncate(first, root / "killed", 0.6)}
+
+
+@pytest.fixture(scope="module")
+def reviewed(runs: dict[str, Path]) -> Path:
+    """The full review (with animation) of the abrupt run, into its run folder."""
+    review(runs["abrupt"], scenario=SCENARIO)
+    return runs["abrupt"] / "review"
+
+
+def test_kpis_match_the_raw_messages(runs: dict[str, Path], reviewed: Path) -> None:
+    expected = expected_kpis(raw_messages(runs["abrupt"]))
+    assert expected["state_switches"] == 2 and expected["velocity_jump_at_switch_max"] > 0.4
+    check_kpis(reviewed / "kpis.json", expected)
+    document = json.loads((reviewed / "kpis.json").read_text())
+    assert document["complete"] is True
+    assert document["kpis"]["grasp_position_error_max"]["value"] is None  # 7.1.1 has no grasp
+    assert "task_error_max" in (reviewed / "kpis.md").read_text()
+
+
+def test_report_embeds_every_image_and_every_file_exists(reviewed: Path) -> None:
+    assert {p.name for p in reviewed.iterdir()} >= IMAGES | {"report.html", "kpis.json", "kpis.md"}
+    text = (reviewed / "report.html").read_text()
+    tags = re.findall(r'<img src="data:image/(\w+);base64,([^"]+)" data-file="([^"]+)"', text)
+    assert {name for _kind, _data, name in tags} == IMAGES
+    for kind, data, name in tags:
+        file = reviewed / name
+        assert file.is_file() and file.stat().st_size > 0
+        assert base64.b64decode(data) == file.read_bytes()
+        assert kind == file.suffix[1:]
+    for link in re.findall(r'href="([^"]+)"', text):
+        assert (reviewed / link).is_file()
+
+
+def test_truncated_bag_still_reviews(runs: dict[str, Path], tmp_path: Path) -> None:
+    result = review(runs["truncated"], tmp_path / "out", scenario=SCENARIO, animation=False)
+    raw = raw_messages(runs["truncated"])
+    full = len(raw_messages(runs["abrupt"])["/uvms/joint_states"])
+    assert 0 < len(raw["/uvms/joint_states"]) < full
+    assert json.loads(result.kpi_json.read_text())["complete"] is False
+    check_kpis(result.kpi_json, expected_kpis(raw))
+
+
+def test_compare_gives_the_kpi_differences(runs: dict[str, Path], tmp_path: Path) -> None:
+    output, differences = compare(runs["abrupt"], runs["smooth"], tmp_path / "cmp", scenario=SCENARIO)
+    a, b = (expected_kpis(raw_messages(runs[name])) for name in ("abrupt", "smooth"))
+    for name in ("task_error_max", "velocity_jump_at_switch_max", "ee_position_error_max", "vehicle_travel"):
+        assert differences[name]["b_minus_a"] == pytest.approx(b[name] - a[name], rel=1e-7, abs=1e-10), name
+    assert differences["velocity_jump_at_switch_max"]["b_minus_a"] < 0
+    saved = json.loads((output / "compare.json").read_text())["kpis"]
+    assert saved["task_error_max"]["b_minus_a"] == pytest.approx(differences["task_error_max"]["b_minus_a"])
+    assert (output / "compare.png").is_file() and 'data-file="compare.png"' in (output / "compare.html").read_text()
+
+
+def test_without_scenario_the_kinematic_kpis_say_why(runs: dict[str, Path], tmp_path: Path) -> None:
+    result = review(runs["abrupt"], tmp_path / "out", animation=False)
+    kpis = {k.name: k for k in result.kpis}
+    assert kpis["ee_position_error_max"].value is None and "scenario" in kpis["ee_position_error_max"].note
+    assert kpis["task_error_max"].value is not None
+    assert {p.name for p in result.images.values()} == {"task.png", "joints.png", "guidance.png"}
+
+
+def test_missing_topics_are_reported_not_recorded(tmp_path: Path) -> None:
+    require_built_workspace()
+    with bag.create_bag(tmp_path / "run" / "bag") as writer:
+        writer.add_topic("/uvms/joint_states", "sensor_msgs/msg/JointState",
+                         [bag.QosProfileRecord("keep_last", 10, "reliable", "volatile")])
+        joint_state = message_class("sensor_msgs/msg/JointState")
+        for k in range(5):
+            message = joint_state(name=["q_a"], position=[0.1 * k], velocity=[0.1])
+            message.header.stamp.nanosec = k * 10_000_000
+            writer.write("/uvms/joint_states", serialize_message(message), 1_000 + k)
+    result = review(tmp_path / "run", animation=False)
+    kpis = {k.name: k for k in result.kpis}
+    assert kpis["solve_time_median"].value is None and "not recorded" in kpis["solve_time_median"].note
+    assert kpis["state_switches"].value is None
+    assert json.loads(result.kpi_json.read_text())["not_recorded"][0] == "/uvms/reference_joint_states"
+
+
+def test_bad_input_gets_a_one_line_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    require_built_workspace()
+    text = tmp_path / "notes.mcap"
+    text.write_text("not a bag\n")
+    with bag.create_bag(tmp_path / "clock_only") as writer:
+        writer.add_topic("/clock", "rosgraph_msgs/msg/Clock", [bag.QosProfileRecord("keep_last", 1, "reliable", "volatile")])
+        writer.write("/clock", serialize_message(Clock()), 1)
+    cases = {tmp_path / "absent": "no such file", text: "not an MCAP file", tmp_path / "clock_only": "no message on any suite topic"}
+    for path, reason in cases.items():
+        assert main([str(path)]) == 1
+        error = capsys.readouterr().err.strip()
+        assert len(error.splitlines()) == 1 and reason in error and str(path) in error
+        with pytest.raises(ReviewError):
+            load_run(path)
+
+
+def test_cli_review_and_compare(runs: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([str(runs["smooth"] / "bag"), "--scenario", str(SCENARIO), "--output", str(tmp_path / "r"),
+                 "--no-animation"]) == 0
+    out = capsys.readouterr().out
+    assert "| task_error_max |" in out and "review written to" in out
+    assert not (tmp_path / "r" / "animation.gif").exists() and (tmp_path / "r" / "scene.png").is_file()
+    assert main(["--compare", str(runs["abrupt"]), str(runs["smooth"]), "--output", str(tmp_path / "c")]) == 0
+    assert "B − A" in capsys.readouterr().out
+
+
+def test_a_message_that_gained_fields_decodes_from_the_recorded_schema(tmp_path: Path) -> None:
+    """A recorded schema unlike the installed one (here GuidanceStatus with an extra field) still reads."""
+    require_built_workspace()
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    type_name = "uvms_msgs/msg/GuidanceStatus"
+    definition = bag.message_definition(type_name).replace("string message", "string message\nfloat64 solve_budget", 1)
+    encode = serialize_dynamic(type_name, definition)[type_name]
+    with bag.create_bag(tmp_path / "run" / "bag") as writer:
+        writer.add_channel("/uvms/guidance_status", type_name, definition,
+                           bag.serialize_qos_profiles([bag.QosProfileRecord("keep_last", 10, "reliable", "volatile")]))
+        for k in range(4):
+            status = {"header": {"stamp": {"sec": k, "nanosec": 0}, "frame_id": ""}, "solve_time": 0.001 * (k + 1),
+                      "condition_number": 5.0 + k, "closure_residual": 0.0, "task_error": 0.0, "velocity_residual": 0.0,
+                      "chain_revision": 0, "rank": 3, "damping": 0.0, "flags": 0, "message": "", "solve_budget": 0.01}
+            writer.write("/uvms/guidance_status", encode(status), 1_000 + k)
+    run = load_run(tmp_path / "run")
+    assert run.status["solve_time"].tolist() == pytest.approx([0.001, 0.002, 0.003, 0.004])
+    assert run.status["time"].tolist() == [0.0, 1.0, 2.0, 3.0]
+
+
+def test_foxglove_layout_shows_existing_fields_of_suite_topics() -> None:
+    require_built_workspace()
+    layout = json.loads((REPO / "config" / "foxglove_layout.json").read_text())
+    panels = layout["configById"]
+
+    def leaves(node: Any) -> list[str]:
+        if isinstance(node, str):
+            tabs = panels[node].get("tabs", [])
+            return [node] + [leaf for tab in tabs for leaf in leaves(tab["layout"])]
+        return leaves(node["first"]) + leaves(node["second"])
+
+    shown = leaves(layout["layout"])
+    assert set(shown) == set(panels)
+    types = {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}
+    types["/diagnostics"] = "diagnostic_msgs/msg/DiagnosticArray"
+    paths = [p["value"] for c in panels.values() for p in c.get("paths", [])]
+    paths += [c[key] for c in panels.values() for key in ("topicPath", "topicToRender") if key in c]
+    for value in paths:
+        topic, _, field_path = value.partition(".")
+        assert topic in types, value
+        if field_path:
+            field = re.match(r"\w+", field_path).group(0)
+            assert field in message_class(types[topic]).get_fields_and_field_types(), value
+
+
+def test_a_scenario_that_does_not_match_the_bag_is_an_error(runs: dict[str, Path]) -> None:
+    with pytest.raises(ReviewError, match="does not match.*q_v1_1"):
+        load_run(runs["abrupt"], scenario=REPO / "config" / "scenarios" / "7.4.1.yaml")
+
+
+def test_a_spatial_scene_reviews_with_3d_views(tmp_path: Path) -> None:
+    require_built_workspace()
+    scenarios = tmp_path / "scenarios"
+    scenarios.mkdir()
+    (tmp_path / "chains").symlink_to(REPO / "config" / "chains")
+    scenario = scenarios / "spatial.yaml"
+    scenario.write_text((Path(__file__).parent / "spatial_smoke.yaml").read_text())
+    run = write_scenario_run(tmp_path / "run", scenario, duration=0.5)
+    result = review(run, scenario=scenario)
+    kpis = {k.name: k.value for k in result.kpis}
+    assert kpis["closure_residual_fk_max"] < 1e-9 and kpis["ee_position_error_max"] > 0
+    assert {p.name for p in result.images.values()} == IMAGES
+
+
+def test_the_scenario_comes_from_the_active_chain_message(runs: dict[str, Path], tmp_path: Path) -> None:
+    """An ActiveChain naming its scenario file (the field the message gains) is enough to draw the scene."""
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    chain_type = "uvms_msgs/msg/ActiveChain"
+    definition = bag.message_definition(chain_type)
+    if "scenario_file" not in definition:
+        definition = definition.replace("uint32 revision", "uint32 revision\nstring scenario_file", 1)
+    encode = serialize_dynamic(chain_type, definition)[chain_type]
+    qos = bag.serialize_qos_profiles([bag.QosProfileRecord("keep_last", 1, "reliable", "transient_local")])
+    with bag.create_bag(tmp_path / "run" / "bag") as writer:
+        for record in bag.read_messages(runs["abrupt"] / "bag"):
+            if record.topic == "/uvms/active_chain":
+                continue
+            if not writer.has_topic(record.topic):
+                writer.add_channel(record.topic, record.type_name, bag.message_definition(record.type_name), qos)
+            writer.write(record.topic, record.data, record.log_time)
+        writer.add_channel("/uvms/active_chain", chain_type, definition, qos)
+        writer.write("/uvms/active_chain", encode({"scenario_file": str(SCENARIO), "variable_names": ["q_v1"]}), 1)
+    result = review(tmp_path / "run", animation=False)
+    kpis = {k.name: k.value for k in result.kpis}
+    expected = expected_kpis(raw_messages(runs["abrupt"]))
+    assert kpis["ee_position_error_max"] == pytest.approx(expected["ee_position_error_max"], rel=1e-7)
+    assert "scene.png" in {p.name for p in result.images.values()}
