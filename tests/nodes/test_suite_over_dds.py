@@ -32,9 +32,9 @@ JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
 pytestmark = pytest.mark.dds
 
 
-def _run(output: Path, timeout: float = 240) -> subprocess.CompletedProcess[str]:
+def _run(output: Path, *options: str, timeout: float = 240) -> subprocess.CompletedProcess[str]:
     require_built_workspace()
-    return subprocess.run([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(output)],
+    return subprocess.run([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(output), *options],
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -54,7 +54,8 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
     folders = []
     for i in range(2):
         folder = tmp_path_factory.mktemp(f"run{i}")
-        result = _run(folder)
+        # The first run is reviewed as the main job does (without the animation); the second is not.
+        result = _run(folder, "--no-animation" if i == 0 else "--no-review")
         assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
         folders.append(folder)
     return folders
@@ -98,6 +99,22 @@ def test_dds_run_matches_the_library_only_run_to_1e9(runs: list[Path]) -> None:
     assert sorted(recorded) == sorted(expected)
     worst = max(float(np.max(np.abs(recorded[s] - expected[s]))) for s in expected)
     assert worst <= 1e-9, worst
+
+
+def test_main_job_reviews_the_run_with_the_end_effector_error_seen_here(runs: list[Path]) -> None:
+    recorded = _joint_states(runs[0] / "bag")
+    p0 = _end_effector(recorded[0])
+    from uvms_mission.trajectories import LinearPoly
+    path = LinearPoly([0.0, 8.0, 16.0, 24.0, 32.0], [p0[0] + d for d in (0.0, 2.2, 0.0, 2.2, 0.0)])
+    worst = max(float(np.hypot(*(_end_effector(q) - np.array([path.at(s / 1e9).position, p0[1]]))))
+                for s, q in recorded.items())
+    review = runs[0] / "review"
+    kpis = json.loads((review / "kpis.json").read_text())["kpis"]
+    assert kpis["ee_position_error_max"]["value"] == pytest.approx(worst, rel=1e-6, abs=1e-12)
+    html = (review / "report.html").read_text()
+    for image in ("task.png", "joints.png", "scene.png", "guidance.png"):
+        assert (review / image).is_file() and image in html
+    assert not (runs[1] / "review").exists()
 
 
 def test_end_effector_error_from_recorded_joints_is_below_a_millimetre(runs: list[Path]) -> None:

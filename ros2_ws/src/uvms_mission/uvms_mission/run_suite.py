@@ -28,6 +28,7 @@ from typing import Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
 
+from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_mission.bag import BagError, bag_info, decode_messages
 from uvms_mission.scenario import ScenarioError, load_scenario
 
@@ -193,6 +194,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=300.0, help="wall-time limit of the run in s (default 300)")
     parser.add_argument("--executor", choices=("single_threaded", "events"), default=None,
                         help="executor of every node (default: each node's parameter file)")
+    parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
+    parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
     if not args.timeout > 0:
         parser.error(f"--timeout must be positive, got {args.timeout}")
@@ -239,7 +242,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     (run_dir / "summary.json").write_text(json.dumps(asdict(summary), indent=2, allow_nan=True) + "\n")
     print(text)
     print(f"run folder: {run_dir}")
+    if not args.no_review and summary.bag_complete:
+        reviewed = _review(run_dir, scenario, not args.no_animation)
+        summary.ok = summary.ok and reviewed
     return 0 if summary.ok else 1
+
+
+def _review(run_dir: Path, scenario: Path, animation: bool) -> bool:
+    """Review the run's bag into ``<run>/review`` and print its KPI table; False when it fails."""
+    try:
+        result = review(run_dir / "bag", run_dir / "review", scenario, animation=animation)
+    except ReviewError as error:
+        print(f"review failed: {error}", file=sys.stderr)
+        return False
+    print(kpi_table(result.kpis))
+    print(f"review report: {result.report}")
+    return True
 
 
 def entry_point() -> None:
