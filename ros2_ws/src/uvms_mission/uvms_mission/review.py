@@ -839,8 +839,13 @@ def plot_task(run: Run, path: Path) -> Path | None:
             axes[row, column].grid(alpha=0.3)
     axes[0, 0].set_title("task variables: desired (dashed) and actual")
     axes[0, 1].set_title("task error: desired − actual")
-    for column in range(2):
-        axes[-1, column].set_xlabel("sim time [s]")
+    return _finish_time_figure(figure, axes, run, path)
+
+
+def _finish_time_figure(figure: Any, axes: Any, run: Run, path: Path) -> Path:
+    """Label the bottom row's time axes, add the state legend and margins, and save."""
+    for ax in axes[-1]:
+        ax.set_xlabel("sim time [s]")
     _state_legend(figure, run)
     _margins(figure)
     return _save(figure, path)
@@ -877,11 +882,7 @@ def plot_joints(run: Run, path: Path) -> Path | None:
     reference_note = " (dashed: reference)" if reference is not None else " (reference not recorded)"
     axes[0, 0].set_title("joint positions" + reference_note)
     axes[0, 1].set_title("joint velocities" + reference_note)
-    for column in range(2):
-        axes[-1, column].set_xlabel("sim time [s]")
-    _state_legend(figure, run)
-    _margins(figure)
-    return _save(figure, path)
+    return _finish_time_figure(figure, axes, run, path)
 
 
 def plot_guidance(run: Run, path: Path) -> Path | None:
