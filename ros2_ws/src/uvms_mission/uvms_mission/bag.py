@@ -493,7 +493,11 @@ def _records(path: Path) -> Iterator[Schema | Channel | Message | Footer]:
         yield footer
 
 
-def _messages_with_schemas(path: str | Path) -> Iterator[tuple[BagMessage, Schema | None]]:
+def messages_with_schemas(path: str | Path) -> Iterator[tuple[BagMessage, Schema | None]]:
+    """Every message of the bag in file order with its channel's schema (None if none was recorded).
+
+    Reads front to back without the index, so a truncated file yields every complete chunk.
+    """
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     for record in _records(mcap_file(path)):
@@ -517,14 +521,14 @@ def _messages_with_schemas(path: str | Path) -> Iterator[tuple[BagMessage, Schem
 
 def read_messages(path: str | Path) -> Iterator[BagMessage]:
     """Every message of a bag folder or MCAP file, in file order; tolerates a truncated file."""
-    for message, _schema in _messages_with_schemas(path):
+    for message, _schema in messages_with_schemas(path):
         yield message
 
 
 def decode_messages(path: str | Path) -> Iterator[tuple[BagMessage, Any]]:
     """:func:`read_messages` with each message decoded from its ``ros2msg`` schema (mcap-ros2-support)."""
     factory = DecoderFactory()
-    for message, schema in _messages_with_schemas(path):
+    for message, schema in messages_with_schemas(path):
         decoder = factory.decoder_for(MESSAGE_ENCODING, schema)
         if decoder is None:
             raise BagFormatError(f"topic {message.topic} has no ros2msg schema to decode with")

@@ -52,11 +52,10 @@ from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from PIL import Image  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
-# _messages_with_schemas: the bag module's crash-tolerant reader that also yields each message's schema.
 from uvms_mission.bag import (  # noqa: E402
     BagError,
     UnknownMessageTypeError,
-    _messages_with_schemas,
+    messages_with_schemas,
     mcap_file,
     message_definition,
 )
@@ -300,7 +299,7 @@ def _decode(file: Path, topics: set[str], counts: Counter[str]) -> Iterable[tupl
     """
     factory = DecoderFactory()
     decoders: dict[str, Callable[[bytes], Any]] = {}
-    for record, schema in _messages_with_schemas(file):
+    for record, schema in messages_with_schemas(file):
         counts[record.topic] += 1
         if record.topic not in topics:
             continue
