@@ -3,6 +3,7 @@ uvms_guidance:
   ros__parameters:
     scenario: package://uvms_mission/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: true
+    recorders: 0          # recording subscriptions the streams wait for before their first message (run_suite: 1)
     mode: lockstep        # lockstep: a tick as soon as q_a(t_k) and step k's q_d are in | realtime: timer
     rate: 100.0           # Hz of the realtime timer
     stale_timeout: 0.1    # s of wall time after which realtime inputs are stale (hold + diagnostic)

@@ -16,7 +16,10 @@ runs as soon as its inputs are complete; in ``realtime`` mode a timer at
 missing make guidance hold the last safe reference (FLAG_HOLD |
 FLAG_STALE_INPUT) with a diagnostic. In lockstep, a tick waits for the first
 active chain (latched, so it comes as soon as the mission is up); the sim's
-timeout ends a run whose mission never publishes one.
+timeout ends a run whose mission never publishes one. Parameter ``recorders``
+(lockstep): how many recording subscriptions, besides the sim, the streams
+wait for before their first message
+(:class:`~uvms_guidance.node_support.StartGate`).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from uvms_guidance import guidance_core, topics
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
 from uvms_guidance.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
                                     step_nanoseconds, tick_count)
-from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 
 def _stamp_ns(msg: JointState) -> int:
     return msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
@@ -70,6 +73,12 @@ class GuidanceNode(Node):
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
         self._diagnostics = DiagnosticsReporter(self, "solver")
+        recorders = int(self.declare_parameter("recorders", 0).value)
+        if recorders < 0:
+            raise NodeConfigurationError(f"recorders must be 0 or more, got {recorders}")
+        # In lockstep, streams wait for the sim and the recorders to be matched; in realtime they never wait.
+        self._gate = StartGate(self, [] if self._mode == "realtime" else
+                               [(self._reference_pub, 1 + recorders), (self._status_pub, recorders)])
         self.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
         self.create_subscription(JointState, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
@@ -161,14 +170,14 @@ class GuidanceNode(Node):
         stamp_sec, stamp_nanosec = divmod(k * self._step_ns, NANOSECONDS_PER_SECOND)
         reference = JointState(name=outcome.names, position=outcome.positions, velocity=outcome.velocities)
         reference.header.stamp.sec, reference.header.stamp.nanosec = stamp_sec, stamp_nanosec
-        self._reference_pub.publish(reference)
+        self._gate.publish(self._reference_pub, reference)
         status = GuidanceStatus(
             chain_revision=self._core.config.revision if self._core.config else 0,
             solve_time=outcome.solve_time, condition_number=outcome.condition_number, rank=outcome.rank,
             closure_residual=outcome.closure_residual, velocity_residual=outcome.velocity_residual,
             task_error=outcome.task_error, damping=outcome.damping, flags=outcome.flags, message=outcome.message)
         status.header.stamp = reference.header.stamp
-        self._status_pub.publish(status)
+        self._gate.publish(self._status_pub, status)
         if outcome.held:
             self._report(outcome.message)
         else:

@@ -9,19 +9,23 @@ until Ctrl-C or shutdown, and turns configuration errors into a one-line
 fatal log and exit code 2 instead of a traceback. A node ends its own run by
 setting ``exit_code`` and calling ``rclpy.shutdown()``; that code becomes the
 process's. :class:`DiagnosticsReporter` logs a problem and
-publishes it on ``/diagnostics``.
+publishes it on ``/diagnostics``; :class:`StartGate` holds a node's first
+stream messages until their subscribers are matched.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+import time
+from typing import Any, Callable, Sequence
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 
 from uvms_guidance import topics
 
@@ -98,3 +102,61 @@ class DiagnosticsReporter:
     def wait_for_acknowledgement(self, timeout: float) -> bool:
         """Block until every reliable subscriber has the diagnostics published so far (or ``timeout`` s)."""
         return self._publisher.wait_for_all_acked(Duration(seconds=timeout))
+
+
+class StartGate:
+    """Hold a node's stream messages until every publisher has matched the subscriptions it expects.
+
+    The suite's streams are reliable and volatile: a message reaches only the
+    subscriptions matched when it is written. At the start of a run, discovery
+    may match a late subscriber (typically the recorder) a second after the
+    first ticks went out; it would never receive them. The gate queues the
+    messages given to :meth:`publish`, in order, until each publisher of
+    ``expected`` has matched at least its count of subscriptions, then sends
+    them and stays open for the rest of the run (a subscriber leaving later
+    does not stop the node). While closed it polls every ``poll_period`` s and
+    logs once, after ``warn_after`` s of wall time, which counts are missing.
+    """
+
+    def __init__(self, node: Node, expected: Sequence[tuple[Publisher, int]], poll_period: float = 0.01,
+                 warn_after: float = 5.0) -> None:
+        self._node = node
+        self._expected = [(publisher, count) for publisher, count in expected if count > 0]
+        self._queue: list[tuple[Publisher, Any]] = []
+        self._created = time.monotonic()
+        self._warn_after = warn_after
+        self._warned = False
+        self._open = not self._expected
+        # Wall-time polling: under use_sim_time a node timer would wait for /clock, which waits for this gate.
+        self._timer = None if self._open else node.create_timer(poll_period, self._poll,
+                                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    @property
+    def is_open(self) -> bool:
+        """True once every expected subscription was matched."""
+        return self._open
+
+    def missing(self) -> list[str]:
+        """``topic: matched/expected`` for every publisher still short of its subscriptions."""
+        return [f"{publisher.topic_name}: {publisher.get_subscription_count()}/{count}"
+                for publisher, count in self._expected if publisher.get_subscription_count() < count]
+
+    def publish(self, publisher: Publisher, message: Any) -> None:
+        """Publish ``message`` now when the gate is open, else queue it (sent in order on opening)."""
+        if self._open:
+            publisher.publish(message)
+        else:
+            self._queue.append((publisher, message))
+
+    def _poll(self) -> None:
+        missing = self.missing()
+        if missing:
+            if not self._warned and time.monotonic() - self._created > self._warn_after:
+                self._warned = True
+                self._node.get_logger().warning(f"holding stream messages until subscribers match: {missing}")
+            return
+        self._open = True
+        self._timer.cancel()
+        queued, self._queue = self._queue, []
+        for publisher, message in queued:
+            publisher.publish(message)

@@ -6,7 +6,9 @@ latched, ``/uvms/active_chain`` (revision 1: the partition of the systems'
 initial states) and ``/uvms/operating_state``. On the actual joint states
 ``q_a(t_k)`` it publishes the q_d samples of step k on ``/uvms/task_reference``
 (sensor_msgs/JointState over the primary variables, stamped at the sample
-time; see :mod:`uvms_guidance.lockstep`).
+time; see :mod:`uvms_guidance.lockstep`). Parameter ``recorders``: how many
+recording subscriptions, besides guidance, the task reference waits for
+before its first sample (:class:`~uvms_guidance.node_support.StartGate`).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from uvms_msgs.msg import ActiveChain, OperatingState, SystemOperatingState
 
 from uvms_guidance import topics
 from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError
-from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_mission.mission_core import MissionPlan, state_code
 from uvms_mission.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_mission.scene_builder import load_and_build
@@ -33,6 +35,11 @@ class MissionNode(Node):
         self._state_pub = self.create_publisher(OperatingState, topics.OPERATING_STATE, topics.latched_qos())
         self._reference_pub = self.create_publisher(JointState, topics.TASK_REFERENCE, topics.stream_qos())
         self._diagnostics = DiagnosticsReporter(self, "task")
+        recorders = int(self.declare_parameter("recorders", 0).value)
+        if recorders < 0:
+            raise NodeConfigurationError(f"recorders must be 0 or more, got {recorders}")
+        # q_d goes out once guidance and the recorders are matched (none of step 0 is lost to discovery).
+        self._gate = StartGate(self, [(self._reference_pub, 1 + recorders)])
         self._last_tick = -1
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
         self._publish_model()
@@ -68,7 +75,7 @@ class MissionNode(Node):
         for sample in self._plan.samples_for_tick(k):
             reference = JointState(name=sample.names, position=sample.positions, velocity=sample.velocities)
             reference.header.stamp.sec, reference.header.stamp.nanosec = divmod(sample.stamp_ns, NANOSECONDS_PER_SECOND)
-            self._reference_pub.publish(reference)
+            self._gate.publish(self._reference_pub, reference)
 
 
 def main(args: list[str] | None = None) -> None:

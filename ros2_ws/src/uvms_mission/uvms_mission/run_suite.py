@@ -208,7 +208,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         bag_dir = run_dir / "bag"
         common = [f"scenario:={scenario}"] + ([f"executor:={args.executor}"] if args.executor else [])
         recorder = {RECORDER.name: RECORDER.command(f"output:={bag_dir}", "use_sim_time:=true")}
-        nodes = {node.name: node.command(*common) for node in PEERS}
+        # Mission and guidance hold their first stream messages until the recorder is matched too.
+        nodes = {node.name: node.command(*common, "recorders:=1") for node in PEERS}
         nodes[SIM.name] = SIM.command(*common, "expected_subscribers:=3")  # mission, guidance, recorder
     except PackageNotFoundError as error:
         print(f"run_suite: package {error} is not installed in this environment: "

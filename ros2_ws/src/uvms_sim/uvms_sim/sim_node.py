@@ -7,7 +7,7 @@ their initial positions; faults of the scenario lock joints at their time.
 Modes (parameter ``mode``):
 
 - ``lockstep`` (default): once its peers are matched (``expected_subscribers``
-  subscriptions on ``/uvms/joint_states`` and a publisher of
+  subscriptions on ``/uvms/joint_states`` and on ``/clock``, and a publisher of
   ``/uvms/reference_joint_states``), the sim publishes ``/clock = t_k`` and
   ``q_a(t_k)`` and waits for the reference stamped ``t_k``
   (:class:`~uvms_guidance.lockstep.LockstepGate`); then it applies it, steps
@@ -149,6 +149,7 @@ class SimNode(Node):
         now = time.monotonic()
         if self._started is None:
             ready = (self._state_pub.get_subscription_count() >= self._expected_subscribers
+                     and self._clock_pub.get_subscription_count() >= self._expected_subscribers
                      and self._reference_sub.get_publisher_count() >= 1)
             if ready and self._ready_since is None:
                 self._ready_since = now
