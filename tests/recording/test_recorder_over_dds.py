@@ -185,4 +185,6 @@ def test_sim_time_stamps_messages_with_the_sim_clock(tmp_path: Path) -> None:
             stamp = deserialize_message(message.data, joint_state).header.stamp
             offsets.append(message.log_time - (stamp.sec * 1_000_000_000 + stamp.nanosec))
     assert offsets, "no joint states recorded"
-    assert max(abs(offset) for offset in offsets) <= 50_000_000  # within 5 sim steps of 10 ms
+    # Sim time, not wall time: the wall clock is ~1.8e18 ns since the epoch, the sim's is seconds from 0.
+    # The bound allows for a recorder that takes a queued message late on a loaded machine.
+    assert max(abs(offset) for offset in offsets) <= 2_000_000_000

@@ -19,7 +19,7 @@ uvms_recorder:
     chunk_size: 262144
     # Chunk compression: zstd, lz4 or none.
     compression: zstd
-    # Seconds between forced chunk flushes, bounding what a kill loses on slow topics.
+    # Seconds of wall time between forced chunk flushes, bounding what a kill loses on slow topics.
     flush_period: 1.0
     # Extra "/topic=pkg/msg/Type" entries: topics to subscribe before a publisher appears
     # (default none; a params file cannot hold an empty list), e.g.

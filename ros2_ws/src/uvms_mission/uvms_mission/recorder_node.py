@@ -18,6 +18,7 @@ from pathlib import Path
 
 import rclpy.logging
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -62,7 +63,7 @@ LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE})
 # (KEEP_ALL), so a recorder that falls behind under load loses nothing while the
 # publishers' own history still holds the sample.
 RECORD_HISTORY = HistoryPolicy.KEEP_ALL
-GRAPH_POLL_PERIOD = 0.5  # s between graph look-ups (waiting topics, offers on silent topics)
+GRAPH_POLL_PERIOD = 0.5  # s (wall time) between graph look-ups (waiting topics, offers on silent topics)
 
 
 class RecorderConfigurationError(ValueError):
@@ -156,8 +157,10 @@ class RecorderNode(Node):
         self._waiting = [topic for topic in resolved if topic not in subscribe_now]
         for topic, type_name in subscribe_now.items():
             self._subscribe(topic, type_name, suite_qos(topic))
-        self.create_timer(GRAPH_POLL_PERIOD, self._poll_graph)
-        self.create_timer(flush_period, self._bag.flush)
+        # Wall-time timers: under use_sim_time a node timer follows /clock, which may stall or never start.
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(GRAPH_POLL_PERIOD, self._poll_graph, clock=wall)
+        self.create_timer(flush_period, self._bag.flush, clock=wall)
         self.get_logger().info(
             f"recording {len(resolved)} topics to {output} (chunks of {chunk_size} B, {compression})"
         )
