@@ -12,7 +12,7 @@ from support.ros_env import REPO
 from uvms_guidance import guidance_core
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
 from uvms_guidance.lockstep import ReferenceBuffer
-from uvms_mission.mission_core import MissionPlan
+from uvms_mission.mission_core import MissionSupervisor, tick_sample_stamps
 from uvms_mission.scene_builder import load_and_build
 
 SCENARIO = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
@@ -20,16 +20,17 @@ STEP = 10_000_000
 
 
 @pytest.fixture
-def setup() -> tuple[GuidanceCore, MissionPlan, ReferenceBuffer]:
-    plan = MissionPlan(load_and_build(SCENARIO))
+def setup() -> tuple[GuidanceCore, MissionSupervisor, ReferenceBuffer]:
+    built = load_and_build(SCENARIO)
+    plan = MissionSupervisor(built.scenario, built=built)
     built = load_and_build(SCENARIO)
     core = GuidanceCore(built.scene, built.variables, built.scene_name, "euler")
     chain = plan.active_chain()
     core.configure(ChainConfig.from_columns(chain.revision, chain.variable_names, chain.primary_mask,
                                             chain.weights, chain.clik_gains))
     buffer = ReferenceBuffer()
-    for sample in plan.samples_for_tick(0):
-        buffer.add(sample.stamp_ns, sample.names, sample.positions, sample.velocities)
+    for sample in plan.samples(tick_sample_stamps(0, STEP, "euler", changed=False)):
+        buffer.add(sample.stamp_ns, sample.revision, sample.names, sample.positions, sample.velocities)
     return core, plan, buffer
 
 
@@ -92,13 +93,44 @@ def test_no_chain_holds() -> None:
     assert outcome.held and outcome.message == "no active chain yet"
 
 
-def test_mission_plan_publishes_the_partition_and_samples() -> None:
-    plan = MissionPlan(load_and_build(SCENARIO))
+def test_mission_supervisor_publishes_the_partition_and_samples() -> None:
+    built = load_and_build(SCENARIO)
+    plan = MissionSupervisor(built.scenario, built=built)
     chain = plan.active_chain()
     assert chain.revision == 1 and chain.screw_system_dimension == 3 and chain.circuit_count == 1
     assert chain.subchain_of_variable[:3] == ["v1"] * 3 and chain.active_subchains == ["v1", "m1", "t"]
-    assert [n for n, p in zip(chain.variable_names, chain.primary_mask) if p] == plan.primary
+    assert [n for n, p in zip(chain.variable_names, chain.primary_mask) if p] == list(plan.primary)
     assert len(chain.circuit_matrix) == len(chain.variable_names)
-    assert [s.stamp_ns for s in plan.samples_for_tick(0)] == [0, STEP]
-    assert [s.stamp_ns for s in plan.samples_for_tick(5)] == [6 * STEP]
-    assert plan.samples_for_tick(plan.ticks) == []
+    assert chain.weight_blend_duration == 0.0 and chain.initial_weights == []
+    assert tick_sample_stamps(0, STEP, "euler", changed=False) == [0, STEP]
+    assert tick_sample_stamps(5, STEP, "euler", changed=False) == [6 * STEP]
+    # After a change of model at t_5 the new primaries need t_5 too.
+    assert tick_sample_stamps(5, STEP, "rk4", changed=True) == [5 * STEP, 5 * STEP + STEP // 2, 6 * STEP]
+    samples = plan.samples([0, STEP])
+    assert [s.revision for s in samples] == [1, 1] and samples[0].names == list(plan.primary)
+
+
+def test_chain_config_blends_weights_from_the_message_fields() -> None:
+    names, mask, gains = ["a", "b"], [True, False], [1.0, 0.0]
+    config = ChainConfig.from_columns(3, names, mask, [1.0, 100.0], gains, [1.0e4, 1.0], 2.0, 0.5)
+    blend = config.blend
+    assert blend.at(2.0) == pytest.approx({"a": 1.0e4, "b": 1.0})
+    assert blend.at(2.25) == pytest.approx({"a": 100.0, "b": 10.0})  # geometric mean at the quintic's midpoint
+    assert blend.at(2.5) == pytest.approx({"a": 1.0, "b": 100.0}) and blend.done(2.5) and not blend.done(2.4)
+    assert ChainConfig.from_columns(3, names, mask, [1.0, 100.0], gains).blend is None
+    with pytest.raises(GuidanceInputError, match="1 initial weights for 2 variables"):
+        ChainConfig.from_columns(3, names, mask, [1.0, 100.0], gains, [1.0], 2.0, 0.5)
+    with pytest.raises(GuidanceInputError, match="initial weights must be positive"):
+        ChainConfig.from_columns(3, names, mask, [1.0, 100.0], gains, [0.0, 1.0], 2.0, 0.5)
+    with pytest.raises(GuidanceInputError, match="weights must be positive"):
+        ChainConfig.from_columns(3, names, mask, [1.0, -1.0], gains)
+    with pytest.raises(GuidanceInputError, match="duration"):
+        ChainConfig.from_columns(3, names, mask, [1.0, 1.0], gains, [1.0, 1.0], 0.0, math.nan)
+
+
+def test_euler_secant_is_the_mean_rate_over_the_step() -> None:
+    reference = guidance_core.euler_secant(lambda t: (np.array([t * t]), np.array([2.0 * t])), 1.0, 0.1)
+    position, velocity = reference(1.0)
+    assert position[0] == 1.0 and velocity[0] == pytest.approx(2.1)  # (1.1² − 1²) / 0.1, not q̇_d(1) = 2
+    position, velocity = reference(1.1)  # the step's end: the generator's own sample
+    assert position[0] == pytest.approx(1.21) and velocity[0] == pytest.approx(2.2)

@@ -37,18 +37,24 @@ def test_unknown_method_is_refused() -> None:
 
 def test_reference_buffer_serves_the_step_and_refuses_bad_samples() -> None:
     buffer = ReferenceBuffer()
-    buffer.add(0, ["a", "b"], [1.0, 2.0], [0.0, 0.1])
-    assert buffer.missing([0, STEP], ["a", "b"]) == [STEP]
-    assert buffer.missing([0], ["b", "a"]) == [0]  # other names: not this partition's sample
-    buffer.add(STEP, ["a", "b"], [1.5, 2.5], [0.2, 0.3])
+    buffer.add(0, 1, ["a", "b"], [1.0, 2.0], [0.0, 0.1])
+    assert buffer.missing([0, STEP], ["a", "b"], 1) == [STEP]
+    assert buffer.missing([0], ["b", "a"], 1) == [0]  # other names: not this partition's sample
+    assert buffer.missing([0], ["a", "b"], 2) == [0]  # another revision's sample
+    buffer.add(STEP, 1, ["a", "b"], [1.5, 2.5], [0.2, 0.3])
     position, velocity = buffer.reference()(0.01)
     np.testing.assert_array_equal(position, [1.5, 2.5])
     with pytest.raises(LockstepError, match=r"not finite for \['b'\]"):
-        buffer.add(2 * STEP, ["a", "b"], [1.0, math.nan], [0.0, 0.0])
+        buffer.add(2 * STEP, 1, ["a", "b"], [1.0, math.nan], [0.0, 0.0])
     with pytest.raises(LockstepError, match="2 names, 1 positions"):
-        buffer.add(2 * STEP, ["a", "b"], [1.0], [0.0, 0.0])
+        buffer.add(2 * STEP, 1, ["a", "b"], [1.0], [0.0, 0.0])
+    assert buffer.revision_at(2 * STEP) is None
+    # A re-sent sample of a new revision replaces the old one at its stamp.
+    buffer.add(STEP, 2, ["a"], [9.0], [0.0])
+    assert buffer.revision_at(STEP) == 2 and buffer.missing([STEP], ["a"], 2) == []
+    np.testing.assert_array_equal(buffer.reference()(0.01)[0], [9.0])
     buffer.discard_before(STEP)
-    assert buffer.missing([0, STEP], ["a", "b"]) == [0]
+    assert buffer.missing([0, STEP], ["a"], 2) == [0]
     with pytest.raises(KeyError):
         buffer.reference()(0.0)
 

@@ -17,11 +17,9 @@ import pytest
 import yaml
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_guidance.kinematics import ClikIntegrator, DaviesSolver
 from uvms_mission.bag import bag_info, decode_messages
 from uvms_mission.scenario import load_scenario
-from uvms_mission.scene_builder import build_scene
-from uvms_mission.task import Task
+from uvms_mission.mission_run import MissionStepper
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
 RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
@@ -62,25 +60,14 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
 
 
 def _library_only() -> dict[int, np.ndarray]:
-    """The same scenario with the library alone: same step, same integrator (Euler), same task."""
-    built = build_scene(load_scenario(SCENARIO))
-    scenario, scene = built.scenario, built.scene
-    primary, weights = scenario.partition(scenario.initial_states())
-    task = Task(scenario.spec, built.positions(), primary)
-    solver = DaviesSolver(scene, built.scene_names(primary), weights=weights or None)
-    gains = {built.scene_name[v]: k for v, k in scenario.spec.clik_gains.items()}
-    integrator = ClikIntegrator(solver, gains, scenario.spec.time.integrator)
-
-    def reference(t: float) -> tuple[np.ndarray, np.ndarray]:
-        samples = task.reference(t)
-        return (np.array([s.position for s in samples.values()]), np.array([s.velocity for s in samples.values()]))
-
-    columns = [built.variables.index(j) for j in JOINTS]
-    dt, step_ns = scenario.spec.time.step, 10_000_000
-    states = {0: scene.positions[columns].copy()}
+    """The same scenario with the library alone (MissionStepper: same step, integrator and task)."""
+    stepper = MissionStepper(load_scenario(SCENARIO))
+    columns = [stepper.variables.index(j) for j in JOINTS]
+    step_ns = 10_000_000
+    states = {0: stepper.positions()[columns]}
     for k in range(TICKS):
-        integrator.step(k * step_ns / 1e9, dt, reference)
-        states[(k + 1) * step_ns] = scene.positions[columns].copy()
+        stepper.tick(k * step_ns / 1e9)
+        states[(k + 1) * step_ns] = stepper.positions()[columns]
     return states
 
 

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvms_mission.mission_run import MissionHistory, MissionRunError, MissionStepper, run_mission
+from uvms_mission.mission_core import MissionError
+from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
 from uvms_mission.operating_states import ChainChange
 from uvms_mission.scene_builder import mount_transform
 from uvms_mission.scenario import Mount, load_scenario, parse_scenario
@@ -174,19 +175,19 @@ def test_an_obstacle_chain_added_and_removed_at_run_time() -> None:
 
 def test_bad_options_are_typed_errors() -> None:
     scenario = load_scenario(SCENARIOS / "7.1.1.yaml")
-    with pytest.raises(MissionRunError, match="switching"):
+    with pytest.raises(MissionError, match="switching"):
         MissionStepper(scenario, "jerky")  # type: ignore[arg-type]
-    with pytest.raises(MissionRunError, match="step"):
+    with pytest.raises(MissionError, match="step"):
         MissionStepper(scenario, step=-0.01)
-    with pytest.raises(MissionRunError, match="weight_blend_time"):
+    with pytest.raises(MissionError, match="weight_blend_time"):
         MissionStepper(scenario, weight_blend_time=0.0)
-    with pytest.raises(MissionRunError, match="integration method"):
+    with pytest.raises(MissionError, match="integration method"):
         MissionStepper(scenario, integrator="leapfrog")
     stepper = MissionStepper(scenario)
     variables = ("q_o1", "q_o2", "q_o3")          # all primary: 3 secondary variables for 6 equations
     stepper.machine.add_chain(ChainChange("add", "o1", "test", end="m1:2", mount=mount_transform(Mount(x=4.0)),
                                           variables=variables, primary=variables))
-    with pytest.raises(MissionRunError, match="revision 1"):
+    with pytest.raises(MissionError, match="revision 2"):  # the chain revision that would follow the first
         stepper.tick(0.0)
 
 

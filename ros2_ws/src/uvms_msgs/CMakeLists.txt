@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/OperatingState.msg"
   "msg/ActiveChain.msg"
   "msg/GuidanceStatus.msg"
+  "msg/TaskReference.msg"
   DEPENDENCIES builtin_interfaces std_msgs
 )
 

@@ -6,7 +6,9 @@ Per step k (thesis §A.4, Eqs. 3.33, 6.1, 7.2–7.3):
    (the others keep guidance's own integrated values);
 2. :class:`~uvms_guidance.kinematics.ClikIntegrator` integrates the secondary
    positions from ``t_k`` to ``t_{k+1}`` with ``q̇_p = q̇_d + K_p (q_d − q_a)``
-   and ``N_s q̇_s = −N_p q̇_p`` (Euler or RK4); primaries end at ``q_d(t_{k+1})``;
+   and ``N_s q̇_s = −N_p q̇_p`` (Euler with the secant q̇_d of :func:`euler_secant`,
+   or RK4) under the weights of the chain, blended in time after a smooth
+   switch (:class:`WeightBlend`); primaries end at ``q_d(t_{k+1})``;
 3. the reference ``q_r(t_{k+1})`` of every chain variable is the scene's
    positions after the step; its velocity is the Davies ``q̇`` at ``t_k``.
 
@@ -38,6 +40,54 @@ class GuidanceInputError(ValueError):
     """An input of guidance does not fit its scenario (the message says how)."""
 
 
+def smoothstep(tau: float) -> float:
+    """Quintic 0 → 1 on τ ∈ [0, 1] with zero first and second derivatives at both ends (clamped outside)."""
+    tau = min(max(tau, 0.0), 1.0)
+    return tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+
+
+@dataclass(frozen=True)
+class WeightBlend:
+    """Geometric blend of the pseudo-inverse weights of Eq. 6.1, ``w(t) = w_0^{1−s} w_1^{s}``.
+
+    ``s = smoothstep((t − start) / duration)``: the weights leave ``initial`` and
+    reach ``final`` with zero rate at both ends, so the weighted solution changes
+    without a jump when a switch changes them (smooth switching).
+    """
+
+    start: float                 # s
+    duration: float              # s, > 0
+    initial: dict[str, float]
+    final: dict[str, float]
+
+    def at(self, t: float) -> dict[str, float]:
+        """Weights at time ``t`` (s): ``initial`` before the start, ``final`` after the end."""
+        s = smoothstep((t - self.start) / self.duration)
+        return {v: math.exp((1.0 - s) * math.log(self.initial[v]) + s * math.log(w)) for v, w in self.final.items()}
+
+    def done(self, t: float) -> bool:
+        """Whether the blend has reached its final weights at ``t`` (s)."""
+        return t >= self.start + self.duration - 1e-12
+
+
+def euler_secant(reference: Reference, start: float, dt: float) -> Reference:
+    """The reference of the Euler step from ``start`` (s): at ``start`` the secant
+    ``(q_d(t + Δt) − q_d(t)) / Δt`` replaces q̇_d; at any other time (the step's end) it passes through.
+
+    The primaries end the step at ``q_d(t + Δt)``, so the secondary increment
+    ``Δt q̇_s`` is solved for the increment the primaries really make. With the
+    generator's own ``q̇_d(t)`` the mismatch ``Δt² q̈_d / 2`` per step leaves a
+    CLIK error ≈ ``Δt q̈_d / (2 K_p)`` (≈ 2e-3 rad on the §7.1.2 1-s ramp with
+    K_p = 10 1/s). RK4 uses ``q̇_d`` at its stages and needs no secant.
+    """
+    def at(t: float) -> tuple[np.ndarray, np.ndarray]:
+        q_d, qdot_d = reference(t)
+        if t != start:
+            return q_d, qdot_d
+        return q_d, (reference(t + dt)[0] - q_d) / dt
+    return at
+
+
 @dataclass(frozen=True)
 class ChainConfig:
     """The partition an active-chain message selects (names are scenario variable names)."""
@@ -47,20 +97,40 @@ class ChainConfig:
     primary: list[str]                  # column order
     weights: dict[str, float]           # secondary weights of Eq. 6.1 (1 when absent)
     clik_gains: dict[str, float]        # K_p of Eq. 7.2, 1/s, primary variables only
+    blend: WeightBlend | None = None    # smooth switching: weights blending into ``weights``
 
     @classmethod
     def from_columns(cls, revision: int, names: Sequence[str], primary_mask: Sequence[bool],
-                     weights: Sequence[float], gains: Sequence[float]) -> "ChainConfig":
-        """Build from the per-column arrays of ``uvms_msgs/ActiveChain``; lengths must agree."""
+                     weights: Sequence[float], gains: Sequence[float], initial_weights: Sequence[float] = (),
+                     blend_start: float = 0.0, blend_duration: float = 0.0) -> "ChainConfig":
+        """Build from the per-column arrays of ``uvms_msgs/ActiveChain``; lengths must agree.
+
+        ``blend_duration`` > 0 blends the weights from ``initial_weights`` (s of sim time from ``blend_start``).
+        """
         names = list(names)
         if not (len(primary_mask) == len(weights) == len(gains) == len(names)):
             raise GuidanceInputError(f"active chain arrays differ in length: {len(names)} names, "
                                      f"{len(primary_mask)} primary flags, {len(weights)} weights, {len(gains)} gains")
         w = require_finite_values("active chain weights", names, weights)
         k = require_finite_values("active chain CLIK gains", names, gains)
+        if not all(v > 0.0 for v in w):
+            raise GuidanceInputError(f"active chain weights must be positive, got {list(w)}")
+        blend = None
+        if not (math.isfinite(blend_duration) and blend_duration >= 0.0 and math.isfinite(blend_start)):
+            raise GuidanceInputError(f"weight blend start {blend_start} s / duration {blend_duration} s are not "
+                                     "a finite time and a duration of 0 or more")
+        if blend_duration > 0.0:
+            if len(initial_weights) != len(names):
+                raise GuidanceInputError(f"active chain blends weights but has {len(initial_weights)} initial "
+                                         f"weights for {len(names)} variables")
+            w0 = require_finite_values("active chain initial weights", names, initial_weights)
+            if not all(v > 0.0 for v in w0):
+                raise GuidanceInputError(f"active chain initial weights must be positive, got {list(w0)}")
+            blend = WeightBlend(float(blend_start), float(blend_duration), dict(zip(names, map(float, w0))),
+                                dict(zip(names, map(float, w))))
         return cls(int(revision), names, [n for n, p in zip(names, primary_mask) if p],
                    {n: float(v) for n, v in zip(names, w) if v != 1.0},
-                   {n: float(v) for n, v in zip(names, k) if v != 0.0})
+                   {n: float(v) for n, v in zip(names, k) if v != 0.0}, blend)
 
 
 @dataclass
@@ -128,6 +198,10 @@ class GuidanceCore:
                              if unknown else "actual joint states: names and positions differ in length")
         saved = self.scene.positions.copy()
         start = time.perf_counter()
+        if self.config.blend is not None:
+            self._integrator.solver.set_weights({self._scene_name[n]: w for n, w in self.config.blend.at(t).items()})
+        if self.method == "euler":
+            reference = euler_secant(reference, t, dt)
         try:
             self.scene.set_position_values(np.array([self._columns[n] for n in measured_names], dtype=int), q_a)
             step = self._integrator.step(t, dt, reference)

@@ -4,11 +4,13 @@ Parameter ``scenario``: the scene is built from the same file the mission
 loads (the sub-chain geometry); the latched ``/uvms/active_chain`` says which
 partition and revision apply. A chain whose variable names differ from the
 scenario's is refused: diagnostic on ``/diagnostics`` and hold. A new revision
-is adopted at the next tick boundary.
+is adopted at the tick boundary whose samples name it (lockstep), or at the
+next tick (realtime).
 
 Per tick (:mod:`uvms_guidance.lockstep`, :class:`~uvms_guidance.guidance_core.GuidanceCore`)
 it takes ``q_a(t_k)`` from ``/uvms/joint_states`` and the q_d samples of step
-k from ``/uvms/task_reference``, integrates the step and publishes
+k from ``/uvms/task_reference`` (uvms_msgs/TaskReference, each naming its
+chain revision), integrates the step and publishes
 ``q_r(t_{k+1})`` on ``/uvms/reference_joint_states`` (every chain variable,
 stamped ``t_k``) and ``/uvms/guidance_status``. In ``lockstep`` mode a tick
 runs as soon as its inputs are complete; in ``realtime`` mode a timer at
@@ -28,7 +30,7 @@ import time
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from uvms_msgs.msg import ActiveChain, GuidanceStatus
+from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
 
 from uvms_guidance import guidance_core, topics
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
@@ -64,6 +66,7 @@ class GuidanceNode(Node):
         self._ticks = tick_count(spec.time.duration, self._step)
         self._samples = ReferenceBuffer()
         self._pending_chain: ActiveChain | None = None
+        self._adopted_revision = 0  # revision of the last chain adopted or refused (0: none yet)
         self._chain_problem = f"no active chain received on {topics.ACTIVE_CHAIN}"
         self._actual: JointState | None = None
         self._actual_arrival = 0.0
@@ -80,7 +83,7 @@ class GuidanceNode(Node):
         self._gate = StartGate(self, [] if self._mode == "realtime" else
                                [(self._reference_pub, 1 + recorders), (self._status_pub, recorders)])
         self.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
-        self.create_subscription(JointState, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
+        self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
         if self._mode == "realtime":
             self.create_timer(1.0 / rate, self._realtime_tick)
@@ -91,9 +94,9 @@ class GuidanceNode(Node):
         if self._mode == "lockstep":
             self._lockstep_tick()
 
-    def _on_task_reference(self, msg: JointState) -> None:
+    def _on_task_reference(self, msg: TaskReference) -> None:
         try:
-            self._samples.add(_stamp_ns(msg), msg.name, msg.position, msg.velocity)
+            self._samples.add(_stamp_ns(msg), msg.chain_revision, msg.name, msg.position, msg.velocity)
         except LockstepError as error:
             self._report(f"task reference stamped {seconds(_stamp_ns(msg)):.9g} s refused: {error}")
             return
@@ -108,9 +111,11 @@ class GuidanceNode(Node):
     def _adopt_chain(self) -> None:
         """At a tick boundary: switch to the latest active chain, or hold with the reason it is refused."""
         msg, self._pending_chain = self._pending_chain, None
+        self._adopted_revision = msg.revision
         try:
             self._core.configure(ChainConfig.from_columns(msg.revision, msg.variable_names, msg.primary_mask,
-                                                          msg.weights, msg.clik_gains))
+                                                          msg.weights, msg.clik_gains, msg.initial_weights,
+                                                          msg.weight_blend_start, msg.weight_blend_duration))
             self._chain_problem = ""
             self.get_logger().info(f"active chain revision {msg.revision} of {msg.scenario_name!r} adopted")
         except (GuidanceInputError, LockstepError) as error:
@@ -121,19 +126,30 @@ class GuidanceNode(Node):
     # ------------------------------------------------------------------ ticks
     def _tick_inputs_missing(self, k: int) -> list[int]:
         config = self._core.config
-        return self._samples.missing(stage_stamps(k, self._step_ns, self._core.method), config.primary) if config else []
+        stamps = stage_stamps(k, self._step_ns, self._core.method)
+        return self._samples.missing(stamps, config.primary, config.revision) if config else []
 
     def _lockstep_tick(self) -> None:
-        """Run tick k as soon as ``q_a(t_k)`` and step k's samples are in (once per tick)."""
+        """Run tick k once ``q_a(t_k)``, step k's samples and the chain of their revision are in (once per tick).
+
+        The revision of step k is that of its last stage sample, which the mission
+        sends on ``q_a(t_k)``: a change of model at ``t_k`` comes with a new chain
+        and all of step k's samples again.
+        """
         if self._actual is None or not self._chain_received:
             return
         k = _stamp_ns(self._actual) // self._step_ns
         if k <= self._answered or k >= self._ticks:
             return
-        if self._pending_chain is not None:
+        revision = self._samples.revision_at(stage_stamps(k, self._step_ns, self._core.method)[-1])
+        if revision is None:
+            return  # the mission's samples are still on their way
+        if revision != self._adopted_revision:
+            if self._pending_chain is None or self._pending_chain.revision != revision:
+                return  # the chain of this revision is still on its way
             self._adopt_chain()
         if self._tick_inputs_missing(k):
-            return  # the mission's samples are still on their way
+            return
         self._run_tick(k)
 
     def _realtime_tick(self) -> None:

@@ -5,13 +5,17 @@ Step k integrates from ``t_k`` to ``t_{k+1}``. Per tick (lockstep mode):
 
 1. the sim publishes ``/clock = t_k`` and the actual joint states ``q_a(t_k)``,
    both stamped ``t_k``, then waits for the reference stamped ``t_k``;
-2. the mission, on ``q_a(t_k)`` with ``k < N``, publishes the task-reference
-   samples ``(q_d, q̇_d)`` at the stage times of step k it has not published
-   yet (:func:`new_sample_stamps`: ``t_{k+1}`` for Euler, ``t_k + Δt/2`` and
-   ``t_{k+1}`` for RK4; at k = 0 also ``t_0``);
-3. guidance, once it holds ``q_a(t_k)`` and every stage sample of step k
-   (:class:`ReferenceBuffer`), integrates the step and publishes ``q_r(t_{k+1})``
-   stamped ``t_k`` (the step it answers);
+2. the mission, on ``q_a(t_k)`` with ``k < N``, updates the operating state;
+   if the model changes it publishes the new active chain (revision r + 1,
+   latched) and every stage sample of step k again for the new primaries;
+   else the task-reference samples ``(q_d, q̇_d)`` at the stage times of step k
+   it has not published yet (:func:`new_sample_stamps`: ``t_{k+1}`` for Euler,
+   ``t_k + Δt/2`` and ``t_{k+1}`` for RK4; at k = 0 also ``t_0``), each tagged
+   with its chain revision;
+3. guidance, once it holds ``q_a(t_k)``, every stage sample of step k
+   (:class:`ReferenceBuffer`) and the active chain of the samples' revision,
+   integrates the step and publishes ``q_r(t_{k+1})`` stamped ``t_k`` (the
+   step it answers);
 4. the sim applies it, advances to ``t_{k+1}`` and goes back to 1; after the
    last step (k = N − 1) it publishes ``q_a(t_N)`` and ends the run.
 
@@ -91,29 +95,40 @@ Reference = Callable[[float], tuple[np.ndarray, np.ndarray]]
 
 
 class ReferenceBuffer:
-    """Task-reference samples ``(q_d, q̇_d)`` of the primary variables by stamp (guidance side)."""
+    """Task-reference samples ``(q_d, q̇_d)`` of the primary variables by stamp (guidance side).
+
+    Each sample carries the active-chain revision it was computed for; a sample
+    for a stamp already held replaces it (the mission re-sends the samples of a
+    step whose partition changed at its boundary).
+    """
 
     def __init__(self) -> None:
-        self._samples: dict[int, tuple[tuple[str, ...], np.ndarray, np.ndarray]] = {}
+        self._samples: dict[int, tuple[int, tuple[str, ...], np.ndarray, np.ndarray]] = {}
 
-    def add(self, stamp_ns: int, names: Sequence[str], positions: Sequence[float], velocities: Sequence[float]) -> None:
+    def add(self, stamp_ns: int, revision: int, names: Sequence[str], positions: Sequence[float],
+            velocities: Sequence[float]) -> None:
         """Store one sample; :class:`LockstepError` (nothing stored) if its lengths or values are bad."""
         if len(positions) != len(names) or len(velocities) != len(names):
             raise LockstepError(f"task reference has {len(names)} names, {len(positions)} positions and "
                                 f"{len(velocities)} velocities")
-        self._samples[stamp_ns] = (tuple(names),
+        self._samples[stamp_ns] = (int(revision), tuple(names),
                                    require_finite_values("task reference positions", names, positions),
                                    require_finite_values("task reference velocities", names, velocities))
 
-    def missing(self, stamps: Sequence[int], names: Sequence[str]) -> list[int]:
-        """The stamps of ``stamps`` without a sample over exactly ``names`` (the primaries, column order)."""
-        wanted = tuple(names)
-        return [s for s in stamps if s not in self._samples or self._samples[s][0] != wanted]
+    def revision_at(self, stamp_ns: int) -> int | None:
+        """The chain revision of the sample held at ``stamp_ns`` (None when there is none)."""
+        sample = self._samples.get(stamp_ns)
+        return None if sample is None else sample[0]
+
+    def missing(self, stamps: Sequence[int], names: Sequence[str], revision: int) -> list[int]:
+        """The stamps of ``stamps`` without a sample of ``revision`` over exactly ``names`` (column order)."""
+        wanted = (int(revision), tuple(names))
+        return [s for s in stamps if s not in self._samples or self._samples[s][:2] != wanted]
 
     def reference(self) -> Reference:
         """t ↦ (q_d(t), q̇_d(t)) from the stored samples (KeyError carrying the stamp when absent)."""
         def at(t: float) -> tuple[np.ndarray, np.ndarray]:
-            _, positions, velocities = self._samples[stamp_of(t)]
+            _, _, positions, velocities = self._samples[stamp_of(t)]
             return positions, velocities
         return at
 

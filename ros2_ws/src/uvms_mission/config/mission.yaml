@@ -3,5 +3,6 @@ uvms_mission:
   ros__parameters:
     scenario: package://uvms_mission/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: true
+    switching: smooth     # smooth: handoffs and weight blends at switches | abrupt: the thesis's switching
     recorders: 0          # recording subscriptions the streams wait for before their first message (run_suite: 1)
     executor: single_threaded   # single_threaded (rclpy default) | events (EventsExecutor: hangs in these wheels)

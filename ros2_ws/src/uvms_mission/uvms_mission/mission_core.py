@@ -1,26 +1,56 @@
-"""What the mission publishes for a scenario, without ROS: the active chain, the states, q_d samples.
+"""The mission's side of a run, without ROS: operating states, model changes, active chain, q_d samples.
 
-The partition is the scenario's ``primary`` list plus the primary variables of
-each system's current operating state (:meth:`Scenario.partition`); the task
-(:class:`~uvms_mission.task.Task`) gives the reference of every primary
-variable. The mission decides the partition at tick boundaries only: a new
-partition (issue 6, the hybrid state machine) is adopted with
-:meth:`MissionPlan.set_states`, which increments the revision that the
-latched active chain carries and guidance switches to at the next tick.
+:class:`MissionSupervisor` is thesis Algorithm 5's ``mission.verifyState()``
+(§6.3) and what follows from it, at tick boundaries only:
+
+1. the guard signals (variable positions, obstacle distances, manipulability
+   and limit measures, :meth:`MissionSupervisor.signals`) go to the
+   :class:`~uvms_mission.operating_states.OperatingStateMachine`;
+2. a change of model (repartitioning, reconfiguration, §4.3) is applied to the
+   mission's scene, the task (:class:`~uvms_mission.task.Task`) follows the
+   new primaries from their current position and velocity, and the weights of
+   Eq. 6.1 change at once (``abrupt``, the thesis) or blend in
+   (``smooth``, :class:`~uvms_guidance.guidance_core.WeightBlend`);
+3. :meth:`MissionSupervisor.active_chain` and :meth:`MissionSupervisor.samples`
+   give what the mission node publishes: the latched active chain of the
+   revision in force and the task-reference samples tagged with it.
+
+The library-only run (:class:`uvms_mission.mission_run.MissionStepper`) and
+the mission node both drive this class, so the two decide the same model at
+the same ticks.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
+import math
+from typing import Mapping, Sequence
 
 import numpy as np
 
-from uvms_guidance.lockstep import new_sample_stamps, seconds, step_nanoseconds, tick_count
-from uvms_mission.scenario import Scenario, ScenarioError
-from uvms_mission.scene_builder import BuiltScene
-from uvms_mission.task import Task
+from uvms_guidance.guidance_core import WeightBlend
+from uvms_guidance.kinematics.scene import ROOT
+from uvms_guidance.kinematics.screws import inverse_transform, transform_screws
+from uvms_guidance.kinematics.subchains import ChainRole, SubChain, planar_cartesian, planar_polar, \
+    spatial_cartesian_rpy, spatial_spherical
+from uvms_guidance.lockstep import new_sample_stamps, seconds, stage_stamps, step_nanoseconds, tick_count
+from uvms_mission.operating_states import OBSTACLE_SIGNAL_PREFIX, ChainChange, ModelUpdate, OperatingStateMachine
+from uvms_mission.scenario import MEASURES, WORLD, Scenario, ScenarioError
+from uvms_mission.scene_builder import BuiltScene, build_scene
+from uvms_mission.task import SwitchingMode, Task
 from uvms_mission.trajectories import Sample
+
+STIFF_WEIGHT = 1.0e4
+"""Weight (Eq. 6.1) standing for "was primary" at the start of a smooth weight blend."""
+
+DEFAULT_TRANSITION_TIME = 0.5
+"""Duration (s) of the task's handoff into every new generator with smooth switching."""
+
+DEFAULT_WEIGHT_BLEND_TIME = 0.2
+"""Duration (s) of the smooth blend of pseudo-inverse weights after a switch."""
+
+RUNTIME_CHAINS = {"obstacle": ChainRole.OBSTACLE, "task": ChainRole.TASK, "grasp": ChainRole.GRASP}
+"""Virtual chain kinds :class:`ChainChange` may add at run time."""
 
 # Scenario state names → SystemOperatingState constants (uvms_msgs): STATIONARY .. COOPERATIVE.
 STATE_CODES = {"stationary": 0, "mobile": 1, "joint_fault": 2, "avoiding": 3, "collision_avoidance": 3,
@@ -44,13 +74,17 @@ class ActiveChainData:
     primary_mask: list[bool]
     weights: list[float]
     clik_gains: list[float]
+    initial_weights: list[float]   # smooth switching: weights at the blend start (empty: no blend)
+    weight_blend_start: float      # s
+    weight_blend_duration: float   # s, 0: the weights apply at once
 
 
 @dataclass(frozen=True)
 class TaskSample:
-    """q_d and q̇_d of the primary variables at one stamp (ns)."""
+    """q_d and q̇_d of the primary variables at one stamp (ns), for one chain revision."""
 
     stamp_ns: int
+    revision: int
     names: list[str]
     positions: list[float]
     velocities: list[float]
@@ -65,46 +99,190 @@ def state_code(file: str, system: str, state: str) -> int:
                             f"state {state!r} has no operating-state constant (known: {sorted(STATE_CODES)})") from None
 
 
-class MissionPlan:
-    """The mission's model of one scenario: states, partition, task and revision."""
+class MissionError(RuntimeError):
+    """The mission cannot go on: bad option, or a model change the kinematics refuses."""
 
-    def __init__(self, built: BuiltScene) -> None:
-        self.built = built
-        self.scenario: Scenario = built.scenario
-        spec = self.scenario.spec
-        self.step_ns = step_nanoseconds(spec.time.step)
-        self.ticks = tick_count(spec.time.duration, spec.time.step)
-        self.method = spec.time.integrator
-        self.variables = built.variables
-        self.states = self.scenario.initial_states()
-        for system, state in self.states.items():
-            state_code(self.scenario.file, system, state)
-        self.revision = 1
-        self.primary, self.weights = self.scenario.partition(self.states)
-        self.task = Task(spec, built.positions(), self.primary)
 
-    def set_states(self, states: Mapping[str, str], t: float, current: Mapping[str, Sample]) -> None:
-        """Adopt new operating states at tick time ``t`` (s): new partition, task following it, revision + 1."""
-        for system, state in states.items():
-            state_code(self.scenario.file, system, state)
-        self.states = dict(states)
-        self.primary, self.weights = self.scenario.partition(self.states)
-        self.task.set_primary(self.primary, t, current)
-        self.revision += 1
+class MissionSupervisor:
+    """Operating states, model changes, task and weights of one scenario, decided tick by tick.
+
+    Args:
+        scenario: a validated scenario.
+        switching: ``smooth`` (handoffs and weight blends) or ``abrupt`` (the thesis).
+        transition_time: handoff duration (s) of the task's new generators (smooth).
+        weight_blend_time: duration (s) of the weight blend after a switch (smooth).
+        built: the scene to supervise (default: built from ``scenario``); the
+            library run shares it with its integrator, the mission node keeps
+            its own and sets the measured joints with :meth:`observe`.
+    """
+
+    def __init__(self, scenario: Scenario, switching: SwitchingMode = "smooth",
+                 transition_time: float = DEFAULT_TRANSITION_TIME,
+                 weight_blend_time: float = DEFAULT_WEIGHT_BLEND_TIME, built: BuiltScene | None = None) -> None:
+        if switching not in ("smooth", "abrupt"):
+            raise MissionError(f"switching must be 'smooth' or 'abrupt', got {switching!r}")
+        if not (math.isfinite(weight_blend_time) and weight_blend_time > 0.0):
+            raise MissionError(f"weight_blend_time must be a positive number of seconds, got {weight_blend_time!r}")
+        self.scenario = scenario
+        self.switching = switching
+        self.weight_blend_time = weight_blend_time
+        self.built = build_scene(scenario) if built is None else built
+        self.scene = self.built.scene
+        self.machine = OperatingStateMachine(scenario)
+        for system, state in scenario.initial_states().items():
+            state_code(scenario.file, system, state)
+        self.update: ModelUpdate = self.machine.current
+        self.task = Task(scenario.spec, self.built.positions(), self.update.primary, switching=switching,
+                         transition_time=transition_time)
+        self.weights = self._full_weights(self.update.weights)
+        self.blend: WeightBlend | None = None
+        self.monitors: list[str] = []  # run-time closing chains with no primary variable (e.g. chain o)
+        self._measures = [n for n in self.machine.signals_needed() if n.partition(":")[0] in MEASURES]
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def variables(self) -> list[str]:
+        """Scenario names of the scene's variables in column order (grows/shrinks with chain changes)."""
+        return self.built.variables
+
+    @property
+    def primary(self) -> tuple[str, ...]:
+        """Primary variables of the model in force (column order)."""
+        return self.update.primary
+
+    @property
+    def revision(self) -> int:
+        """Revision of the active chain in force: 1 for the initial model, + 1 at every change
+        (the state machine's revision + 1; 0 is no chain at all)."""
+        return self.update.revision + 1
+
+    def _full_weights(self, weights: Mapping[str, float]) -> dict[str, float]:
+        """Weights of every scenario variable (default 1; run-time chains keep the solver's default)."""
+        return {v: float(weights.get(v, 1.0)) for v in self.scenario.variables()}
+
+    def observe(self, names: Sequence[str], positions: Sequence[float]) -> None:
+        """Set the measured variables (scenario names) of the mission's scene, e.g. ``q_a(t_k)``."""
+        columns = {v: k for k, v in enumerate(self.variables)}
+        unknown = [n for n in names if n not in columns]
+        if unknown:
+            raise MissionError(f"measured variables {unknown} are not variables of the scenario")
+        self.scene.set_position_values(np.array([columns[n] for n in names], dtype=int), np.asarray(positions, float))
+
+    def weights_at(self, t: float) -> dict[str, float]:
+        """Pseudo-inverse weights in force at ``t`` (s): the blend's while it runs, else the target's."""
+        if self.blend is not None and not self.blend.done(t):
+            return self.blend.at(t)
+        return dict(self.weights)
+
+    def signals(self) -> dict[str, float]:
+        """Guard signals now: every variable position, ``distance:<obstacle>`` (m) and the
+        guarded measures ``<measure>:<of>`` (:data:`uvms_mission.scenario.MEASURES`)."""
+        values = dict(zip(self.variables, self.scene.positions.tolist()))
+        for obstacle in self.scenario.spec.obstacles:
+            link = self.scene.link_pose(obstacle.link if obstacle.link != WORLD else ROOT)
+            point = np.zeros(3)
+            point[: len(obstacle.position)] = obstacle.position
+            values[OBSTACLE_SIGNAL_PREFIX + obstacle.name] = float(np.linalg.norm(link[:3, 3] - point))
+        for signal in self._measures:
+            kind, _, of = signal.partition(":")
+            values[signal] = self._measure(kind, of, values)
+        return values
+
+    def _measure(self, kind: str, of: str, positions: Mapping[str, float]) -> float:
+        """A guard measure now (see ``MEASURES``).
+
+        ``limit_margin`` of a variable: ``min(q − lower, upper − q)`` (m or rad).
+        ``manipulability`` / ``min_singular_value`` of an arm: the product / the smallest
+        of the singular values of its screw matrix J (λ × n) expressed at the end
+        effector, so that they do not depend on the world origin; for the planar 3R arm
+        of §7.1 the product is l_1 l_2 |sin q_m2|, zero at the thesis's singularity.
+        """
+        chain = next(c for c in self.scenario.chains if c.name == of or of in c.spec.variables)
+        if kind == "limit_margin":
+            lower, upper = chain.limits.get(of, (-math.inf, math.inf))
+            if not (math.isfinite(lower) and math.isfinite(upper)):
+                raise MissionError(f"limit_margin of {of!r}: the variable has no limits in the scenario")
+            return min(positions[of] - lower, upper - positions[of])
+        columns = self.scene.indices(self.built.scene_names(chain.spec.variables))
+        at_end = transform_screws(inverse_transform(self.scene.link_pose(of)), self.scene.screws()[columns])
+        singular = np.linalg.svd(at_end[:, list(self.scene.system.rows)].T, compute_uv=False)
+        return float(np.prod(singular)) if kind == "manipulability" else float(singular[-1])
+
+    # ------------------------------------------------------------------ model changes
+
+    def verify_state(self, t: float, velocities: Mapping[str, float]) -> ModelUpdate:
+        """Algorithm 5's ``verifyState`` at tick ``t`` (s): evaluate the guards and apply any change.
+
+        ``velocities`` (scenario names, m/s or rad/s; absent ones count as 0) are
+        the current rates the task's new generators start from.
+        """
+        update = self.machine.update(t, self.signals())
+        if update.changed:
+            self._apply(update, t, velocities)
+        self.update = update
+        return update
+
+    def _apply_chain_change(self, change: ChainChange) -> None:
+        """Add or remove a run-time virtual chain (reconfiguration: new D, B and N, §4.3)."""
+        if change.action == "remove":
+            self.scene.remove_chain(change.chain)
+            self.monitors = [name for name in self.monitors if name != change.chain]
+            for v in [v for v, s in self.built.scene_name.items() if s.startswith(f"{change.chain}.")]:
+                del self.built.scene_name[v]
+            return
+        if change.kind not in RUNTIME_CHAINS:
+            raise MissionError(f"cannot add a {change.kind!r} chain at run time (kinds: {sorted(RUNTIME_CHAINS)})")
+        planar = self.scene.order == 3
+        role = RUNTIME_CHAINS[change.kind]
+        chain: SubChain
+        if role is ChainRole.OBSTACLE:
+            chain = planar_polar(role) if planar else spatial_spherical(role)
+        else:
+            chain = planar_cartesian(role) if planar else spatial_cartesian_rpy(role)
+        if len(change.variables) != chain.dof:
+            raise MissionError(f"chain {change.chain!r} has {chain.dof} joints, {len(change.variables)} names given")
+        base = ROOT if change.base == WORLD else change.base
+        end = None if change.end is None else (ROOT if change.end == WORLD else change.end)
+        self.scene.add_chain(change.chain, chain, base=base, end=end, mount=change.mount)
+        if end is not None:
+            self.scene.close_virtual_chains([change.chain])
+        self.built.scene_name.update(zip(change.variables, (f"{change.chain}.{j}" for j in chain.names)))
+        if end is not None and not change.primary:
+            self.monitors.append(change.chain)
+
+    def _apply(self, update: ModelUpdate, t: float, velocities: Mapping[str, float]) -> None:
+        """Apply a model update at tick boundary ``t`` (s): chains, generators, weights."""
+        was_secondary = set(self.variables) - set(self.update.primary)
+        for change in update.chain_changes:
+            self._apply_chain_change(change)
+        current = {v: Sample(self.scene.positions[k], float(velocities.get(v, 0.0)))
+                   for k, v in enumerate(self.variables)}
+        current.update(update.current)
+        self.task.set_primary(update.primary, t, current, update.generators)
+        target = self._full_weights(update.weights)
+        if self.switching == "smooth":
+            now = self.weights_at(t)
+            start = {v: (now[v] if v in was_secondary else STIFF_WEIGHT) for v in target}
+            self.blend = WeightBlend(t, self.weight_blend_time, start, target)
+        self.weights = target
+
+    # ------------------------------------------------------------------ what the mission publishes
 
     def active_chain(self) -> ActiveChainData:
-        """The latched active chain of the current partition."""
-        scene = self.built.scene
+        """The latched active chain of the model in force (with its weight blend, if any)."""
+        scene = self.scene
         chain_of = {v: c.name for c in self.scenario.chains for v in c.spec.variables}
         gains = self.scenario.spec.clik_gains
         primary = set(self.primary)
+        blend = self.blend
         return ActiveChainData(
             revision=self.revision,
             scenario_name=self.scenario.spec.name,
             scenario_file=self.scenario.file,
             screw_system_dimension=self.scenario.order,
             variable_names=list(self.variables),
-            subchain_of_variable=[chain_of[v] for v in self.variables],
+            subchain_of_variable=[chain_of.get(v, self.built.scene_name[v].split(".")[0]) for v in self.variables],
             subchain_names=[c.name for c in self.scenario.chains],
             active_subchains=list(scene.chain_names),
             circuit_count=scene.n_circuits,
@@ -112,15 +290,22 @@ class MissionPlan:
             primary_mask=[v in primary for v in self.variables],
             weights=[float(self.weights.get(v, 1.0)) for v in self.variables],
             clik_gains=[float(gains.get(v, 0.0)) if v in primary else 0.0 for v in self.variables],
+            initial_weights=[float(blend.initial.get(v, 1.0)) for v in self.variables] if blend else [],
+            weight_blend_start=blend.start if blend else 0.0,
+            weight_blend_duration=blend.duration if blend else 0.0,
         )
 
-    def samples_for_tick(self, k: int) -> list[TaskSample]:
-        """The q_d samples to publish on the actual joints of tick k (none at or after the last tick)."""
-        if k >= self.ticks:
-            return []
-        samples = []
-        for stamp in new_sample_stamps(k, self.step_ns, self.method):
+    def samples(self, stamps: Sequence[int]) -> list[TaskSample]:
+        """q_d, q̇_d of the primaries at each stamp (ns), tagged with the revision in force."""
+        out = []
+        for stamp in stamps:
             reference = self.task.reference(seconds(stamp))
-            samples.append(TaskSample(stamp, list(reference), [s.position for s in reference.values()],
-                                      [s.velocity for s in reference.values()]))
-        return samples
+            out.append(TaskSample(stamp, self.revision, list(reference), [s.position for s in reference.values()],
+                                  [s.velocity for s in reference.values()]))
+        return out
+
+
+def tick_sample_stamps(k: int, step_ns: int, method: str, changed: bool) -> list[int]:
+    """Stamps the mission sends on ``q_a(t_k)``: every stage of step k after a change of model at
+    ``t_k`` (the new primaries need ``t_k`` too), else those not sent yet (:func:`new_sample_stamps`)."""
+    return stage_stamps(k, step_ns, method) if changed else new_sample_stamps(k, step_ns, method)

@@ -1,80 +1,124 @@
-"""Mission node: publishes the scenario's model and, every tick, the task reference q_d.
+"""Mission node: tracks the operating state, publishes the active chain and, every tick, the task reference q_d.
 
-Parameter ``scenario`` (path of a scenario file). At start it loads and builds
-the scenario (:class:`~uvms_mission.mission_core.MissionPlan`) and publishes,
-latched, ``/uvms/active_chain`` (revision 1: the partition of the systems'
-initial states) and ``/uvms/operating_state``. On the actual joint states
-``q_a(t_k)`` it publishes the q_d samples of step k on ``/uvms/task_reference``
-(sensor_msgs/JointState over the primary variables, stamped at the sample
-time; see :mod:`uvms_guidance.lockstep`). Parameter ``recorders``: how many
-recording subscriptions, besides guidance, the task reference waits for
-before its first sample (:class:`~uvms_guidance.node_support.StartGate`).
+Parameters: ``scenario`` (path of a scenario file), ``switching`` (``smooth``,
+the default, or ``abrupt`` as in the thesis), ``recorders``. At start it loads
+and builds the scenario (:class:`~uvms_mission.mission_core.MissionSupervisor`)
+and publishes, latched, ``/uvms/active_chain`` (revision 1: the partition of
+the systems' initial states) and ``/uvms/operating_state``.
+
+On the actual joint states ``q_a(t_k)`` it runs ``verifyState`` (thesis
+Algorithm 5) on the measured joints: the guards of the scenario (joint
+values, manipulability and limit measures, obstacle distances, scheduled
+faults) with their hysteresis. A change of model at ``t_k`` is published
+first: the new active chain (revision + 1, with the weight blend of smooth
+switching) and the operating state with the reason of every system's state.
+Then it publishes the q_d samples step k needs on ``/uvms/task_reference``
+(uvms_msgs/TaskReference over the primary variables, stamped at the sample
+time, tagged with the chain revision; see :mod:`uvms_guidance.lockstep`).
+``recorders``: how many recording subscriptions, besides guidance, the task
+reference waits for before its first sample
+(:class:`~uvms_guidance.node_support.StartGate`).
+
+Virtual variables that become primary at a switch start from the mission's
+scene at rest (the mission measures positions, not their rates); hardware
+variables start from the measured position and velocity.
 """
 
 from __future__ import annotations
 
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from uvms_msgs.msg import ActiveChain, OperatingState, SystemOperatingState
+from uvms_msgs.msg import ActiveChain, OperatingState, SystemOperatingState, TaskReference
 
 from uvms_guidance import topics
-from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError
+from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
 from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
-from uvms_mission.mission_core import MissionPlan, state_code
+from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_mission.scene_builder import load_and_build
 
 
+def _time(stamp_ns: int) -> Time:
+    sec, nanosec = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
+    return Time(sec=sec, nanosec=nanosec)
+
+
 class MissionNode(Node):
-    """Latched model topics and the per-tick task reference of one scenario."""
+    """Operating state, latched model topics and the per-tick task reference of one scenario."""
 
     def __init__(self) -> None:
         super().__init__("uvms_mission")
-        self._plan = MissionPlan(load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value))
-        self._chain_pub = self.create_publisher(ActiveChain, topics.ACTIVE_CHAIN, topics.latched_qos())
-        self._state_pub = self.create_publisher(OperatingState, topics.OPERATING_STATE, topics.latched_qos())
-        self._reference_pub = self.create_publisher(JointState, topics.TASK_REFERENCE, topics.stream_qos())
-        self._diagnostics = DiagnosticsReporter(self, "task")
+        built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
+        switching = self.declare_parameter("switching", "smooth").value
         recorders = int(self.declare_parameter("recorders", 0).value)
         if recorders < 0:
             raise NodeConfigurationError(f"recorders must be 0 or more, got {recorders}")
+        try:
+            self._mission = MissionSupervisor(built.scenario, switching, built=built)
+        except MissionError as error:
+            raise NodeConfigurationError(str(error)) from None
+        spec = built.scenario.spec
+        self._step_ns = step_nanoseconds(spec.time.step)
+        self._ticks = tick_count(spec.time.duration, spec.time.step)
+        self._method = spec.time.integrator
+        self._chain_pub = self.create_publisher(ActiveChain, topics.ACTIVE_CHAIN, topics.latched_qos())
+        self._state_pub = self.create_publisher(OperatingState, topics.OPERATING_STATE, topics.latched_qos())
+        self._reference_pub = self.create_publisher(TaskReference, topics.TASK_REFERENCE, topics.stream_qos())
+        self._diagnostics = DiagnosticsReporter(self, "task")
         # q_d goes out once guidance and the recorders are matched (none of step 0 is lost to discovery).
         self._gate = StartGate(self, [(self._reference_pub, 1 + recorders)])
         self._last_tick = -1
+        self._stopped = ""
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
-        self._publish_model()
-        self.get_logger().info(f"scenario {self._plan.scenario.spec.name!r}: primary {self._plan.primary}")
+        self._publish_model(0)
+        self.get_logger().info(f"scenario {spec.name!r}: primary {list(self._mission.primary)}, switching {switching}")
 
-    def _publish_model(self) -> None:
-        """Publish the active chain and the operating state of the current partition (latched)."""
-        data = self._plan.active_chain()
+    def _publish_model(self, stamp_ns: int) -> None:
+        """Publish the active chain and the operating state of the model in force (latched), stamped ``stamp_ns``."""
+        data = self._mission.active_chain()
         chain = ActiveChain(**{name: getattr(data, name) for name in data.__dataclass_fields__})
-        chain.header.stamp = self.get_clock().now().to_msg()
+        chain.header.stamp = _time(stamp_ns)
         self._chain_pub.publish(chain)
         state = OperatingState(chain_revision=data.revision)
         state.header.stamp = chain.header.stamp
-        file = self._plan.scenario.file
+        file = self._mission.scenario.file
+        faults = self._mission.scenario.spec.faults
         state.systems = [
-            SystemOperatingState(system=system, state=state_code(file, system, name), state_name=name,
-                                 conditions=[state_code(file, system, name)], reason="initial state of the scenario",
-                                 since=chain.header.stamp)
-            for system, name in self._plan.states.items()
+            SystemOperatingState(
+                system=system, state=state_code(file, system, current.state), state_name=current.state,
+                conditions=[state_code(file, system, current.state)],
+                reason=current.reason + (f" (conditions: {', '.join(current.conditions)})" if current.conditions else ""),
+                locked_joints=[f.lock for f in faults if f.system == system and f.at <= stamp_ns / NANOSECONDS_PER_SECOND],
+                since=_time(stamp_of(current.since)))
+            for system, current in self._mission.update.states.items()
         ]
         self._state_pub.publish(state)
 
     def _on_joint_states(self, msg: JointState) -> None:
         stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
-        k, remainder = divmod(stamp_ns, self._plan.step_ns)
+        k, remainder = divmod(stamp_ns, self._step_ns)
         if remainder:
             self._diagnostics.report(DiagnosticsReporter.WARN, f"joint states stamped {stamp_ns} ns fall between "
-                                     f"ticks of {self._plan.step_ns} ns: ignored")
+                                     f"ticks of {self._step_ns} ns: ignored")
             return
-        if k <= self._last_tick:
-            return  # a repeated tick: its samples are out already
+        if k <= self._last_tick or k >= self._ticks or self._stopped:
+            return  # a repeated tick (its samples are out already), the end of the run, or a stopped mission
         self._last_tick = k
-        for sample in self._plan.samples_for_tick(k):
-            reference = JointState(name=sample.names, position=sample.positions, velocity=sample.velocities)
-            reference.header.stamp.sec, reference.header.stamp.nanosec = divmod(sample.stamp_ns, NANOSECONDS_PER_SECOND)
+        try:
+            self._mission.observe(msg.name, msg.position)
+            update = self._mission.verify_state(stamp_ns / NANOSECONDS_PER_SECOND, dict(zip(msg.name, msg.velocity)))
+        except (MissionError, KeyError, ValueError) as error:
+            # No more references: guidance holds and the sim's timeout ends the run with this diagnostic out.
+            self._stopped = f"mission stopped at t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s: {error}"
+            self._diagnostics.report(DiagnosticsReporter.ERROR, self._stopped)
+            return
+        if update.changed:
+            self._publish_model(stamp_ns)
+        for sample in self._mission.samples(tick_sample_stamps(k, self._step_ns, self._method, update.changed)):
+            reference = TaskReference(chain_revision=sample.revision, name=sample.names, position=sample.positions,
+                                      velocity=sample.velocities)
+            reference.header.stamp = _time(sample.stamp_ns)
             self._gate.publish(self._reference_pub, reference)
 
 

@@ -52,7 +52,7 @@ SUITE_TOPIC_TYPES = {
     topics.CLOCK: "rosgraph_msgs/msg/Clock",
     topics.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     topics.JOINT_STATES: "sensor_msgs/msg/JointState",
-    topics.TASK_REFERENCE: "sensor_msgs/msg/JointState",
+    topics.TASK_REFERENCE: "uvms_msgs/msg/TaskReference",
     topics.REFERENCE_JOINT_STATES: "sensor_msgs/msg/JointState",
     topics.ACTIVE_CHAIN: "uvms_msgs/msg/ActiveChain",
     topics.OPERATING_STATE: "uvms_msgs/msg/OperatingState",

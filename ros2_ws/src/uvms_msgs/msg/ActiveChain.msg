@@ -17,3 +17,9 @@ int8[] circuit_matrix            # B, row-major l x F, entries -1, 0 or 1
 bool[] primary_mask              # true where the variable is primary (imposed), length F
 float64[] weights                # weighted pseudo-inverse weight per variable, length F
 float64[] clik_gains             # closed-loop IK gain per variable (1/s), 0 when not controlled
+# Smooth switching: the weights blend geometrically from initial_weights to weights,
+# w(t) = w0^(1-s) w1^s with s the quintic smoothstep of (t - start) / duration,
+# over weight_blend_duration s of sim time from weight_blend_start (s). Duration 0: no blend.
+float64[] initial_weights        # weights at the start of the blend, length F (empty when no blend)
+float64 weight_blend_start       # s, sim time the blend starts (the revision's first tick)
+float64 weight_blend_duration    # s, 0 when the weights apply at once
