@@ -1,0 +1,148 @@
+"""Every chapter-7 scenario through the three nodes over DDS, against the library-only run (issue 6).
+
+The main job runs each scenario (lockstep, no review); the test reads the bag
+and compares it with :func:`uvms_mission.mission_run.run_mission` of the same
+file: recorded joints, the published operating-state changes (times, states,
+reasons) and guidance's status (no hold, Davies residual, task error). The
+runs take ~25 s of wall time each, so two go at once, each on its own DDS
+domain.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from support.ros_env import INSTALL, REPO, require_built_workspace
+from uvms_mission.bag import decode_messages
+from uvms_mission.mission_run import MissionHistory, run_mission
+from uvms_mission.scenario import load_scenario
+
+pytestmark = pytest.mark.dds
+
+SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1", "7.3.1", "7.3.2", "7.4.1")
+RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+PARALLEL = 2
+FIRST_DOMAIN = 61  # ROS_DOMAIN_ID of the first concurrent run (others follow)
+
+
+@dataclass
+class Recorded:
+    """What a DDS run's bag holds, by tick stamp (ns)."""
+
+    joints: dict[int, dict[str, float]]
+    states: list[tuple[int, list[tuple[str, str, str]]]]   # (stamp, [(system, state, reason)])
+    status: list[tuple[float, float, int]]                  # (task_error, velocity_residual, flags)
+    revisions: list[int]
+
+
+def _read(bag: Path) -> Recorded:
+    recorded = Recorded({}, [], [], [])
+    for message, decoded in decode_messages(bag):
+        if message.topic == "/uvms/joint_states":
+            stamp = decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec
+            recorded.joints[stamp] = dict(zip(decoded.name, decoded.position))
+        elif message.topic == "/uvms/operating_state":
+            stamp = decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec
+            recorded.states.append((stamp, [(s.system, s.state_name, s.reason) for s in decoded.systems]))
+        elif message.topic == "/uvms/guidance_status":
+            recorded.status.append((decoded.task_error, decoded.velocity_residual, decoded.flags))
+        elif message.topic == "/uvms/active_chain":
+            recorded.revisions.append(decoded.revision)
+    return recorded
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """One main-job run per scenario, PARALLEL at a time on distinct DDS domains; each must exit 0."""
+    require_built_workspace()
+    folders = {name: tmp_path_factory.mktemp(name) for name in SCENARIOS}
+    pending = list(SCENARIOS)
+    while pending:
+        batch, pending = pending[:PARALLEL], pending[PARALLEL:]
+        started = {}
+        for slot, name in enumerate(batch):
+            env = {**os.environ, "ROS_DOMAIN_ID": str(FIRST_DOMAIN + slot)}
+            command = [str(RUN_SUITE), "--scenario", str(REPO / "config" / "scenarios" / f"{name}.yaml"),
+                       "--output", str(folders[name]), "--no-review"]
+            started[name] = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                             env=env)
+        for name, process in started.items():
+            output, _ = process.communicate(timeout=300)
+            assert process.returncode == 0, f"{name}: {output[-3000:]}"
+    return folders
+
+
+@pytest.fixture(scope="module")
+def library() -> dict[str, MissionHistory]:
+    """The library-only run of every scenario (smooth switching, the mission node's default)."""
+    return {name: run_mission(load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml")) for name in SCENARIOS}
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_dds_run_matches_the_library_run(name: str, runs: dict[str, Path], library: dict[str, MissionHistory]) -> None:
+    recorded, history = _read(runs[name] / "bag"), library[name]
+    step_ns = round(load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml").spec.time.step * 1e9)
+    assert sorted(recorded.joints) == [k * step_ns for k in range(len(history.t))]
+    worst = max(abs(value - history.q[k, history.variables.index(joint)])
+                for k in range(len(history.t)) for joint, value in recorded.joints[k * step_ns].items())
+    assert worst <= 1e-9, worst
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_published_state_changes_are_the_library_switches(name: str, runs: dict[str, Path],
+                                                          library: dict[str, MissionHistory]) -> None:
+    recorded, history = _read(runs[name] / "bag"), library[name]
+    step = history.t[1] - history.t[0]
+    published = recorded.states[1:]  # the first is the initial state, latched at start
+    assert recorded.states[0][0] == 0
+    assert all(reason == "initial state" for _, _, reason in recorded.states[0][1])
+    assert [round(stamp * 1e-9 / step) for stamp, _ in published] == [round(s.t / step) for s in history.switches]
+    for (_, systems), switch in zip(published, history.switches):
+        assert {system: state for system, state, _ in systems} == dict(switch.states)
+        for system, _, reason in systems:
+            assert reason.startswith(switch.reasons[system]), (reason, switch.reasons[system])
+    assert recorded.revisions == list(range(1, len(history.switches) + 2))
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_guidance_never_holds_and_tracks_the_task(name: str, runs: dict[str, Path]) -> None:
+    status = np.array(_read(runs[name] / "bag").status)
+    assert len(status) == len(_read(runs[name] / "bag").joints) - 1
+    assert not np.any(status[:, 2].astype(int) & 4), "a tick held"       # FLAG_HOLD
+    assert status[:, 1].max() <= 1e-6                                     # ‖N q̇‖, closure law (3.26)
+    assert status[:, 0].max() <= 2e-3                                     # ‖q_d − q_a‖ over the primaries
+
+
+def test_thesis_episodes_over_dds(runs: dict[str, Path]) -> None:
+    """§7.1.2 hybrid: one mobile episode 7.0 → 7.75 s; §7.3.2: per-UVMS episodes (thesis figures ± 0.1 s)."""
+    def episodes(name: str) -> list[tuple[str, str, float]]:
+        changes = []
+        for stamp, systems in _read(runs[name] / "bag").states:
+            changes += [(system, state, stamp * 1e-9) for system, state, _ in systems]
+        return changes
+
+    def mobile_intervals(name: str) -> dict[str, list[tuple[float, float]]]:
+        last: dict[str, tuple[str, float]] = {}
+        out: dict[str, list[tuple[float, float]]] = {}
+        for system, state, t in episodes(name):
+            before = last.get(system)
+            if before and before[0] == "mobile" and state != "mobile":
+                out.setdefault(system, []).append((before[1], t))
+            if not before or before[0] != state:
+                last[system] = (state, t)
+        return out
+
+    (start, end), = mobile_intervals("7.1.2b-hybrid")["uvms1"]
+    assert abs(start - 7.0) <= 0.1 and abs(end - 7.75) <= 0.1
+    cooperative = mobile_intervals("7.3.2")
+    for (start, end), (thesis_start, thesis_end) in zip(cooperative["uvms2"], [(17.81, 20.24), (25.66, 28.09)],
+                                                         strict=True):
+        assert abs(start - thesis_start) <= 0.1 and abs(end - thesis_end) <= 0.1
+    (start, end), = cooperative["uvms1"]
+    assert abs(start - 31.32) <= 0.1 and abs(end - 33.76) <= 0.1
