@@ -8,6 +8,9 @@ its chain library; this module does steps 5–6: it creates each sub-chain of
 Variables keep the scenario's names (``q_v1``, ``q_m1_2``, ...) on every topic;
 the scene names them ``<chain>.<joint>``. :class:`BuiltScene` maps between both.
 
+Joint limits: a URDF arm's limits apply unless the scenario's ``limits`` override them, and
+they are added to the resolved chain's ``limits`` (as if the file had given them).
+
 Initial configuration: chains with ``initial`` are fixed there; chains with
 ``initial_guess`` are solved, with every virtual chain that has no ``initial``,
 by Gauss–Newton on the circuit closure errors (minimum-norm steps, so free
@@ -130,8 +133,19 @@ def _sub_chain(chain: ResolvedChain, planar: bool, scenario_file: str) -> SubCha
         return serial_from_dh(rows, kinds=params.joints, limits=limits)
     if isinstance(params, UrdfParams):
         path = resolve_urdf_path(params.file, scenario_file)
-        return serial_from_urdf(path, params.tip_link, params.base_link)
+        arm = serial_from_urdf(path, params.tip_link, params.base_link)
+        if len(limits) != arm.dof:
+            return arm  # wrong variable count: build_scene reports it
+        return arm.with_limits([chain.limits.get(v) for v in chain.spec.variables])  # the file's limits win
     raise AssertionError(f"chain type {chain.type} has no builder")  # the schema admits no other type
+
+
+def _complete_limits(chain: ResolvedChain, sub_chain: SubChain) -> None:
+    """Add the sub-chain's finite joint limits (a URDF's) to the chain's ``limits`` where the
+    scenario gives none, so that guards (``limit_margin``) and reports see the limits in force."""
+    for variable, joint in zip(chain.spec.variables, sub_chain.joints):
+        if variable not in chain.limits and np.isfinite(joint.lower) and np.isfinite(joint.upper):
+            chain.limits[variable] = [joint.lower, joint.upper]
 
 
 def _link(spec: str) -> str:
@@ -160,6 +174,7 @@ def build_scene(scenario: Scenario) -> BuiltScene:
                 raise
             raise ScenarioError(scenario.file, key, f"cannot build chain {chain.name!r}: {error}") from None
         scene_name.update(zip(chain.spec.variables, (f"{chain.name}.{j}" for j in sub_chain.names)))
+        _complete_limits(chain, sub_chain)
     built = BuiltScene(scenario, scene, scene_name)
     _close_initial_configuration(built)
     return built

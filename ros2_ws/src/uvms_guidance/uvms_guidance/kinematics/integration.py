@@ -10,7 +10,24 @@ Drift of the closed chains is corrected either by
 
 * CLIK (Eqs. 7.2–7.3): ``q̇_p = q̇_d + K_p e_d``, ``e_d = q_d − q_a``, with q_a of closing
   virtual chains measured from position kinematics of the real chain
-  (:meth:`Scene.closure_coordinates`) and angular errors wrapped to (−π, π]; or by
+  (:meth:`Scene.closure_coordinates`) and angular errors wrapped to (−π, π].  For a closed
+  Cartesian pose chain (task, grasp: ``SubChain.pose_axes``) whose variables are all primary
+  the same loop is closed on the pose itself, free of the roll-pitch-yaw singularity: with
+  T_d the chain's end pose at q_d, T_a the pose of the link it closes on, R_b its base
+  orientation and p_d the origin of T_d (all in the scene frame),
+
+      e_ω = log(R_d R_aᵀ),   e_p = p_d − p_a,
+      ω_c = R_b K_ω R_bᵀ e_ω,   v_c = R_b K_v R_bᵀ e_p − ω_c × p_d,
+
+  and the correction twist ξ_c = [ω_c; v_c] enters each circuit i of the chain as the known
+  term B_ic ξ_c (the place of N_p K_p e_d), so the closing link moves with the reference twist
+  plus ξ_c and ė_ω = −K_ω e_ω, ė_p = −K_v e_p to first order at any orientation.  K_v, K_ω are
+  the chain variables' gains on the base axes they translate along / rotate about (the roll,
+  pitch and yaw gains act about base x, y, z; equal rotation gains, as every scenario gives,
+  make the loop isotropic).  In the plane this is exactly the coordinate loop above (e_ω is
+  the wrapped heading error); in space it replaces the RPY difference, which is undefined at
+  pitch ±π/2.  The error reported for those variables is R_bᵀ e_p and R_bᵀ e_ω on the
+  corresponding base axes (m, rad).  Otherwise by
 * error virtual chains (A.20–A.26, :class:`ErrorChainClosure`): one PPR / 3P3R chain per
   circuit measures the closure error q_e and ``q̇_e = −K_e q_e`` is imposed, giving
   ``q̇_s = −N_s⁺(N_p q̇_p − N_e K_e q_e)`` (A.21) and ``K_e q_e + q̇_e = 0`` (A.22).
@@ -24,7 +41,7 @@ import numpy as np
 
 from .errors import CircuitError, FeedbackUnavailableError, PartitionError, require_finite
 from .scene import Scene
-from .screws import inverse_transform, transform_screws, wrap_angle
+from .screws import cross, inverse_transform, rotation_vector, transform_screws, wrap_angle
 from .solver import DaviesSolver, SolveResult
 from .subchains import ChainRole, planar_cartesian, spatial_cartesian_rpy
 
@@ -82,6 +99,23 @@ class ErrorChainClosure:
 
 
 @dataclass(frozen=True)
+class _PoseFeedback:
+    """CLIK on the pose of one closed Cartesian chain (see the module docstring).
+
+    ``translation`` / ``rotation``: (base axis, position in the primary vector) of the chain's
+    translational / rotational variables; ``k_v`` / ``k_w`` the gains (1/s) on base x, y, z;
+    ``circuits`` (i, B_ic) for every circuit the chain's columns belong to.
+    """
+
+    name: str
+    translation: tuple[tuple[int, int], ...]
+    rotation: tuple[tuple[int, int], ...]
+    k_v: np.ndarray
+    k_w: np.ndarray
+    circuits: tuple[tuple[int, float], ...]
+
+
+@dataclass(frozen=True)
 class StepResult:
     """One integration step: the solve at the step start, the CLIK error there, and the new time."""
 
@@ -105,7 +139,8 @@ class ClikIntegrator:
         self._version = -1
 
     def _prepare(self) -> None:
-        """Map gains onto the primary vector; find which gained variables are measured by closure."""
+        """Map gains onto the primary vector; find which gained variables are measured by closure,
+        and which closed Cartesian chains are fed back on their pose."""
         part = self.solver.partition
         if self._version == self.scene.graph_version and self._primary is part.primary:
             return
@@ -116,21 +151,55 @@ class ClikIntegrator:
         if np.any(k[part.secondary] != 0):
             raise PartitionError("CLIK gains may only be set on primary variables")
         self._k = k[part.primary]
+        self._k_joint = self._k.copy()  # the gains applied through the joint coordinates
         self._rev = scene.revolute_mask[part.primary]
         closing = set(scene.closing_chains)
-        measured = []
+        b = scene.circuit_matrix
+        measured, poses = [], []
         for name in scene.chain_names:
             cols = np.arange(scene.dof)[scene.chain_slice(name)]
             gained = np.isin(part.primary, cols) & (self._k != 0)
             if not gained.any():
                 continue
-            if name not in closing or scene.chain(name).inverse is None:
+            chain = scene.chain(name)
+            if name not in closing or chain.inverse is None:
                 raise FeedbackUnavailableError(
                     f"CLIK gain on {name!r}: only variables of closing virtual chains can be measured (q_a, Eq. 7.3)")
+            if chain.pose_axes is not None and part.primary_mask[cols].all():
+                at = np.searchsorted(part.primary, cols)  # chain joint → position in the primary vector
+                k_axes = [np.array([0.0 if j is None else self._k[at[j]] for j in axes]) for axes in chain.pose_axes]
+                translation, rotation = (tuple((axis, int(at[j])) for axis, j in enumerate(axes) if j is not None)
+                                         for axes in chain.pose_axes)
+                circuits = tuple((int(i), float(b[i, cols[0]])) for i in np.flatnonzero(b[:, cols[0]]))
+                poses.append(_PoseFeedback(name, translation, rotation, k_axes[0], k_axes[1], circuits))
+                self._k_joint[at] = 0.0
+                continue
             measured.append((name, np.flatnonzero(gained), np.searchsorted(cols, part.primary[gained])))
         self._measured = measured
+        self._poses = poses
         self._primary = part.primary
         self._version = scene.graph_version
+
+    def _pose_feedback(self, error: np.ndarray) -> np.ndarray:
+        """The known term Σ B_ic ξ_c (λl) of the pose-fed chains; writes their errors into ``error``."""
+        scene = self.scene
+        lam = scene.order
+        rows = list(scene.system.rows)
+        bias = np.zeros(lam * scene.n_circuits)
+        for fb in self._poses:
+            desired, actual = scene.end_pose(fb.name), scene.link_pose(fb.name)
+            r_b = scene.base_pose(fb.name)[:3, :3]
+            e_w = r_b.T @ rotation_vector(desired[:3, :3] @ actual[:3, :3].T)  # base frame, rad
+            e_p = r_b.T @ (desired[:3, 3] - actual[:3, 3])                      # base frame, m
+            w_c = r_b @ (fb.k_w * e_w)
+            xi = np.concatenate([w_c, r_b @ (fb.k_v * e_p) - cross(w_c, desired[:3, 3])])[rows]
+            for i, sign in fb.circuits:
+                bias[lam * i: lam * (i + 1)] += sign * xi
+            for axis, pos in fb.translation:
+                error[pos] = e_p[axis]
+            for axis, pos in fb.rotation:
+                error[pos] = e_w[axis]
+        return bias
 
     @property
     def gains(self) -> np.ndarray:
@@ -139,8 +208,17 @@ class ClikIntegrator:
         return self._k.copy()
 
     def actual(self) -> np.ndarray:
-        """q_a over the primary variables (Eq. 7.3): closure coordinates for closing virtual chains."""
+        """q_a over the primary variables (Eq. 7.3): closure coordinates for closing virtual chains
+        with gains (monitoring; at pitch ±π/2 their roll-pitch-yaw split is the φ = 0 one)."""
         self._prepare()
+        qa = self._actual_joint()
+        for fb in self._poses:
+            sl = self.scene.chain_slice(fb.name)
+            qa[np.searchsorted(self._primary, np.arange(sl.start, sl.stop))] = self.scene.closure_coordinates(fb.name)
+        return qa
+
+    def _actual_joint(self) -> np.ndarray:
+        """q_a with closure coordinates only for the chains fed back through their joint coordinates."""
         qa = self.scene.positions[self._primary]
         for name, pos, local in self._measured:
             qa[pos] = self.scene.closure_coordinates(name)[local]
@@ -154,10 +232,13 @@ class ClikIntegrator:
         qd = require_finite("reference positions", qd)
         self.scene.set_position_values(part.secondary, q_secondary)
         self.scene.set_position_values(part.primary, qd)
-        qa = self.actual()  # measured with the primaries at the reference (e.g. the piece pose)
+        qa = self._actual_joint()  # measured with the primaries at the reference (e.g. the piece pose)
         error = np.where(self._rev, wrap_angle(qd - qa), qd - qa)
-        qdot_p = require_finite("reference velocities", qd_dot) + self._k * error
-        bias = self.error_chains.bias()[1] if self.error_chains is not None else None
+        qdot_p = require_finite("reference velocities", qd_dot) + self._k_joint * error
+        bias = self._pose_feedback(error) if self._poses else None
+        if self.error_chains is not None:
+            chains_bias = self.error_chains.bias()[1]
+            bias = chains_bias if bias is None else bias + chains_bias
         res = self.solver.solve(qdot_p, bias)
         return res.qdot_secondary, res, error
 

@@ -254,8 +254,19 @@ def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
 
 
 def zyx_angles(r: np.ndarray) -> tuple[float, float, float]:
-    """SNAME roll-pitch-yaw (φ, θ, ψ) of ``R = Rz(ψ) Ry(θ) Rx(φ)`` (transpose of Eq. 3.6)."""
-    theta = float(np.arctan2(-r[2, 0], np.hypot(r[0, 0], r[1, 0])))
+    """SNAME roll-pitch-yaw (φ, θ, ψ) of ``R = Rz(ψ) Ry(θ) Rx(φ)`` (transpose of Eq. 3.6).
+
+    θ = atan2(−r₃₁, √(r₁₁² + r₂₁²)) ∈ [−π/2, π/2], ψ = atan2(r₂₁, r₁₁), φ = atan2(r₃₂, r₃₃).  At the
+    representation singularity θ = ±π/2 (Eq. 3.9) only φ ∓ ψ is defined (r₁₂ = sin(φ − ψ),
+    r₂₂ = cos(φ − ψ) at +π/2; r₁₂ = −sin(φ + ψ), r₂₂ = cos(φ + ψ) at −π/2), so there φ = 0 and
+    ψ = atan2(−r₁₂, r₂₂) for both signs; this branch is taken when cos θ < 1e-8, where the
+    regular formulas would divide rounding noise by cos θ.  Either branch reproduces R to
+    ~1e-8; code that needs the pose exactly works with the rotation matrix (pose_error).
+    """
+    cos_theta = float(np.hypot(r[0, 0], r[1, 0]))
+    theta = float(np.arctan2(-r[2, 0], cos_theta))
+    if cos_theta < 1e-8:
+        return 0.0, theta, float(np.arctan2(-r[0, 1], r[1, 1]))
     psi = float(np.arctan2(r[1, 0], r[0, 0]))
     phi = float(np.arctan2(r[2, 1], r[2, 2]))
     return phi, theta, psi

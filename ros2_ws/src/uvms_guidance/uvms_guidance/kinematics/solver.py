@@ -10,7 +10,10 @@
   damped least squares ``W⁻¹N_sᵀ(N_s W⁻¹ N_sᵀ + μ²I)⁻¹`` with the variable damping
   μ² = (1 − (σ_min/ε)²) μ_max².
 
-Every solve reports the 2-norm condition number and the rank of N_s W^{-1/2} (from the
+Weights act on redundant blocks only: a square block has one solution whatever W, so its
+conditioning, rank and damping are those of N_s itself (a weight far from 1 on a square block,
+e.g. during a smooth weight blend after a switch, must not look like a singularity).  Every
+solve reports the 2-norm condition number and the rank of N_s W^{-1/2} (from the
 eigenvalues σ² of the Gram matrix), the residual ‖N q̇‖ and the damping used.  An optional
 null-space objective adds ``W^{-1/2}(I − N_w⁺N_w)W^{-1/2} z`` with z = −k ∇H, which does not
 disturb the constraints (method of kinematic constraints, soft version, §A.4.1).
@@ -169,7 +172,7 @@ class DaviesSolver:
         ev_min, ev_max = np.inf, 0.0
         for g, cols, winv, flat in self._groups:
             nw = n_flat[flat]
-            if self._weighted:
+            if self._weighted and not g.square:  # W cannot change a square block's exact solution
                 nw *= winv[:, None, :]
             gram = nw @ nw.transpose(0, 2, 1)
             ev = _eigvalsh(gram)  # ascending per block
@@ -198,7 +201,7 @@ class DaviesSolver:
                 y = np.einsum("kmn,km->kn", nw, _solve(reg, b[..., None])[..., 0])
                 if mu2 is not None:
                     mu_used = max(mu_used, float(np.sqrt(mu2.max())))
-            qdot[cols] = winv * y if self._weighted else y
+            qdot[cols] = winv * y if self._weighted and not g.square else y
         if self.objective is not None:
             self._null_space_step(qdot, part, n)
         residual = n @ qdot

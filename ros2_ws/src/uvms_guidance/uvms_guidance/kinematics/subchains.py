@@ -14,7 +14,7 @@ q_a of Eq. 7.3, obstacle distances) and to close scenes consistently.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Callable, Sequence
 
@@ -26,6 +26,9 @@ from .screws import (ScrewExponentials, homogeneous, rot_x, rot_y, rot_z, transf
                      wrap_angle, zyx_angles)
 
 InverseMap = Callable[[np.ndarray], np.ndarray]
+PoseAxes = tuple[tuple[int | None, int | None, int | None], tuple[int | None, int | None, int | None]]
+"""For a Cartesian pose chain: the joint index that translates along / rotates about each base axis
+x, y, z (None where the chain has no such joint)."""
 
 
 class ChainRole(str, Enum):
@@ -46,13 +49,20 @@ class ChainRole(str, Enum):
 
 @dataclass(frozen=True)
 class SubChain:
-    """Serial sub-chain template (no name: the scene namespaces its variables)."""
+    """Serial sub-chain template (no name: the scene namespaces its variables).
+
+    ``pose_axes`` marks a Cartesian pose chain (task, piece, grasp: translations along the
+    base axes, then the orientation): its closure error can be fed back as a pose error
+    (position difference and rotation log map) instead of through its joint coordinates,
+    see :class:`~.integration.ClikIntegrator`.
+    """
 
     joints: tuple[Joint, ...]
     link_poses: np.ndarray
     role: ChainRole = ChainRole.ARM
     inverse: InverseMap | None = None
     description: str = ""
+    pose_axes: PoseAxes | None = None
     _exp: ScrewExponentials = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -107,6 +117,14 @@ class SubChain:
         """End-effector pose ``^bA_e(q)`` in the base frame."""
         return self.forward(q)[-1]
 
+    def with_limits(self, limits: Sequence[tuple[float, float] | None]) -> "SubChain":
+        """The same chain with joint k's limits replaced by ``limits[k]`` (None keeps them)."""
+        if len(limits) != self.dof:
+            raise ChainDefinitionError(f"{len(limits)} limit pairs for a chain of {self.dof} joints")
+        joints = tuple(j if lim is None else replace(j, lower=float(lim[0]), upper=float(lim[1]))
+                       for j, lim in zip(self.joints, limits))
+        return replace(self, joints=joints)
+
     def local_screws(self, q: np.ndarray) -> np.ndarray:
         """Current normalised screws in the base frame (columns of J in Eq. A.15), as (n,6)."""
         prev = np.concatenate([np.eye(4)[None], self.products(q)[:-1]])
@@ -137,7 +155,8 @@ def planar_cartesian(role: ChainRole = ChainRole.TASK) -> SubChain:
     Its screws at q are C.8: ``[[0, 0, 1], [1, 0, y], [0, 1, −x]]``.
     """
     joints = (Joint.prismatic("x", _X), Joint.prismatic("y", _Y), Joint.revolute("psi", _Z))
-    return SubChain(joints, _identity_links(3), role, _planar_cartesian_inverse, "planar PPR (Cartesian)")
+    return SubChain(joints, _identity_links(3), role, _planar_cartesian_inverse, "planar PPR (Cartesian)",
+                    ((0, 1, None), (None, None, 2)))
 
 
 def _planar_polar_inverse(t: np.ndarray) -> np.ndarray:
@@ -195,12 +214,19 @@ def spatial_cartesian_rpy(role: ChainRole = ChainRole.TASK) -> SubChain:
     End pose ``Trans(x, y, z) Rz(ψ) Ry(θ) Rx(φ)``, i.e. ``^IR_v = (^vR_I)ᵀ`` of Eq. 3.6.  The
     spherical joint S is expanded as three revolute edges about z, y', x'' through the end
     point (yaw, pitch, roll).  Joint rates are η̇ (not the body velocity ν; see
-    :mod:`.vehicle`).  Representation singularity at θ = ±π/2 (Eq. 3.9).  The same chain
-    is the 6-DOF vehicle (role VEHICLE), task/piece and grasp chains, and the 3P3R error chain.
+    :mod:`.vehicle`).  Representation singularity at θ = ±π/2 (Eq. 3.9): the yaw and roll
+    axes align, so the maps angles → pose and angle rates → twist stay smooth but their inverses
+    do not.  Guidance never inverts them: CLIK feeds the pose error of a closed task/grasp
+    chain back as a twist (rotation log map, :class:`~.integration.ClikIntegrator`), and a
+    secondary vehicle chain at θ = ±π/2 only loses one of the twelve columns of a redundant
+    N_s.  The inverse map here (monitoring, initial closure) takes φ = 0 at the singularity
+    (:func:`~.screws.zyx_angles`).  The same chain is the 6-DOF vehicle (role VEHICLE),
+    task/piece and grasp chains, and the 3P3R error chain.
     """
     joints = (Joint.prismatic("x", _X), Joint.prismatic("y", _Y), Joint.prismatic("z", _Z),
               Joint.revolute("psi", _Z), Joint.revolute("theta", _Y), Joint.revolute("phi", _X))
-    return SubChain(joints, _identity_links(6), role, _cartesian_rpy_inverse, "spatial PPPS (x y z, SNAME ZYX)")
+    return SubChain(joints, _identity_links(6), role, _cartesian_rpy_inverse, "spatial PPPS (x y z, SNAME ZYX)",
+                    ((0, 1, 2), (5, 4, 3)))
 
 
 def _spherical_inverse(t: np.ndarray) -> np.ndarray:
