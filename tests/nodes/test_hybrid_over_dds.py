@@ -25,7 +25,8 @@ from uvms_mission.scenario import load_scenario
 
 pytestmark = pytest.mark.dds
 
-SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1", "7.3.1", "7.3.2", "7.4.1")
+SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1", "7.3.1", "7.3.2", "7.4.1",
+             "7.1.1-obstacle", "7.3.1-join")
 RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
 PARALLEL = 2
 FIRST_DOMAIN = 61  # ROS_DOMAIN_ID of the first concurrent run (others follow)
@@ -37,7 +38,7 @@ class Recorded:
 
     joints: dict[int, dict[str, float]]
     states: list[tuple[int, list[tuple[str, str, str]]]]   # (stamp, [(system, state, reason)])
-    status: list[tuple[float, float, int]]                  # (task_error, velocity_residual, flags)
+    status: list[tuple[float, float, int, float]]  # (task_error, velocity_residual, flags, closure_residual)
     revisions: list[int]
 
 
@@ -51,7 +52,8 @@ def _read(bag: Path) -> Recorded:
             stamp = decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec
             recorded.states.append((stamp, [(s.system, s.state_name, s.reason) for s in decoded.systems]))
         elif message.topic == "/uvms/guidance_status":
-            recorded.status.append((decoded.task_error, decoded.velocity_residual, decoded.flags))
+            recorded.status.append((decoded.task_error, decoded.velocity_residual, decoded.flags,
+                                    decoded.closure_residual))
         elif message.topic == "/uvms/active_chain":
             recorded.revisions.append(decoded.revision)
     return recorded
@@ -117,6 +119,8 @@ def test_guidance_never_holds_and_tracks_the_task(name: str, runs: dict[str, Pat
     assert not np.any(status[:, 2].astype(int) & 4), "a tick held"       # FLAG_HOLD
     assert status[:, 1].max() <= 1e-6                                     # ‖N q̇‖, closure law (3.26)
     assert status[:, 0].max() <= 2e-3                                     # ‖q_d − q_a‖ over the primaries
+    # Position closure of every circuit after the step: the task tracking error, nothing else.
+    assert status[:, 3].max() <= 2e-3
 
 
 def test_thesis_episodes_over_dds(runs: dict[str, Path]) -> None:

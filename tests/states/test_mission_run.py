@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvms_mission.mission_core import MissionError
+from uvms_mission.mission_core import DEFAULT_TRANSITION_TIME, MissionError
 from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
 from uvms_mission.operating_states import ChainChange
 from uvms_mission.scene_builder import mount_transform
@@ -227,3 +227,52 @@ def test_a_manipulability_guard_gives_the_same_episode_as_the_q_m2_guard() -> No
     episodes = run_mission(scenario, "abrupt").episodes()
     assert [(e.state, e.start, e.end) for e in episodes] == [
         ("mobile", pytest.approx(7.00, abs=0.02), pytest.approx(7.75, abs=0.02))]
+
+
+def test_obstacle_chain_appears_and_goes_and_the_elbow_keeps_its_margin() -> None:
+    """7.1.1-obstacle: chain o (Eqs. 4.13-4.15, 4.21) exists only while the elbow is near the pillar;
+    the distance never drops below the margin by more than one tick's approach, the vehicle moves only
+    then, and the task is tracked throughout."""
+    scenario = load_scenario(SCENARIOS / "7.1.1-obstacle.yaml")
+    obstacle = scenario.spec.obstacles[0]
+    stepper = MissionStepper(scenario)
+    circuits, distances, vehicle, states = [], [], [], []
+    for k in range(3200):
+        tick = stepper.tick(k * stepper.dt)
+        assert tick.task_error_m <= TASK_ERROR_M and tick.residual <= RESIDUAL
+        circuits.append(stepper.scene.n_circuits)
+        distances.append(float(np.linalg.norm(stepper.scene.link_pose("m1:1")[:2, 3] - obstacle.position)))
+        vehicle.append(stepper.positions()[:3])
+        states.append(tick.update.states["uvms1"].state)
+    inside = [k for k, state in enumerate(states) if state == "avoiding"]
+    assert inside == list(range(inside[0], inside[-1] + 1))          # one episode
+    assert {circuits[k] for k in inside} == {2} and circuits.count(1) == 3200 - len(inside)
+    assert 6.0 < inside[0] * stepper.dt < inside[-1] * stepper.dt < 8.0
+    assert min(distances) >= obstacle.safe_distance - 1e-3, min(distances)
+    assert distances[inside[-1] + 1] > obstacle.leave_distance     # cleared by the imposed ρ ramp
+    # The vehicle moves from the episode's first tick until its smooth handoff into the hold ends.
+    moves = np.flatnonzero(np.abs(np.diff(np.array(vehicle), axis=0)).max(axis=1) > 1e-12) + 1  # ticks
+    handoff = round(DEFAULT_TRANSITION_TIME / stepper.dt)
+    assert moves.size and moves[0] == inside[0] and moves[-1] <= inside[-1] + 1 + handoff
+    assert "pillar_rho" not in stepper.variables
+
+
+def test_a_third_uvms_joins_the_transport_without_a_jump_in_the_piece() -> None:
+    """7.3.1-join: at 5 s grasp r3 is added (Eqs. 4.22-4.23): 2 -> 3 circuits; UVMS 3's arm is still
+    before and solved after; the piece's motion has no jump and every grasp holds."""
+    stepper = MissionStepper(load_scenario(SCENARIOS / "7.3.1-join.yaml"))
+    circuits, piece, arm3, closure = [], [], [], 0.0
+    for k in range(2500):
+        tick = stepper.tick(k * stepper.dt)
+        assert tick.residual <= RESIDUAL and tick.task_error_m <= TASK_ERROR_M
+        circuits.append(stepper.scene.n_circuits)
+        rates = dict(zip(stepper.variables, stepper.velocities()))
+        piece.append([rates[v] for v in ("q_t1", "q_t2", "q_t3")])
+        arm3.append([rates[v] for v in ("q_m3_1", "q_m3_2", "q_m3_3")])
+        closure = max(closure, float(np.abs(stepper.scene.closure_errors()).max()))
+    assert circuits[499] == 2 and set(circuits[500:]) == {3}
+    assert np.abs(np.array(arm3[:500])).max() == 0.0 and np.abs(np.array(arm3[500:])).max() > 0.05
+    change = np.abs(np.diff(np.array(piece), axis=0)).max(axis=1)
+    assert change[499] <= 0.1 * change.max()                        # the join is not where the piece jerks
+    assert closure <= 1e-3                                          # grasps r1, r2, r3 held
+    assert "q_r3_1" in stepper.variables

@@ -9,8 +9,13 @@ Per step k (thesis §A.4, Eqs. 3.33, 6.1, 7.2–7.3):
    and ``N_s q̇_s = −N_p q̇_p`` (Euler with the secant q̇_d of :func:`euler_secant`,
    or RK4) under the weights of the chain, blended in time after a smooth
    switch (:class:`WeightBlend`); primaries end at ``q_d(t_{k+1})``;
-3. the reference ``q_r(t_{k+1})`` of every chain variable is the scene's
+3. the reference ``q_r(t_{k+1})`` of every scenario variable is the scene's
    positions after the step; its velocity is the Davies ``q̇`` at ``t_k``.
+
+A new active chain may add or remove run-time virtual chains
+(reconfiguration, :mod:`uvms_guidance.reconfiguration`): guidance applies the
+same change to its scene; their variables stay internal (closing chains with
+no primary variable are re-closed after every step, as monitors).
 
 Any bad input (names that do not match the scenario, NaN, a singular solve,
 missing samples) gives a hold instead: the last safe reference with zero
@@ -21,13 +26,20 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from uvms_guidance.kinematics import ClikIntegrator, DaviesSolver, KinematicsError, Scene
 from uvms_guidance.lockstep import LockstepError, Reference, require_finite_values
+from uvms_guidance.reconfiguration import (
+    ReconfigurationError,
+    RuntimeChain,
+    add_runtime_chain,
+    remove_runtime_chain,
+    scenario_variables,
+)
 
 FLAG_DAMPED = 1
 FLAG_RANK_DEFICIENT = 2
@@ -88,6 +100,23 @@ def euler_secant(reference: Reference, start: float, dt: float) -> Reference:
     return at
 
 
+def runtime_chains(msg: Any) -> tuple[RuntimeChain, ...]:
+    """The run-time chains an active-chain message describes (``added_chain_*`` fields)."""
+    names = list(msg.added_chain_names)
+    columns = (list(msg.added_chain_kinds), list(msg.added_chain_bases), list(msg.added_chain_ends))
+    mounts = np.asarray(msg.added_chain_mounts, dtype=float)
+    if any(len(c) != len(names) for c in columns) or mounts.size != 16 * len(names):
+        raise GuidanceInputError(f"active chain describes {len(names)} added chains with "
+                                 f"{[len(c) for c in columns]} kinds/bases/ends and {mounts.size} mount numbers (16 each)")
+    if not np.all(np.isfinite(mounts)):
+        raise GuidanceInputError("active chain: added chain mounts are not finite")
+    owner = list(msg.subchain_of_variable)
+    variables = list(msg.variable_names)
+    return tuple(RuntimeChain.with_mount(name, kind, base, end or None, mounts[16 * i: 16 * (i + 1)].reshape(4, 4),
+                                         [v for v, c in zip(variables, owner) if c == name])
+                 for i, (name, kind, base, end) in enumerate(zip(names, *columns)))
+
+
 @dataclass(frozen=True)
 class ChainConfig:
     """The partition an active-chain message selects (names are scenario variable names)."""
@@ -98,6 +127,14 @@ class ChainConfig:
     weights: dict[str, float]           # secondary weights of Eq. 6.1 (1 when absent)
     clik_gains: dict[str, float]        # K_p of Eq. 7.2, 1/s, primary variables only
     blend: WeightBlend | None = None    # smooth switching: weights blending into ``weights``
+    added_chains: tuple[RuntimeChain, ...] = ()  # reconfiguration: run-time chains, in the order added
+
+    @classmethod
+    def from_message(cls, msg: Any) -> "ChainConfig":
+        """Build from a ``uvms_msgs/ActiveChain`` (any object with its fields)."""
+        config = cls.from_columns(msg.revision, msg.variable_names, msg.primary_mask, msg.weights, msg.clik_gains,
+                                  msg.initial_weights, msg.weight_blend_start, msg.weight_blend_duration)
+        return replace(config, added_chains=runtime_chains(msg))
 
     @classmethod
     def from_columns(cls, revision: int, names: Sequence[str], primary_mask: Sequence[bool],
@@ -157,16 +194,45 @@ class GuidanceCore:
 
     def __init__(self, scene: Scene, variables: Sequence[str], scene_name: Mapping[str, str], method: str) -> None:
         self.scene = scene
-        self.variables = list(variables)
-        self._columns = {name: i for i, name in enumerate(self.variables)}
         self._scene_name = dict(scene_name)
+        self.scenario_variables = list(variables)  # what guidance publishes, whatever chains are added
+        self._set_variables()
         self.method = method
         self.config: ChainConfig | None = None
         self._integrator: ClikIntegrator | None = None
-        self._last_safe: np.ndarray = scene.positions.copy()
+        self._added: dict[str, RuntimeChain] = {}
+        self._monitors: list[str] = []
+        self._last_safe: np.ndarray = scene.positions[self._published].copy()
+
+    def _set_variables(self) -> None:
+        """Column bookkeeping after the scene's chains changed."""
+        self.variables = scenario_variables(self.scene, self._scene_name)
+        self._columns = {name: i for i, name in enumerate(self.variables)}
+        self._published = np.array([self._columns[v] for v in self.scenario_variables], dtype=int)
+
+    def _reconfigure(self, chains: Sequence[RuntimeChain]) -> None:
+        """Make the scene's run-time chains those of ``chains`` (removing, then adding, in order)."""
+        wanted = {c.name: c for c in chains}
+        try:
+            for name in [n for n, c in self._added.items() if wanted.get(n) != c]:
+                remove_runtime_chain(self.scene, self._scene_name, name)
+                del self._added[name]
+            for chain in chains:
+                if chain.name not in self._added:
+                    add_runtime_chain(self.scene, self._scene_name, chain)
+                    self._added[chain.name] = chain
+        except (ReconfigurationError, KinematicsError) as error:
+            raise GuidanceInputError(f"reconfiguration refused: {error}") from None
+        finally:
+            self._set_variables()
+        self._last_safe = self.scene.positions[self._published].copy()
 
     def configure(self, config: ChainConfig) -> None:
-        """Adopt a partition (at a tick boundary); :class:`GuidanceInputError` if it is not this scenario's."""
+        """Adopt a partition and its run-time chains (at a tick boundary); :class:`GuidanceInputError`
+        if it is not this scenario's."""
+        if [c.name for c in config.added_chains] != list(self._added) or \
+                any(self._added[c.name] != c for c in config.added_chains):
+            self._reconfigure(config.added_chains)
         if config.variable_names != self.variables:
             raise GuidanceInputError(f"active chain variables {config.variable_names} are not this scenario's "
                                      f"{self.variables}")
@@ -178,6 +244,9 @@ class GuidanceCore:
             integrator.gains  # validates the gains against the partition now
         except KinematicsError as error:
             raise GuidanceInputError(f"active chain revision {config.revision} is not solvable: {error}") from None
+        primary = set(config.primary)
+        self._monitors = [c.name for c in config.added_chains
+                          if c.end is not None and not primary & set(c.variables)]
         self.config, self._integrator = config, integrator
 
     def _to_scene(self, names: Sequence[str] | Mapping[str, float]) -> list[str]:
@@ -205,6 +274,8 @@ class GuidanceCore:
         try:
             self.scene.set_position_values(np.array([self._columns[n] for n in measured_names], dtype=int), q_a)
             step = self._integrator.step(t, dt, reference)
+            if self._monitors:  # measured, not integrated: the values that close their circuits
+                self.scene.close_virtual_chains(self._monitors)
             closure = self.scene.closure_errors()
         except (KinematicsError, KeyError, FloatingPointError, np.linalg.LinAlgError) as error:
             self.scene.set_positions(saved)
@@ -217,10 +288,11 @@ class GuidanceCore:
         if not np.all(np.isfinite(positions)):
             self.scene.set_positions(saved)
             return self.hold("the step produced non-finite positions")
-        self._last_safe = positions.copy()
+        self._last_safe = positions[self._published].copy()
         flags = (FLAG_DAMPED if solve.damping > 0 else 0) | (FLAG_RANK_DEFICIENT if solve.rank < solve.rows else 0)
         return TickOutcome(
-            self.variables, positions.tolist(), solve.qdot.tolist(), elapsed, solve.condition, solve.rank,
+            self.scenario_variables, self._last_safe.tolist(), solve.qdot[self._published].tolist(), elapsed,
+            solve.condition, solve.rank,
             float(np.max(np.abs(closure))) if closure.size else 0.0, solve.residual,
             float(math.sqrt(step.error @ step.error)), solve.damping, flags,
             f"{solve.method} solve" if flags else "",
@@ -228,5 +300,5 @@ class GuidanceCore:
 
     def hold(self, reason: str, extra_flags: int = 0) -> TickOutcome:
         """The last safe reference, zero velocity, FLAG_HOLD and ``reason``."""
-        return TickOutcome(self.variables, self._last_safe.tolist(), [0.0] * len(self.variables),
+        return TickOutcome(self.scenario_variables, self._last_safe.tolist(), [0.0] * len(self.scenario_variables),
                            flags=FLAG_HOLD | extra_flags, message=reason, held=True)

@@ -113,9 +113,7 @@ class GuidanceNode(Node):
         msg, self._pending_chain = self._pending_chain, None
         self._adopted_revision = msg.revision
         try:
-            self._core.configure(ChainConfig.from_columns(msg.revision, msg.variable_names, msg.primary_mask,
-                                                          msg.weights, msg.clik_gains, msg.initial_weights,
-                                                          msg.weight_blend_start, msg.weight_blend_duration))
+            self._core.configure(ChainConfig.from_message(msg))
             self._chain_problem = ""
             self.get_logger().info(f"active chain revision {msg.revision} of {msg.scenario_name!r} adopted")
         except (GuidanceInputError, LockstepError) as error:

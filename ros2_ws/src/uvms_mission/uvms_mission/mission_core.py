@@ -31,9 +31,14 @@ import numpy as np
 from uvms_guidance.guidance_core import WeightBlend
 from uvms_guidance.kinematics.scene import ROOT
 from uvms_guidance.kinematics.screws import inverse_transform, transform_screws
-from uvms_guidance.kinematics.subchains import ChainRole, SubChain, planar_cartesian, planar_polar, \
-    spatial_cartesian_rpy, spatial_spherical
 from uvms_guidance.lockstep import new_sample_stamps, seconds, stage_stamps, step_nanoseconds, tick_count
+from uvms_guidance.reconfiguration import (
+    ReconfigurationError,
+    RuntimeChain,
+    add_runtime_chain,
+    mounts_flat,
+    remove_runtime_chain,
+)
 from uvms_mission.operating_states import OBSTACLE_SIGNAL_PREFIX, ChainChange, ModelUpdate, OperatingStateMachine
 from uvms_mission.scenario import MEASURES, WORLD, Scenario, ScenarioError
 from uvms_mission.scene_builder import BuiltScene, build_scene
@@ -48,9 +53,6 @@ DEFAULT_TRANSITION_TIME = 0.5
 
 DEFAULT_WEIGHT_BLEND_TIME = 0.2
 """Duration (s) of the smooth blend of pseudo-inverse weights after a switch."""
-
-RUNTIME_CHAINS = {"obstacle": ChainRole.OBSTACLE, "task": ChainRole.TASK, "grasp": ChainRole.GRASP}
-"""Virtual chain kinds :class:`ChainChange` may add at run time."""
 
 # Scenario state names → SystemOperatingState constants (uvms_msgs): STATIONARY .. COOPERATIVE.
 STATE_CODES = {"stationary": 0, "mobile": 1, "joint_fault": 2, "avoiding": 3, "collision_avoidance": 3,
@@ -77,6 +79,11 @@ class ActiveChainData:
     initial_weights: list[float]   # smooth switching: weights at the blend start (empty: no blend)
     weight_blend_start: float      # s
     weight_blend_duration: float   # s, 0: the weights apply at once
+    added_chain_names: list[str]   # run-time chains (reconfiguration), in the order they were added
+    added_chain_kinds: list[str]
+    added_chain_bases: list[str]
+    added_chain_ends: list[str]    # '' for an open chain
+    added_chain_mounts: list[float]  # 16 per chain, row-major 4×4 (m)
 
 
 @dataclass(frozen=True)
@@ -137,6 +144,7 @@ class MissionSupervisor:
         self.weights = self._full_weights(self.update.weights)
         self.blend: WeightBlend | None = None
         self.monitors: list[str] = []  # run-time closing chains with no primary variable (e.g. chain o)
+        self.added: dict[str, RuntimeChain] = {}  # run-time chains in the order they were added
         self._measures = [n for n in self.machine.signals_needed() if n.partition(":")[0] in MEASURES]
 
     # ------------------------------------------------------------------ state
@@ -161,13 +169,24 @@ class MissionSupervisor:
         """Weights of every scenario variable (default 1; run-time chains keep the solver's default)."""
         return {v: float(weights.get(v, 1.0)) for v in self.scenario.variables()}
 
-    def observe(self, names: Sequence[str], positions: Sequence[float]) -> None:
-        """Set the measured variables (scenario names) of the mission's scene, e.g. ``q_a(t_k)``."""
+    def observe(self, names: Sequence[str], positions: Sequence[float], t: float) -> None:
+        """Set the mission's scene to the measured variables (scenario names, e.g. ``q_a(t_k)``) at ``t`` (s).
+
+        Virtual variables are not measured: the primary ones are where the task
+        imposes them, ``q_d(t)``, so that a chain added now (a grasp, chain o)
+        closes on the scene as guidance integrates it.
+        """
         columns = {v: k for k, v in enumerate(self.variables)}
         unknown = [n for n in names if n not in columns]
         if unknown:
             raise MissionError(f"measured variables {unknown} are not variables of the scenario")
         self.scene.set_position_values(np.array([columns[n] for n in names], dtype=int), np.asarray(positions, float))
+        virtual = {v for c in self.scenario.chains if c.virtual for v in c.spec.variables}
+        virtual.update(v for chain in self.added.values() for v in chain.variables)
+        imposed = [v for v in self.primary if v in virtual]
+        reference = self.task.reference(t)
+        self.scene.set_position_values(np.array([columns[v] for v in imposed], dtype=int),
+                                       np.array([reference[v].position for v in imposed]))
 
     def weights_at(self, t: float) -> dict[str, float]:
         """Pseudo-inverse weights in force at ``t`` (s): the blend's while it runs, else the target's."""
@@ -225,31 +244,20 @@ class MissionSupervisor:
 
     def _apply_chain_change(self, change: ChainChange) -> None:
         """Add or remove a run-time virtual chain (reconfiguration: new D, B and N, §4.3)."""
-        if change.action == "remove":
-            self.scene.remove_chain(change.chain)
-            self.monitors = [name for name in self.monitors if name != change.chain]
-            for v in [v for v, s in self.built.scene_name.items() if s.startswith(f"{change.chain}.")]:
-                del self.built.scene_name[v]
-            return
-        if change.kind not in RUNTIME_CHAINS:
-            raise MissionError(f"cannot add a {change.kind!r} chain at run time (kinds: {sorted(RUNTIME_CHAINS)})")
-        planar = self.scene.order == 3
-        role = RUNTIME_CHAINS[change.kind]
-        chain: SubChain
-        if role is ChainRole.OBSTACLE:
-            chain = planar_polar(role) if planar else spatial_spherical(role)
-        else:
-            chain = planar_cartesian(role) if planar else spatial_cartesian_rpy(role)
-        if len(change.variables) != chain.dof:
-            raise MissionError(f"chain {change.chain!r} has {chain.dof} joints, {len(change.variables)} names given")
-        base = ROOT if change.base == WORLD else change.base
-        end = None if change.end is None else (ROOT if change.end == WORLD else change.end)
-        self.scene.add_chain(change.chain, chain, base=base, end=end, mount=change.mount)
-        if end is not None:
-            self.scene.close_virtual_chains([change.chain])
-        self.built.scene_name.update(zip(change.variables, (f"{change.chain}.{j}" for j in chain.names)))
-        if end is not None and not change.primary:
-            self.monitors.append(change.chain)
+        try:
+            if change.action == "remove":
+                remove_runtime_chain(self.scene, self.built.scene_name, change.chain)
+                self.monitors = [name for name in self.monitors if name != change.chain]
+                del self.added[change.chain]
+                return
+            chain = RuntimeChain.with_mount(change.chain, change.kind, change.base, change.end, change.mount,
+                                            change.variables)
+            add_runtime_chain(self.scene, self.built.scene_name, chain)
+        except ReconfigurationError as error:
+            raise MissionError(str(error)) from None
+        self.added[chain.name] = chain
+        if chain.end is not None and not change.primary:
+            self.monitors.append(chain.name)
 
     def _apply(self, update: ModelUpdate, t: float, velocities: Mapping[str, float]) -> None:
         """Apply a model update at tick boundary ``t`` (s): chains, generators, weights."""
@@ -293,6 +301,11 @@ class MissionSupervisor:
             initial_weights=[float(blend.initial.get(v, 1.0)) for v in self.variables] if blend else [],
             weight_blend_start=blend.start if blend else 0.0,
             weight_blend_duration=blend.duration if blend else 0.0,
+            added_chain_names=list(self.added),
+            added_chain_kinds=[c.kind for c in self.added.values()],
+            added_chain_bases=[c.base for c in self.added.values()],
+            added_chain_ends=[c.end or "" for c in self.added.values()],
+            added_chain_mounts=mounts_flat(list(self.added.values())),
         )
 
     def samples(self, stamps: Sequence[int]) -> list[TaskSample]:

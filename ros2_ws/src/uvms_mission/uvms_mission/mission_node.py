@@ -19,9 +19,12 @@ time, tagged with the chain revision; see :mod:`uvms_guidance.lockstep`).
 reference waits for before its first sample
 (:class:`~uvms_guidance.node_support.StartGate`).
 
-Virtual variables that become primary at a switch start from the mission's
-scene at rest (the mission measures positions, not their rates); hardware
-variables start from the measured position and velocity.
+The mission's scene holds the measured joints and, for the virtual primary
+variables, the task reference (:meth:`MissionSupervisor.observe
+<uvms_mission.mission_core.MissionSupervisor.observe>`). Virtual variables
+that become primary at a switch start there at rest (the mission measures
+positions, not their rates); hardware variables start from the measured
+position and velocity.
 """
 
 from __future__ import annotations
@@ -106,8 +109,9 @@ class MissionNode(Node):
             return  # a repeated tick (its samples are out already), the end of the run, or a stopped mission
         self._last_tick = k
         try:
-            self._mission.observe(msg.name, msg.position)
-            update = self._mission.verify_state(stamp_ns / NANOSECONDS_PER_SECOND, dict(zip(msg.name, msg.velocity)))
+            t_k = stamp_ns / NANOSECONDS_PER_SECOND
+            self._mission.observe(msg.name, msg.position, t_k)
+            update = self._mission.verify_state(t_k, dict(zip(msg.name, msg.velocity)))
         except (MissionError, KeyError, ValueError) as error:
             # No more references: guidance holds and the sim's timeout ends the run with this diagnostic out.
             self._stopped = f"mission stopped at t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s: {error}"

@@ -106,9 +106,8 @@ class MissionStepper:
         self.solver = DaviesSolver(self.scene, self.built.scene_names(self.supervisor.primary))
         self._weights = self.supervisor.weights_at(0.0)
         self.solver.set_weights(self._scene_keyed(self._weights))
-        gains = {self.built.scene_name[v]: k for v, k in spec.clik_gains.items()}
         try:
-            self.integrator = ClikIntegrator(self.solver, gains, method)
+            self.integrator = ClikIntegrator(self.solver, self._gains(), method)
         except KinematicsError as error:
             raise MissionError(str(error)) from None
         virtual = {v for c in scenario.chains if c.virtual for v in c.spec.variables}
@@ -134,6 +133,12 @@ class MissionStepper:
     def signals(self) -> dict[str, float]:
         """Guard signals now (:meth:`MissionSupervisor.signals`)."""
         return self.supervisor.signals()
+
+    def _gains(self) -> dict[str, float]:
+        """CLIK gains of the scenario's variables in the scene now (scene names; a joining grasp's
+        gains apply once its chain is added)."""
+        names = self.built.scene_name
+        return {names[v]: k for v, k in self.scenario.spec.clik_gains.items() if v in names}
 
     def _scene_keyed(self, weights: Mapping[str, float]) -> dict[str, float]:
         return {self.built.scene_name[v]: w for v, w in weights.items()}
@@ -195,6 +200,8 @@ class MissionStepper:
             if update.changed:
                 self._resize_rates(before)
                 self.solver.repartition(self.built.scene_names(update.primary))
+                if update.chain_changes:
+                    self.integrator.set_gains(self._gains())
         except KinematicsError as error:  # the new model is not solvable (or a chain does not fit)
             raise MissionError(f"t = {t:.3f} s, revision {self.supervisor.revision}: {error}") from None
         weights = self.supervisor.weights_at(t)

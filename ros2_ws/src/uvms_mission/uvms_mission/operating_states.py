@@ -68,7 +68,7 @@ from typing import Iterable, Literal, Mapping
 
 import numpy as np
 
-from uvms_mission.scenario import Scenario, Threshold
+from uvms_mission.scenario import WORLD, ObstacleSpec, Scenario, Threshold
 from uvms_mission.trajectories import Const, LinearPoly, Sample, TrajectoryGenerator
 
 OBSTACLE_SIGNAL_PREFIX = "distance:"
@@ -232,6 +232,7 @@ class _Guard:
     hysteresis: Hysteresis
     order: int
     ramp: tuple[str, float, float] | None = None  # (variable, target, duration s)
+    obstacle: ObstacleSpec | None = None  # an obstacle that adds its chain o while the guard holds
     active: bool = False
 
 
@@ -266,9 +267,11 @@ class OperatingStateMachine:
         for i, obstacle in enumerate(spec.obstacles):
             self._guards.append(_Guard(Precedence.OBSTACLE, obstacle.name, obstacle.system, obstacle.state,
                                        OBSTACLE_SIGNAL_PREFIX + obstacle.name,
-                                       Hysteresis(obstacle.safe_distance, obstacle.leave_distance, True), i))
+                                       Hysteresis(obstacle.safe_distance, obstacle.leave_distance, True), i,
+                                       obstacle=obstacle if obstacle.chain else None))
         self._scheduled = sorted(enumerate(spec.faults), key=lambda item: (item[1].at, item[0]))
         self._reported: list[tuple[float, str, float, str, str]] = []
+        self._joins_done: set[tuple[int, str]] = set()  # (join index, "join" | "leave") already applied
         self._conditions: dict[tuple[Precedence, str], Condition] = {}
         self._added_chains: dict[str, ChainChange] = {}
         self._pending_chains: list[ChainChange] = []
@@ -368,11 +371,17 @@ class OperatingStateMachine:
                 if guard.ramp is not None:
                     variable, target, duration = guard.ramp
                     held[variable] = LinearPoly([t, t + duration], [float(signals[variable]), target])
+                if guard.obstacle is not None:
+                    held.update(self._add_obstacle_chain(guard.obstacle, t, value, _guard_reason(guard, value)))
                 self._conditions[key] = Condition(guard.kind, guard.name, guard.system, guard.state, t,
                                                   _guard_reason(guard, value), held, guard.order)
             elif guard.active and not active:
                 del self._conditions[key]
+                if guard.obstacle is not None:
+                    self._pending_chains.append(ChainChange("remove", guard.obstacle.chain_name,
+                                                            f"{guard.name}: {guard.signal} = {value:.4f} clear"))
             guard.active = active
+        self._apply_joins(t)
         chain_changes = tuple(self._pending_chains)
         for change in chain_changes:
             if change.action == "add":
@@ -381,6 +390,38 @@ class OperatingStateMachine:
                 self._added_chains.pop(change.chain, None)
         self._pending_chains.clear()
         return self._publish(t, current, chain_changes)
+
+    def _apply_joins(self, t: float) -> None:
+        """Systems joining (grasp chain added and held where it closes, Eqs. 4.22–4.23) or leaving at ``t``."""
+        for i, join in enumerate(self._scenario.spec.joins):
+            key = (Precedence.EVENT, f"join_{join.grasp.name}")
+            if join.at <= t + 1e-9 and (i, "join") not in self._joins_done:
+                self._joins_done.add((i, "join"))
+                reason = f"{join.system} joins: grasp {join.grasp.name} from {join.grasp.base} to {join.grasp.end}"
+                grasp = tuple(join.grasp.variables)
+                self._pending_chains.append(ChainChange("add", join.grasp.name, reason, kind="grasp",
+                                                        base=join.grasp.base, end=join.grasp.end,
+                                                        variables=grasp, primary=grasp))
+                self._conditions[key] = Condition(Precedence.EVENT, key[1], join.system, join.state, t, reason,
+                                                  {}, len(self._guards) + i)
+            if join.leave_at is not None and join.leave_at <= t + 1e-9 and (i, "leave") not in self._joins_done:
+                self._joins_done.add((i, "leave"))
+                self._conditions.pop(key, None)
+                self._pending_chains.append(ChainChange("remove", join.grasp.name,
+                                                        f"{join.system} leaves: grasp {join.grasp.name} released"))
+
+    def _add_obstacle_chain(self, obstacle: ObstacleSpec, t: float, distance: float,
+                            reason: str) -> dict[str, TrajectoryGenerator]:
+        """Request obstacle chain o (Eqs. 4.13–4.15, 4.21) from the point to the link; its distance ρ
+        becomes primary, ramping from ``distance`` (m) past ``clear_distance`` over ``clearing_time`` s."""
+        order = self._scenario.order
+        variables = obstacle.chain_variables(order)
+        rho = next(v for v in variables if v.endswith("_rho"))
+        mount = np.eye(4)
+        mount[: len(obstacle.position), 3] = obstacle.position
+        self._pending_chains.append(ChainChange("add", obstacle.chain_name, reason, kind="obstacle", base=WORLD,
+                                                end=obstacle.link, mount=mount, variables=variables, primary=(rho,)))
+        return {rho: LinearPoly([t, t + obstacle.clearing_time], [distance, obstacle.clearing_target])}
 
     # ------------------------------------------------------------------ composition
 

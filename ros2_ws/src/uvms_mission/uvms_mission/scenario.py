@@ -24,6 +24,8 @@ from typing import Annotated, Any, Callable, Iterable, Literal, Mapping, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from uvms_guidance.reconfiguration import template
+
 SCHEMA_VERSION = 1
 NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
 WORLD = "world"
@@ -356,6 +358,33 @@ class FaultSpec(_Strict):
     state: Name
 
 
+class JoinGraspSpec(_Strict):
+    """The grasp chain r a joining system adds (thesis §4.1.2): from the piece's link to its end effector."""
+
+    name: Name
+    base: str                  # link of the piece, e.g. t
+    end: str                   # end effector of the joining arm, e.g. m3
+    variables: Annotated[list[Name], Field(min_length=1, max_length=6)]   # λ names, checked with the scene
+
+
+class JoinSpec(_Strict):
+    """A system joining a cooperative task at ``at`` (s): its grasp chain is added (reconfiguration,
+    Eqs. 4.22–4.23), held at the relative pose it closes then, and ``system`` enters ``state``;
+    with ``leave_at`` it lets go (chain removed, back to its initial state)."""
+
+    system: Name
+    at: Annotated[float, Field(ge=0.0)]
+    state: Name
+    grasp: JoinGraspSpec
+    leave_at: float | None = None
+
+    @model_validator(mode="after")
+    def _leaves_after_joining(self) -> "JoinSpec":
+        if self.leave_at is not None and not self.leave_at > self.at:
+            raise ValueError(f"leave_at {self.leave_at} s must be after at {self.at} s")
+        return self
+
+
 CLEAR_RATIO = 1.2
 """Default ``clear_distance`` of an obstacle as a multiple of its ``safe_distance`` (hysteresis band)."""
 
@@ -370,6 +399,8 @@ class ObstacleSpec(_Strict):
     clear_distance: PositiveFloat | None = None   # guard leaves above it; default CLEAR_RATIO × safe_distance
     system: Name
     state: Name
+    chain: bool = False                 # reconfiguration: add the obstacle chain o while the guard holds
+    clearing_time: PositiveFloat = 1.0  # s for the imposed distance ρ to ramp out past clear_distance
 
     @model_validator(mode="after")
     def _hysteresis(self) -> "ObstacleSpec":
@@ -382,6 +413,21 @@ class ObstacleSpec(_Strict):
     def leave_distance(self) -> float:
         """Distance (m) above which the obstacle guard clears."""
         return CLEAR_RATIO * self.safe_distance if self.clear_distance is None else self.clear_distance
+
+    @property
+    def chain_name(self) -> str:
+        """Name of the obstacle chain o this obstacle adds (with ``chain: true``)."""
+        return f"o_{self.name}"
+
+    def chain_variables(self, order: int) -> tuple[str, ...]:
+        """Scenario names of the obstacle chain's joints, ``<name>_<joint>`` (``<name>_rho`` is the distance)."""
+        return tuple(f"{self.name}_{joint}" for joint in template("obstacle", order).names)
+
+    @property
+    def clearing_target(self) -> float:
+        """Distance (m) the imposed ρ ramps to: past ``clear_distance`` by 1 % of the hysteresis band,
+        so that the guard clears once the ramp is done."""
+        return self.leave_distance + 0.01 * (self.leave_distance - self.safe_distance)
 
 
 class ScenarioSpec(_Strict):
@@ -399,6 +445,7 @@ class ScenarioSpec(_Strict):
     clik_gains: dict[Name, Annotated[float, Field(ge=0.0)]] = Field(default_factory=dict)
     events: list[EventSpec] = Field(default_factory=list)
     faults: list[FaultSpec] = Field(default_factory=list)
+    joins: list[JoinSpec] = Field(default_factory=list)
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
 
 
@@ -485,8 +532,10 @@ def _check_references(spec: ScenarioSpec) -> None:
                                    f"{variable!r} is primary in this state; weights apply to secondary variables")
             has_generator(partition.primary, (*where, "primary"))
         known_state(system, members.initial_state, ("systems", system, "initial_state"))
+    joining = {v for join in spec.joins for v in join.grasp.variables}  # grasp chains added at run time
     for variable in spec.clik_gains:
-        known_variable(variable, ("clik_gains", variable))
+        if variable not in joining:
+            known_variable(variable, ("clik_gains", variable))
     arms = {arm for members in spec.systems.values() for arm in members.arms}
     for i, event in enumerate(spec.events):
         known_state(event.system, event.state, ("events", i, "state"))
@@ -508,6 +557,32 @@ def _check_references(spec: ScenarioSpec) -> None:
     for i, obstacle in enumerate(spec.obstacles):
         _check_link(obstacle.link, chains, ("obstacles", i, "link"))
         known_state(obstacle.system, obstacle.state, ("obstacles", i, "state"))
+        if obstacle.chain:
+            order = 3 if spec.screw_system == "planar" else 6
+            clash = sorted(set(obstacle.chain_variables(order)) & set(variables))
+            if obstacle.chain_name in chains or clash:
+                raise _Problem(("obstacles", i, "name"), f"obstacle chain {obstacle.chain_name!r} or its variables "
+                               f"{clash or list(obstacle.chain_variables(order))} clash with the scenario's chains")
+
+
+    order = 3 if spec.screw_system == "planar" else 6
+    added = set()
+    for i, join in enumerate(spec.joins):
+        known_state(join.system, join.state, ("joins", i, "state"))
+        for key in ("base", "end"):
+            _check_link(getattr(join.grasp, key), chains, ("joins", i, "grasp", key))
+        if join.grasp.name in chains or join.grasp.name in added:
+            raise _Problem(("joins", i, "grasp", "name"), f"chain name {join.grasp.name!r} is already used")
+        if len(join.grasp.variables) != order:
+            raise _Problem(("joins", i, "grasp", "variables"), f"a grasp chain has {order} joints in a "
+                           f"{spec.screw_system} scene, got {len(join.grasp.variables)} names")
+        clash = sorted(set(join.grasp.variables) & set(variables))
+        if clash:
+            raise _Problem(("joins", i, "grasp", "variables"), f"variables {clash} already belong to chains")
+        for key, when in (("at", join.at), ("leave_at", join.leave_at)):
+            if when is not None and when > spec.time.duration:
+                raise _Problem(("joins", i, key), f"{key} {when} s is after the end of the run ({spec.time.duration} s)")
+        added.add(join.grasp.name)
 
 
 def _held_by_event(spec: ScenarioSpec, variable: str) -> bool:

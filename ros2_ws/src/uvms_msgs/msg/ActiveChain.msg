@@ -23,3 +23,10 @@ float64[] clik_gains             # closed-loop IK gain per variable (1/s), 0 whe
 float64[] initial_weights        # weights at the start of the blend, length F (empty when no blend)
 float64 weight_blend_start       # s, sim time the blend starts (the revision's first tick)
 float64 weight_blend_duration    # s, 0 when the weights apply at once
+# Reconfiguration: virtual chains added at run time (obstacle chain o, a joining UVMS's grasp),
+# in the order they were added; their variables are in variable_names under their sub-chain.
+string[] added_chain_names
+string[] added_chain_kinds       # obstacle | task | grasp
+string[] added_chain_bases       # base link: world, <chain> (its end) or <chain>:<k> (its link k)
+string[] added_chain_ends        # end link of a closing chain, '' for an open chain
+float64[] added_chain_mounts     # 16 per chain: row-major 4x4 transform of the base offset (m)

@@ -138,6 +138,11 @@ class ClikIntegrator:
         self._gain_spec = dict(gains or {})
         self._version = -1
 
+    def set_gains(self, gains: Mapping[str, float]) -> None:
+        """Replace the CLIK gains (variable or chain names; 1/s), e.g. after a chain was added."""
+        self._gain_spec = dict(gains)
+        self._version = -1
+
     def _prepare(self) -> None:
         """Map gains onto the primary vector; find which gained variables are measured by closure,
         and which closed Cartesian chains are fed back on their pose."""
