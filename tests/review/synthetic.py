@@ -1,12 +1,15 @@
 """Synthetic recorded runs for the review tests: a §7.1.1-like planar scene with a known trajectory.
 
-The vehicle drives along x at 0.2 m/s until 1.5 s, the three arm joints follow
-sinusoids, and the task chain's recorded value is the arm's end-effector pose
-(closed-form planar forward kinematics, Listing 3 dimensions) plus a small
-known closure defect. The desired task is that pose plus a known offset. The
+The vehicle drives along x at 0.2 m/s until 1.5 s and the three arm joints
+follow sinusoids; ``/uvms/joint_states`` holds these hardware joints only, as
+the sim publishes them. The desired task is the arm's end-effector pose
+(closed-form planar forward kinematics, Listing 3 dimensions) plus a known
+offset. The reference stamped ``t_k`` is for ``t_{k+1}``, as guidance's is:
+the hardware joints of ``t_{k+1}`` plus 1 mm (mrad) and the task chain at the
+end-effector pose of ``t_{k+1}`` plus a small known closure defect. The
 operating state goes stationary → mobile at 1.5 s → stationary at 2.5 s and the
-arm's first joint velocity steps by ``jump`` at the first switch. Sim time is
-the header stamp; the recorder's log time runs at 1/``real_time_factor`` of it.
+arm's first joint velocity steps by ``jump`` at the first switch. The run ends
+with the sim's OK "run complete" diagnostic carrying ``real_time_factor``.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -36,10 +40,12 @@ TOPICS = {
     "/uvms/active_chain": ("uvms_msgs/msg/ActiveChain", LATCHED),
     "/uvms/operating_state": ("uvms_msgs/msg/OperatingState", LATCHED),
     "/clock": ("rosgraph_msgs/msg/Clock", STREAM),
+    "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", STREAM),
 }
 VEHICLE = ["q_v1", "q_v2", "q_v3"]
 ARM = ["q_m1", "q_m2", "q_m3"]
 TASK = ["q_t1", "q_t2", "q_t3"]
+HARDWARE = VEHICLE + ARM
 NAMES = VEHICLE + ARM + TASK
 ARM_INITIAL = np.array([-0.17453293, 2.09439510, -0.34906585])
 LENGTHS = (2.0, 2.0, 2.15)
@@ -58,7 +64,7 @@ class RunSpec:
     ticks: int = 300
     jump: float = 0.5              # step of q_m1's velocity at the first switch (rad/s)
     task_offset: float = 0.01      # amplitude of desired − actual on q_t1 (m)
-    real_time_factor: float = 2.0
+    real_time_factor: float = 2.0  # reported by the final diagnostic (and the pace of the log times)
 
 
 def planar_end_effector(vehicle: np.ndarray, arm: np.ndarray) -> np.ndarray:
@@ -80,13 +86,12 @@ def trajectory(t: float, spec: RunSpec) -> dict[str, np.ndarray]:
     arm = ARM_INITIAL + np.array([0.1 * np.sin(t), 0.2 * np.sin(0.5 * t), -0.1 * np.sin(t)])
     arm_velocity = np.array([0.1 * np.cos(t) + (0.0 if moving else spec.jump), 0.1 * np.cos(0.5 * t), -0.1 * np.cos(t)])
     pose = planar_end_effector(vehicle, arm)
-    task = pose + np.array([0.001 * np.sin(3 * t), 0.0, 0.0005])        # recorded closure defect
-    desired = pose + np.array([spec.task_offset * np.sin(2 * t), -0.005, 0.0])
     return {
-        "positions": np.concatenate([vehicle, arm, task]),
-        "velocities": np.concatenate([vehicle_velocity, arm_velocity, np.zeros(3)]),
+        "positions": np.concatenate([vehicle, arm]),
+        "velocities": np.concatenate([vehicle_velocity, arm_velocity]),
+        "reference_task": pose + np.array([0.001 * np.sin(3 * t), 0.0, 0.0005]),   # closure defect of q_r
         "desired_vehicle": vehicle + 0.002,
-        "desired_task": desired,
+        "desired_task": pose + np.array([spec.task_offset * np.sin(2 * t), -0.005, 0.0]),
     }
 
 
@@ -127,11 +132,12 @@ def write_run(folder: Path, spec: RunSpec = RunSpec(), chunk_size: int = 16 * 10
             while states and states[0][0] <= t + 1e-9:
                 write("/uvms/operating_state", _operating_state(states[0][0], states[0][1]), t)
                 states.pop(0)
-            sample = trajectory(t, spec)
+            sample, following = trajectory(t, spec), trajectory(t + STEP, spec)
             write("/clock", Clock(clock=_time(t)), t)
-            write("/uvms/joint_states", _joint_state(t, NAMES, sample["positions"], sample["velocities"]), t)
+            write("/uvms/joint_states", _joint_state(t, HARDWARE, sample["positions"], sample["velocities"]), t)
             write("/uvms/reference_joint_states",
-                  _joint_state(t, NAMES, sample["positions"] + 0.001, sample["velocities"]), t)
+                  _joint_state(t, NAMES, np.concatenate([following["positions"] + 0.001, following["reference_task"]]),
+                               np.concatenate([following["velocities"], np.zeros(3)])), t)
             stationary = not (SWITCH_TIMES[0] <= t < SWITCH_TIMES[1])
             names = (VEHICLE if stationary else []) + TASK
             desired = np.concatenate([sample["desired_vehicle"], sample["desired_task"]]) if stationary \
@@ -141,7 +147,18 @@ def write_run(folder: Path, spec: RunSpec = RunSpec(), chunk_size: int = 16 * 10
                                     closure_residual=1e-6 * (k % 5 + 1), task_error=0.01, rank=6)
             status.header.stamp = _time(t)
             write("/uvms/guidance_status", status, t)
+        end = spec.ticks * STEP
+        write("/diagnostics", run_complete(end, end / spec.real_time_factor, spec.real_time_factor), end)
     return folder
+
+
+def run_complete(sim_time: float, wall_time: float, factor: float) -> DiagnosticArray:
+    """The sim's final OK diagnostic (the key-values its ``run complete`` status carries)."""
+    values = {"ticks": "0", "sim_time": f"{sim_time:.9g}", "wall_time": f"{wall_time:.6f}",
+              "real_time_factor": f"{factor:.6g}", "locked_joints": ""}
+    status = DiagnosticStatus(level=DiagnosticStatus.OK, name="uvms_sim: plant", message="run complete",
+                              values=[KeyValue(key=k, value=v) for k, v in values.items()])
+    return DiagnosticArray(status=[status])
 
 
 def truncate(source: Path, destination: Path, fraction: float) -> Path:
@@ -155,10 +172,11 @@ def truncate(source: Path, destination: Path, fraction: float) -> Path:
 
 
 def write_scenario_run(folder: Path, scenario: Path, duration: float | None = None) -> Path:
-    """A run of any scenario for benchmarks and looking at pictures: the arms sway about the initial
-    configuration, closing virtual chains follow them (closed at every tick), vehicles hold.
+    """A run of any scenario: the arms sway about the initial configuration, vehicles hold, and the
+    reference (stamped one step early, as guidance's) holds the configuration closed at every tick.
 
-    Sim time runs the scenario's step over ``duration`` (default: the scenario's).
+    ``/uvms/joint_states`` holds the hardware joints; sim time runs the scenario's step over ``duration``
+    (default: the scenario's). The desired primary variables are the closed ones plus 1 mm (mrad).
     """
     from uvms_mission.scenario import load_scenario
     from uvms_mission.scene_builder import build_scene
@@ -166,10 +184,13 @@ def write_scenario_run(folder: Path, scenario: Path, duration: float | None = No
     built = build_scene(load_scenario(scenario))
     spec, scene = built.scenario.spec, built.scene
     names = built.variables
+    virtual = {v for c in built.scenario.chains if c.virtual for v in c.spec.variables}
+    hardware = [k for k, n in enumerate(names) if n not in virtual]
     arms = np.array([scene.chain(built.scene_name[n].split(".")[0]).role.value == "arm" for n in names])
     primary = [n for n in names if n in spec.primary]
     start = scene.positions.copy()
-    ticks = int(round((duration or spec.time.duration) / spec.time.step))
+    step = spec.time.step
+    ticks = int(round((duration or spec.time.duration) / step))
     with bag.create_bag(folder / "bag") as writer:
         for topic, (type_name, qos) in TOPICS.items():
             writer.add_topic(topic, type_name, [qos])
@@ -180,25 +201,20 @@ def write_scenario_run(folder: Path, scenario: Path, duration: float | None = No
         write("/uvms/operating_state", _operating_state(0.0, SystemOperatingState.STATIONARY), 0.0)
         previous = start
         for k in range(ticks):
-            t = k * spec.time.step
-            q = start + arms * 0.05 * np.sin(2 * np.pi * t / (ticks * spec.time.step))
+            t = k * step
+            q = start + arms * 0.05 * np.sin(2 * np.pi * t / (ticks * step))
             scene.set_positions(q)
             scene.close_virtual_chains()
             q = scene.positions.copy()
-            velocity = (q - previous) / spec.time.step
+            velocity = (q - previous) / step
             previous = q
             write("/clock", Clock(clock=_time(t)), t)
-            write("/uvms/joint_states", _joint_state(t, names, q, velocity), t)
-            write("/uvms/reference_joint_states", _joint_state(t, names, q, velocity), t)
+            write("/uvms/joint_states", _joint_state(t, [names[i] for i in hardware], q[hardware], velocity[hardware]), t)
+            if k > 0:
+                write("/uvms/reference_joint_states", _joint_state(t - step, names, q, velocity), t)
             desired = [q[names.index(n)] + 1e-3 for n in primary]
             write("/uvms/task_reference", _joint_state(t, primary, np.array(desired), np.zeros(len(primary))), t)
             status = GuidanceStatus(solve_time=0.002, condition_number=20.0, closure_residual=1e-9)
             status.header.stamp = _time(t)
             write("/uvms/guidance_status", status, t)
     return folder
-
-
-if __name__ == "__main__":
-    import sys
-
-    write_scenario_run(Path(sys.argv[2]), Path(sys.argv[1]), float(sys.argv[3]) if len(sys.argv) > 3 else None)

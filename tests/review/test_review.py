@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import json
 import re
+import shutil
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -41,25 +42,39 @@ def wrap(angle: float) -> float:
     return (angle + np.pi) % (2 * np.pi) - np.pi
 
 
+def stamp_ns(message: Any) -> int:
+    return message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+
+
 def expected_kpis(raw: dict[str, list[tuple[int, Any]]]) -> dict[str, Any]:
-    """The KPIs of a synthetic 7.1.1-like run computed directly from its messages."""
+    """The KPIs of a synthetic 7.1.1-like run computed directly from its messages (closed-form planar FK)."""
     joints = [m for _log, m in raw["/uvms/joint_states"]]
-    by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): dict(zip(m.name, m.position)) for m in joints}
+    by_stamp = {stamp_ns(m): dict(zip(m.name, m.position)) for m in joints}
+
+    def end_effector(q: dict[str, float]) -> np.ndarray:
+        return planar_end_effector(np.array([q[n] for n in ("q_v1", "q_v2", "q_v3")]),
+                                   np.array([q[n] for n in ("q_m1", "q_m2", "q_m3")]))
+
     task_norms, ee_position, ee_orientation = [], [], []
     for _log, desired in raw["/uvms/task_reference"]:
-        actual = by_stamp[(desired.header.stamp.sec, desired.header.stamp.nanosec)]
+        actual = dict(by_stamp[stamp_ns(desired)])
+        pose = end_effector(actual)
+        actual.update(q_t1=pose[0], q_t2=pose[1], q_t3=pose[2])       # q_a of the task chain, Eq. 7.3
         wanted = dict(zip(desired.name, desired.position))
-        task_norms.append(np.sqrt(sum((wanted[n] - actual[n]) ** 2 for n in wanted)))
-        pose = planar_end_effector(np.array([actual[n] for n in ("q_v1", "q_v2", "q_v3")]),
-                                   np.array([actual[n] for n in ("q_m1", "q_m2", "q_m3")]))
+        errors = [wrap(wanted[n] - actual[n]) if n in ("q_v3", "q_t3") else wanted[n] - actual[n] for n in wanted]
+        task_norms.append(np.sqrt(np.sum(np.square(errors))))
         ee_position.append(np.hypot(wanted["q_t1"] - pose[0], wanted["q_t2"] - pose[1]))
         ee_orientation.append(abs(wrap(wanted["q_t3"] - pose[2])))
+    step = stamp_ns(joints[1]) - stamp_ns(joints[0])
+    reference_for = {stamp_ns(m) + step: dict(zip(m.name, m.position)) for _log, m in raw["/uvms/reference_joint_states"]}
     closure, vehicle = [], []
     for message in joints:
         q = dict(zip(message.name, message.position))
-        pose = planar_end_effector(np.array([q["q_v1"], q["q_v2"], q["q_v3"]]), np.array([q["q_m1"], q["q_m2"], q["q_m3"]]))
-        closure.append(max(abs(q["q_t1"] - pose[0]), abs(q["q_t2"] - pose[1]), abs(wrap(q["q_t3"] - pose[2]))))
         vehicle.append((q["q_v1"], q["q_v2"], q["q_v3"]))
+        if stamp_ns(message) in reference_for:
+            planned, pose = reference_for[stamp_ns(message)], end_effector(q)
+            closure.append(max(abs(planned["q_t1"] - pose[0]), abs(planned["q_t2"] - pose[1]),
+                               abs(wrap(planned["q_t3"] - pose[2]))))
     vehicle_array = np.array(vehicle)
     times = np.array([stamp(m) for m in joints])
     dt = np.diff(times)
@@ -70,11 +85,11 @@ def expected_kpis(raw: dict[str, list[tuple[int, Any]]]) -> dict[str, Any]:
     velocities = np.array([m.velocity for m in joints])
     jumps = []
     for switch in switch_times:
-        later = [k for k in range(1, len(joints)) if abs(times[k] - switch) <= 0.05]
+        later = [k for k in range(1, len(joints)) if abs(times[k] - switch) <= 0.05 + 1e-6]
         jumps.append(max(np.max(np.abs(velocities[k] - velocities[k - 1])) for k in later))
     status = [m for _log, m in raw["/uvms/guidance_status"]]
     solve = np.array([m.solve_time for m in status])
-    logs = np.array([log for log, _m in raw["/uvms/joint_states"]]) * 1e-9
+    finals = [dict((kv.key, kv.value) for kv in s.values) for _log, m in raw.get("/diagnostics", []) for s in m.status]
     return {
         "task_error_max": max(task_norms),
         "task_error_rms": float(np.sqrt(np.mean(np.square(task_norms)))),
@@ -90,7 +105,8 @@ def expected_kpis(raw: dict[str, list[tuple[int, Any]]]) -> dict[str, Any]:
         "solve_time_p99": float(np.percentile(solve, 99)) * 1e3,
         "condition_number_max": max(m.condition_number for m in status),
         "closure_residual_max": max(m.closure_residual for m in status),
-        "real_time_factor": (times[-1] - times[0]) / (logs[-1] - logs[0]),
+        "guidance_held_ticks": sum(bool(m.flags & 4) for m in status),
+        "real_time_factor": float(finals[-1]["real_time_factor"]) if finals else None,
         "switch_times": switch_times,
     }
 
@@ -100,6 +116,8 @@ def check_kpis(kpis_file: Path, expected: dict[str, Any]) -> None:
     for name, value in expected.items():
         if name == "switch_times":
             assert [s["time"] for s in kpis["state_switches"]["detail"]] == pytest.approx(value, abs=1e-9)
+        elif value is None:
+            assert kpis[name]["value"] is None, name
         else:
             assert kpis[name]["value"] == pytest.approx(value, rel=1e-7, abs=1e-10), name
 
@@ -126,7 +144,9 @@ def test_kpis_match_the_raw_messages(runs: dict[str, Path], reviewed: Path) -> N
     assert expected["state_switches"] == 2 and expected["velocity_jump_at_switch_max"] > 0.4
     check_kpis(reviewed / "kpis.json", expected)
     document = json.loads((reviewed / "kpis.json").read_text())
-    assert document["complete"] is True
+    assert document["kpis"]["real_time_factor"]["value"] == 2.0
+    assert document["kpis"]["real_time_factor"]["detail"]["wall_time_s"] == pytest.approx(1.5)
+    assert document["complete"] is True and document["warnings"] == []
     assert document["kpis"]["grasp_position_error_max"]["value"] is None  # 7.1.1 has no grasp
     assert "task_error_max" in (reviewed / "kpis.md").read_text()
 
@@ -150,7 +170,10 @@ def test_truncated_bag_still_reviews(runs: dict[str, Path], tmp_path: Path) -> N
     raw = raw_messages(runs["truncated"])
     full = len(raw_messages(runs["abrupt"])["/uvms/joint_states"])
     assert 0 < len(raw["/uvms/joint_states"]) < full
-    assert json.loads(result.kpi_json.read_text())["complete"] is False
+    document = json.loads(result.kpi_json.read_text())
+    assert document["complete"] is False
+    assert "/diagnostics" not in raw and document["kpis"]["real_time_factor"]["value"] is None
+    assert document["kpis"]["real_time_factor"]["note"].startswith("not available")
     check_kpis(result.kpi_json, expected_kpis(raw))
 
 
@@ -169,7 +192,14 @@ def test_without_scenario_the_kinematic_kpis_say_why(runs: dict[str, Path], tmp_
     result = review(runs["abrupt"], tmp_path / "out", animation=False)
     kpis = {k.name: k for k in result.kpis}
     assert kpis["ee_position_error_max"].value is None and "scenario" in kpis["ee_position_error_max"].note
-    assert kpis["task_error_max"].value is not None
+    # Only the hardware primaries (the vehicle, while stationary) are measured without the scene.
+    raw = raw_messages(runs["abrupt"])
+    actual = {stamp_ns(m): dict(zip(m.name, m.position)) for _log, m in raw["/uvms/joint_states"]}
+    vehicle_errors = [np.sqrt(sum((value - actual[stamp_ns(m)][name]) ** 2 for name, value in zip(m.name, m.position)
+                                  if name.startswith("q_v")))
+                      for _log, m in raw["/uvms/task_reference"] if "q_v1" in m.name]
+    assert kpis["task_error_max"].value == pytest.approx(max(vehicle_errors), rel=1e-9)
+    assert "q_t1, q_t2, q_t3: not in /uvms/joint_states" in kpis["task_error_max"].note
     assert {p.name for p in result.images.values()} == {"task.png", "joints.png", "guidance.png"}
 
 
@@ -187,6 +217,7 @@ def test_missing_topics_are_reported_not_recorded(tmp_path: Path) -> None:
     kpis = {k.name: k for k in result.kpis}
     assert kpis["solve_time_median"].value is None and "not recorded" in kpis["solve_time_median"].note
     assert kpis["state_switches"].value is None
+    assert kpis["real_time_factor"].value is None and kpis["real_time_factor"].note.startswith("not available")
     assert json.loads(result.kpi_json.read_text())["not_recorded"][0] == "/uvms/reference_joint_states"
 
 
@@ -281,27 +312,52 @@ def test_a_spatial_scene_reviews_with_3d_views(tmp_path: Path) -> None:
     assert {p.name for p in result.images.values()} == IMAGES
 
 
-def test_the_scenario_comes_from_the_active_chain_message(runs: dict[str, Path], tmp_path: Path) -> None:
-    """An ActiveChain naming its scenario file (the field the message gains) is enough to draw the scene."""
-    from mcap_ros2._dynamic import serialize_dynamic
-
-    chain_type = "uvms_msgs/msg/ActiveChain"
-    definition = bag.message_definition(chain_type)
-    if "scenario_file" not in definition:
-        definition = definition.replace("uint32 revision", "uint32 revision\nstring scenario_file", 1)
-    encode = serialize_dynamic(chain_type, definition)[chain_type]
-    qos = bag.serialize_qos_profiles([bag.QosProfileRecord("keep_last", 1, "reliable", "transient_local")])
-    with bag.create_bag(tmp_path / "run" / "bag") as writer:
-        for record in bag.read_messages(runs["abrupt"] / "bag"):
-            if record.topic == "/uvms/active_chain":
-                continue
+def copy_with_active_chain(source: Path, folder: Path, scenario_file: str) -> Path:
+    """A copy of a run's bag whose active chain names ``scenario_file`` (as the mission's does)."""
+    chain = message_class("uvms_msgs/msg/ActiveChain")(scenario_file=scenario_file, variable_names=["q_v1"])
+    latched = bag.serialize_qos_profiles([bag.QosProfileRecord("keep_last", 1, "reliable", "transient_local")])
+    with bag.create_bag(folder / "bag") as writer:
+        for record in bag.read_messages(source / "bag"):
             if not writer.has_topic(record.topic):
-                writer.add_channel(record.topic, record.type_name, bag.message_definition(record.type_name), qos)
-            writer.write(record.topic, record.data, record.log_time)
-        writer.add_channel("/uvms/active_chain", chain_type, definition, qos)
-        writer.write("/uvms/active_chain", encode({"scenario_file": str(SCENARIO), "variable_names": ["q_v1"]}), 1)
-    result = review(tmp_path / "run", animation=False)
+                writer.add_channel(record.topic, record.type_name, bag.message_definition(record.type_name), latched)
+            if record.topic != "/uvms/active_chain":
+                writer.write(record.topic, record.data, record.log_time)
+        writer.write("/uvms/active_chain", serialize_message(chain), 1)
+    return folder
+
+
+def test_the_scenario_comes_from_the_active_chain_message(runs: dict[str, Path], tmp_path: Path) -> None:
+    """The scenario file the active chain names is enough to build the scene."""
+    result = review(copy_with_active_chain(runs["abrupt"], tmp_path / "run", str(SCENARIO)), animation=False)
     kpis = {k.name: k.value for k in result.kpis}
     expected = expected_kpis(raw_messages(runs["abrupt"]))
     assert kpis["ee_position_error_max"] == pytest.approx(expected["ee_position_error_max"], rel=1e-7)
-    assert "scene.png" in {p.name for p in result.images.values()}
+    assert "scene.png" in {p.name for p in result.images.values()} and result.warnings == []
+
+
+def test_a_scenario_file_that_is_gone_is_a_warning(runs: dict[str, Path], tmp_path: Path) -> None:
+    gone = str(tmp_path / "elsewhere" / "moved.yaml")
+    result = review(copy_with_active_chain(runs["abrupt"], tmp_path / "run", gone), animation=False)
+    assert result.warnings == [f"scenario file {gone} (named by /uvms/active_chain) not found: pass --scenario"]
+    kpis = {k.name: k for k in result.kpis}
+    assert kpis["ee_position_error_max"].value is None and "--scenario" in kpis["ee_position_error_max"].note
+    assert "warning:</strong> scenario file" in (tmp_path / "run" / "review" / "report.html").read_text()
+
+
+def test_a_corrupt_chunk_marks_the_bag_incomplete(runs: dict[str, Path], tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """A closed file with a damaged chunk reads up to it; the review says so instead of calling it complete."""
+    damaged = tmp_path / "damaged"
+    shutil.copytree(runs["abrupt"], damaged)
+    mcap = next((damaged / "bag").glob("*.mcap"))
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 2:len(data) // 2 + 64] = bytes(64)
+    mcap.write_bytes(bytes(data))
+    assert main([str(damaged), "--scenario", str(SCENARIO), "--no-animation"]) == 0
+    document = json.loads((damaged / "review" / "kpis.json").read_text())
+    read = sum(document["topics"].values())
+    full = sum(1 for _record in bag.read_messages(runs["abrupt"] / "bag"))
+    assert document["complete"] is False and 0 < read < full
+    assert document["warnings"] == [f"the file's summary counts {full} messages, {read} could be read "
+                                    "(a corrupt chunk ends the reading)"]
+    assert "warning: the file's summary counts" in capsys.readouterr().out

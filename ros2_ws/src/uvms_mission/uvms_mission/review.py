@@ -10,18 +10,32 @@ bag does not hold is reported as "not recorded", never a crash.
 Time bases:
 
 - *sim time* is ``header.stamp`` of each message (the sim's clock); every plot
-  and every KPI time uses it;
-- *log time* is the recorder's reception stamp. The real-time factor is the
-  sim-time span of ``/uvms/joint_states`` divided by its log-time span; it is
-  reported unavailable when the log times are themselves sim time (recorder
-  under ``use_sim_time``: log time equal to the header stamps).
+  and every KPI time uses it. Messages of one tick are matched by equal stamps
+  (within ``STAMP_TOLERANCE``). Guidance stamps its reference ``q_r(t_{k+1})``
+  with the tick ``t_k`` it answers; the review re-times it to ``t_{k+1}``, the
+  instant the sim is to reach it (:func:`reference_series`);
+- *log time* is the recorder's reception stamp (sim time under the main job).
+  It gives no real-time factor: that comes from the sim's final OK diagnostic
+  ``run complete`` on ``/diagnostics`` (key-values ``wall_time``, s, and
+  ``real_time_factor``), and is "not available" in a bag without it.
 
-With the scenario (``--scenario`` or the path the ``/uvms/active_chain``
-message names) the recorded joints are run through the scene's forward
-kinematics: end-effector and grasp errors (closure errors of the task and
-grasp circuits with the desired virtual-chain values of
-``/uvms/task_reference``), the closure residual of the recorded joints,
-vehicle travel, and the scene pictures and animation.
+The sim publishes only the hardware joints. With the scenario (``--scenario``
+or the file the ``/uvms/active_chain`` message names) the recorded joints are
+run through the scene's position kinematics (:func:`run_kinematics`):
+
+- the *actual* value of a virtual variable (task ``q_t``, grasp ``q_r``, ...)
+  of a closing chain is its closure coordinate (thesis Eq. 7.3): the inverse
+  map of the chain applied to the pose of the link it closes on, with the
+  hardware joints as recorded and the other virtual chains at the desired
+  values of ``/uvms/task_reference``; this is how guidance measures ``q_a``,
+  so the task error is ``wrap(q_d − q_a)`` over the primary variables. A
+  virtual chain that closes no circuit (the object pose of a scene held by
+  grasps) is imposed, not measured: its error shows in the grasp variables;
+- end-effector and grasp errors: closure errors of the task and grasp circuits
+  with the virtual chains at the desired values;
+- closure residual: closure errors of every circuit with the virtual chains
+  at guidance's reference ``q_r`` of the same instant;
+- vehicle poses (travel, time moving), the scene pictures and the animation.
 
 :func:`review` writes everything into one output folder; :func:`compare`
 writes the KPI differences of two runs.
@@ -47,11 +61,15 @@ import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen first)
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
+from mcap.reader import make_reader  # noqa: E402
+from mcap.stream_reader import CRCValidationError  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from PIL import Image  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
+from uvms_guidance.kinematics.screws import wrap_angle  # noqa: E402
 from uvms_mission.bag import (  # noqa: E402
     BagError,
     UnknownMessageTypeError,
@@ -69,29 +87,39 @@ ACTIVE_CHAIN = "/uvms/active_chain"
 OPERATING_STATE = "/uvms/operating_state"
 GUIDANCE_STATUS = "/uvms/guidance_status"
 SUITE_TOPICS = (JOINT_STATES, REFERENCE_JOINT_STATES, TASK_REFERENCE, ACTIVE_CHAIN, OPERATING_STATE, GUIDANCE_STATUS)
+DIAGNOSTICS = "/diagnostics"
 JOINT_STATE_TOPICS = (JOINT_STATES, REFERENCE_JOINT_STATES, TASK_REFERENCE)
 STATUS_FIELDS = ("solve_time", "condition_number", "closure_residual", "task_error", "velocity_residual", "flags")
-# ActiveChain fields that may name the scenario file (the message may gain one).
-SCENARIO_FIELDS = ("scenario_path", "scenario_file", "scenario")
+# ActiveChain field that names the scenario file the mission loaded.
+SCENARIO_FIELD = "scenario_file"
 # SystemOperatingState constants.
 STATE_NAMES = {0: "stationary", 1: "mobile", 2: "joint_fault", 3: "collision_avoidance", 4: "hold", 5: "cooperative"}
+FLAG_HOLD = 4                 # GuidanceStatus.FLAG_HOLD: the tick held the last safe reference (no solve)
+RUN_COMPLETE_KEYS = ("wall_time", "real_time_factor")   # key-values of the sim's final OK diagnostic
+DIAGNOSTIC_OK = 0
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 NANOSECONDS = 1e-9
+STAMP_TOLERANCE = 1e-6        # s: stamps this close are the same instant (stamps are integer ns)
 SWITCH_WINDOW = 0.05          # s: velocity jumps are looked for this close to a switch
 MOVING_SPEED = 0.01           # m/s: a vehicle faster than this is moving
 MOVING_RATE = 0.01            # rad/s: ... or turning faster than this
-SIM_LOG_TOLERANCE = 1e-3      # s: log times this close to the stamps are sim time
 SCENE_SNAPSHOTS = 6
-LOG_SCALE_SPAN = 10.0         # a status series spanning more than this ratio is plotted on a log scale
+SNAPSHOT_COLOURS = "viridis"  # colour map of the scene picture's instants (early: dark blue, late: yellow)
+SCENE_START_GREY, SCENE_END_GREY = "0.7", "0.35"   # the scene under the paths, at the start and at the end
+LOG_SCALE_SPAN = 100.0        # a status series spanning more than this ratio (two decades) is plotted on a log scale
 FLAT_SPAN = 1e-6              # a y range under this fraction of its centre value is "constant"
 FLAT_FLOOR = 1e-9             # ... or under this absolute span (m, rad, s)
 PLOT_STYLE = {"axes.formatter.useoffset": False}   # tick labels show values, never "1e-15+2e-3"
 ANIMATION_FRAMES = 60
 ANIMATION_FPS = 10
 ANIMATION_DPI = 80
+ANIMATION_WIDTH = 8.0         # inches (640 pixels at ANIMATION_DPI)
 FIGURE_DPI = 110
 PNG_COMPRESSION = 1           # zlib level: fast to write; the files stay well under a megabyte
 LEGEND_LOCATION = "upper right"   # fixed: "best" costs seconds on 4500-sample lines
+ROW_LEGEND_WIDTH = 1.9        # inches right of a time-series figure for each row's legend
+SMALL_VALUES = 1e-2           # a panel whose |values| stay under this (m, rad) is drawn in milli/micro/nano units
+SI_PREFIXES = ((1e-3, "m"), (1e-6, "µ"), (1e-9, "n"))
 VEHICLE_TAIL = 1.0            # m: hull drawn this far behind the vehicle reference point
 VEHICLE_HALF_WIDTH = 0.6      # m: hull half width beyond the outermost arm mount
 
@@ -133,7 +161,7 @@ class Run:
     """Everything a review needs from one bag."""
 
     bag: Path
-    complete: bool
+    complete: bool                                  # closed file whose summary counts every message read
     topic_counts: dict[str, int]
     series: dict[str, JointSeries]                  # topic → series, recorded JointState topics only
     status: dict[str, np.ndarray]                   # "time" and STATUS_FIELDS present in the bag
@@ -142,12 +170,24 @@ class Run:
     switches: list[Switch]
     subchain_of: dict[str, str]                     # variable → sub-chain (from the active chain)
     scenario_hint: str | None                       # scenario path the active chain names
+    run_complete: dict[str, str] | None             # key-values of the sim's "run complete" diagnostic
+    warnings: list[str] = field(default_factory=list)   # what makes the bag suspect (shown in the report)
     scenario: BuiltScene | None = None
 
     @property
     def joints(self) -> JointSeries | None:
         """The actual joint states."""
         return self.series.get(JOINT_STATES)
+
+    @property
+    def step(self) -> float | None:
+        """The sim's step Δt (s): the scenario's, else the median stamp interval of the joint states."""
+        if self.scenario is not None:
+            return float(self.scenario.scenario.spec.time.step)
+        joints = self.joints
+        if joints is None or joints.stamps.size < 2:
+            return None
+        return float(np.median(np.diff(joints.stamps)))
 
     def recorded(self, topic: str) -> bool:
         """Whether the bag holds messages of ``topic``."""
@@ -230,6 +270,30 @@ def _switches(times: np.ndarray, labels: list[dict[str, str]]) -> list[Switch]:
     return switches
 
 
+def _run_complete(messages: Iterable[Any]) -> dict[str, str] | None:
+    """Key-values of the last OK diagnostic status carrying RUN_COMPLETE_KEYS (the sim's end of run)."""
+    found = None
+    for message in messages:
+        for status in getattr(message, "status", []):
+            level = getattr(status, "level", None)
+            level = level[0] if isinstance(level, (bytes, bytearray)) and level else level
+            values = {str(kv.key): str(kv.value) for kv in getattr(status, "values", [])}
+            if level == DIAGNOSTIC_OK and all(key in values for key in RUN_COMPLETE_KEYS):
+                found = values
+    return found
+
+
+def _order_warnings(series: dict[str, JointSeries]) -> list[str]:
+    """A warning per stream whose stamps go backwards (a second publisher on the topic, e.g. DDS cross-talk)."""
+    out = []
+    for topic, data in series.items():
+        backwards = int(np.sum(np.diff(data.stamps) < -STAMP_TOLERANCE))
+        if backwards:
+            out.append(f"{topic}: stamps go backwards {backwards} times (more than one publisher?); "
+                       "KPIs over time are unreliable")
+    return out
+
+
 def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
     """Read a bag into a :class:`Run`; ``scenario`` overrides the scenario the active chain names.
 
@@ -238,14 +302,14 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
     file = resolve_bag(path)
     try:
         counts: Counter[str] = Counter()
-        rows: dict[str, list[tuple[float, float, Any]]] = {topic: [] for topic in SUITE_TOPICS}
-        for record, message in _decode(file, set(SUITE_TOPICS), counts):
+        rows: dict[str, list[tuple[float, float, Any]]] = {topic: [] for topic in (*SUITE_TOPICS, DIAGNOSTICS)}
+        for record, message in _decode(file, set(rows), counts):
             log = record.log_time * NANOSECONDS
             rows[record.topic].append((_stamp(message, log), log, message))
     except BagError as error:
         raise ReviewError(f"{file}: {error}") from None
     rows = {topic: found for topic, found in rows.items() if found}
-    if not rows:
+    if not any(topic in rows for topic in SUITE_TOPICS):
         raise ReviewError(f"{file}: no message on any suite topic ({', '.join(SUITE_TOPICS)}); "
                           f"the bag holds {sorted(counts) or 'no messages'}")
     series = {topic: _joint_series(rows[topic]) for topic in JOINT_STATE_TOPICS if topic in rows}
@@ -265,9 +329,15 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
     if chains:
         last = chains[-1]
         subchain_of = dict(zip(getattr(last, "variable_names", []), getattr(last, "subchain_of_variable", [])))
-        hint = next((str(getattr(last, f)) for f in SCENARIO_FIELDS if getattr(last, f, "")), None)
-    run = Run(file, _is_complete(file), dict(counts), series, status, state_times, state_labels,
-              _switches(state_times, state_labels), subchain_of, hint)
+        hint = str(getattr(last, SCENARIO_FIELD, "")) or None
+    summary_count, read_count = _summary_count(file), sum(counts.values())
+    warnings = _order_warnings(series)
+    if summary_count is not None and summary_count != read_count:
+        warnings.append(f"the file's summary counts {summary_count} messages, {read_count} could be read "
+                        "(a corrupt chunk ends the reading)")
+    run = Run(file, summary_count == read_count, dict(counts), series, status, state_times, state_labels,
+              _switches(state_times, state_labels), subchain_of, hint,
+              _run_complete(m for _s, _l, m in rows.get(DIAGNOSTICS, [])), warnings)
     chosen = scenario if scenario is not None else _find_scenario(hint)
     if chosen is not None:
         run.scenario = open_scenario(chosen)
@@ -277,17 +347,19 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
         if absent:
             raise ReviewError(f"scenario {chosen} does not match {file}: {JOINT_STATES} lacks its joints "
                               f"{', '.join(absent[:6])}{' ...' if len(absent) > 6 else ''} (pass the right --scenario)")
+    elif hint:
+        run.warnings.append(f"scenario file {hint} (named by {ACTIVE_CHAIN}) not found: pass --scenario")
     return run
 
 
-def _is_complete(file: Path) -> bool:
-    """Whether the MCAP file was closed (it ends with the closing magic; a killed recorder's does not)."""
-    with open(file, "rb") as stream:
-        stream.seek(0, os.SEEK_END)
-        if stream.tell() < 2 * len(MCAP_MAGIC):
-            return False
-        stream.seek(-len(MCAP_MAGIC), os.SEEK_END)
-        return stream.read() == MCAP_MAGIC
+def _summary_count(file: Path) -> int | None:
+    """Message count of the MCAP summary, or None without a readable summary (a killed recorder's file)."""
+    try:
+        with open(file, "rb") as stream:
+            summary = make_reader(stream).get_summary()
+    except Exception:  # any failure to read the summary means the file was not closed properly
+        return None
+    return summary.statistics.message_count if summary is not None and summary.statistics is not None else None
 
 
 def _decode(file: Path, topics: set[str], counts: Counter[str]) -> Iterable[tuple[Any, Any]]:
@@ -296,10 +368,17 @@ def _decode(file: Path, topics: set[str], counts: Counter[str]) -> Iterable[tupl
     A topic whose recorded schema equals the installed definition of its type
     is decoded by rclpy (C, fast); any other (a bag recorded before a message
     gained fields, a type not installed) by mcap-ros2-support from the schema.
+    A chunk that fails its CRC ends the reading, as a cut one does (:func:`load_run`
+    then finds fewer messages than the file's summary counts).
     """
     factory = DecoderFactory()
     decoders: dict[str, Callable[[bytes], Any]] = {}
-    for record, schema in messages_with_schemas(file):
+    records = messages_with_schemas(file)
+    while True:
+        try:
+            record, schema = next(records)
+        except (StopIteration, CRCValidationError):
+            return
         counts[record.topic] += 1
         if record.topic not in topics:
             continue
@@ -360,21 +439,37 @@ def open_scenario(path: str | Path) -> BuiltScene:
 
 @dataclass
 class Kinematics:
-    """Forward kinematics of the recorded joints, tick by tick of ``/uvms/joint_states``."""
+    """Position kinematics of the recorded joints, one row per ``/uvms/joint_states`` message.
 
-    times: np.ndarray
-    closure: np.ndarray                  # (T, circuits) max |closure error| of the recorded joints
-    ee_position: np.ndarray              # (T, circuits) position error with desired virtual values (m), NaN off
-    ee_orientation: np.ndarray           # (T, circuits) orientation error (rad)
+    Angles in rad, lengths in m; NaN where an input of that instant is missing.
+    """
+
+    times: np.ndarray                    # (T,) sim time (s)
+    positions: np.ndarray                # (T, F) scene positions: hardware as recorded, closing virtual chains
+                                         #   at their closure coordinates (actual, Eq. 7.3), other virtual
+                                         #   chains at q_d (primaries) or q_r
+    closure: np.ndarray                  # (T, circuits) max |closure error|, virtual chains at q_r (m or rad)
+    ee_position: np.ndarray              # (T, circuits) position error, virtual chains at q_d (m); NaN off
+    ee_orientation: np.ndarray           # (T, circuits) orientation error, virtual chains at q_d (rad)
     closing: list[str]                   # closing chain of every circuit
     roles: dict[str, str]                # chain → role
     vehicles: dict[str, np.ndarray]      # vehicle chain → (T, 4, 4) poses
-    missing: list[str]                   # scene variables the bag did not record
+    measured: list[str]                  # scenario variables whose actual value is a closure coordinate
+    variables: list[str]                 # scenario variable of every column of ``positions``
+
+    def actual(self, name: str) -> np.ndarray:
+        """(T,) actual value of a scenario variable (m or rad)."""
+        return self.positions[:, self.variables.index(name)]
 
 
 def chain_roles(built: BuiltScene) -> dict[str, str]:
     """Role (vehicle, arm, task, grasp, obstacle, error) of every sub-chain."""
     return {name: built.scene.chain(name).role.value for name in built.scene.chain_names}
+
+
+def virtual_variables(built: BuiltScene) -> set[str]:
+    """Scenario variables of the virtual chains (task, grasp, obstacle, ...): not hardware joints."""
+    return {v for c in built.scenario.chains if c.virtual for v in c.spec.variables}
 
 
 def _scene_columns(built: BuiltScene, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
@@ -385,18 +480,29 @@ def _scene_columns(built: BuiltScene, names: Sequence[str]) -> tuple[np.ndarray,
 
 
 def _matched_rows(times: np.ndarray, other: np.ndarray) -> np.ndarray:
-    """For every time, the row of ``other`` with the same stamp (nearest within half a tick), or -1."""
+    """For every time, the row of ``other`` with the same stamp (within STAMP_TOLERANCE), or -1."""
     if other.size == 0:
         return np.full(times.shape, -1)
-    order = np.argsort(other)
+    order = np.argsort(other, kind="stable")
     sorted_other = other[order]
-    tick = float(np.median(np.diff(times))) if times.size > 1 else 1.0
     position = np.clip(np.searchsorted(sorted_other, times), 1, max(1, sorted_other.size - 1))
     left = np.clip(position - 1, 0, sorted_other.size - 1)
     right = np.clip(position, 0, sorted_other.size - 1)
     nearest = np.where(np.abs(sorted_other[left] - times) <= np.abs(sorted_other[right] - times), left, right)
     matched = order[nearest]
-    return np.where(np.abs(other[matched] - times) <= 0.5 * tick, matched, -1)
+    return np.where(np.abs(other[matched] - times) <= STAMP_TOLERANCE, matched, -1)
+
+
+def reference_series(run: Run) -> JointSeries | None:
+    """``/uvms/reference_joint_states`` re-timed to the instant each reference is for.
+
+    Guidance stamps ``q_r(t_{k+1})`` with ``t_k``; the copy's stamps are ``t_k + Δt``.
+    """
+    reference, step = run.series.get(REFERENCE_JOINT_STATES), run.step
+    if reference is None or step is None:
+        return None
+    return JointSeries(reference.names, reference.stamps + step, reference.log_times, reference.positions,
+                       reference.velocities)
 
 
 def _set_row(q: np.ndarray, columns: np.ndarray, values: np.ndarray) -> None:
@@ -404,8 +510,40 @@ def _set_row(q: np.ndarray, columns: np.ndarray, values: np.ndarray) -> None:
     q[columns[finite]] = values[finite]
 
 
+@dataclass
+class _VirtualValues:
+    """The virtual-chain values a JointState series gives each ``/uvms/joint_states`` row."""
+
+    scene_columns: np.ndarray
+    series_columns: np.ndarray
+    series: JointSeries
+    rows: np.ndarray                     # row of ``series`` per joint-state row, -1 when it lacks the instant
+
+    @classmethod
+    def of(cls, built: BuiltScene, series: JointSeries | None, times: np.ndarray) -> _VirtualValues | None:
+        """The virtual variables of ``series`` matched to ``times`` (None without the series)."""
+        if series is None:
+            return None
+        virtual = virtual_variables(built)
+        scene_cols, series_cols = _scene_columns(built, [n if n in virtual else "" for n in series.names])
+        return cls(scene_cols, series_cols, series, _matched_rows(times, series.stamps))
+
+    def apply(self, q: np.ndarray, row: int) -> bool:
+        """Write the values of joint-state ``row`` into scene positions ``q``; False when it has none."""
+        if self.rows[row] < 0:
+            return False
+        _set_row(q, self.scene_columns, self.series.positions[self.rows[row], self.series_columns])
+        return True
+
+
 def run_kinematics(run: Run) -> Kinematics | None:
-    """FK of every recorded tick, or None without scenario or joint states."""
+    """Position kinematics of every recorded tick, or None without scenario or joint states.
+
+    Per row: hardware joints from ``/uvms/joint_states``; virtual chains at the reference ``q_r`` of that
+    instant (→ closure residual), then the primary virtual variables at ``q_d`` (→ end-effector and grasp
+    errors) and the closing virtual chains at their closure coordinates (→ actual values). A value an
+    instant lacks is carried over from the previous row (the scenario's initial configuration at first).
+    """
     built, joints = run.scenario, run.joints
     if built is None or joints is None:
         return None
@@ -415,41 +553,43 @@ def run_kinematics(run: Run) -> Kinematics | None:
     rows = list(scene.system.rows)
     rotation_rows = [k for k, row in enumerate(rows) if row < 3]
     position_rows = [k for k, row in enumerate(rows) if row >= 3]
-    scene_cols, joint_cols = _scene_columns(built, joints.names)
-    missing = sorted(set(built.variables) - set(joints.names))
-    virtual = {built.scene_name[v] for c in built.scenario.chains if c.virtual for v in c.spec.variables}
-    desired = run.series.get(TASK_REFERENCE)
-    if desired is not None:
-        desired_scene, desired_cols = _scene_columns(built, desired.names)
-        keep = np.array([scene.variables[c] in virtual for c in desired_scene], dtype=bool)
-        desired_scene, desired_cols = desired_scene[keep], desired_cols[keep]
-        desired_row = _matched_rows(joints.stamps, desired.stamps)
+    virtual = virtual_variables(built)
+    hardware_scene, hardware_cols = _scene_columns(built, [n if n not in virtual else "" for n in joints.names])
+    planned = _VirtualValues.of(built, reference_series(run), joints.stamps)
+    desired = _VirtualValues.of(built, run.series.get(TASK_REFERENCE), joints.stamps)
+    measured_chains = [name for name in closing if scene.chain(name).inverse is not None]
     ee_circuits = [k for k, name in enumerate(closing) if roles[name] in ("task", "grasp")]
     vehicle_chains = [name for name, role in roles.items() if role == "vehicle"]
     count = joints.stamps.size
+    positions = np.empty((count, scene.dof))
     closure = np.full((count, len(closing)), np.nan)
     ee_position = np.full((count, len(closing)), np.nan)
     ee_orientation = np.full((count, len(closing)), np.nan)
     vehicles = {name: np.empty((count, 4, 4)) for name in vehicle_chains}
     start = scene.positions.copy()
+    q = start.copy()
     try:
         for k in range(count):
-            q = start.copy()
-            _set_row(q, scene_cols, joints.positions[k, joint_cols])
-            scene.set_positions(q)
-            for name in vehicle_chains:
-                vehicles[name][k] = scene.link_pose(name)
-            if closing and not missing:
+            _set_row(q, hardware_scene, joints.positions[k, hardware_cols])
+            if planned is not None and planned.apply(q, k) and closing:
+                scene.set_positions(q)
                 closure[k] = np.max(np.abs(scene.closure_errors()), axis=1)
-            if desired is not None and ee_circuits and desired_row[k] >= 0:
-                _set_row(q, desired_scene, desired.positions[desired_row[k], desired_cols])
+            if desired is not None and desired.apply(q, k) and ee_circuits:
                 scene.set_positions(q)
                 errors = scene.closure_errors()[ee_circuits]
                 ee_position[k, ee_circuits] = np.linalg.norm(errors[:, position_rows], axis=1)
                 ee_orientation[k, ee_circuits] = np.max(np.abs(errors[:, rotation_rows]), axis=1)
+            scene.set_positions(q)
+            for name in vehicle_chains:
+                vehicles[name][k] = scene.link_pose(name)
+            for name in measured_chains:
+                q[scene.chain_slice(name)] = scene.closure_coordinates(name)
+            positions[k] = q
     finally:
         scene.set_positions(start)
-    return Kinematics(joints.stamps, closure, ee_position, ee_orientation, closing, roles, vehicles, missing)
+    measured = [v for name in measured_chains for v in built.variables[scene.chain_slice(name)]]
+    return Kinematics(joints.stamps, positions, closure, ee_position, ee_orientation, closing, roles, vehicles,
+                      measured, built.variables)
 
 
 def scene_geometry(built: BuiltScene, q: np.ndarray) -> dict[str, Any]:
@@ -486,20 +626,6 @@ def _hull(pose: np.ndarray, mounts: np.ndarray) -> np.ndarray:
     corners = np.array([[-VEHICLE_TAIL, -half, 0, 1], [front, -half, 0, 1], [front, half, 0, 1],
                         [-VEHICLE_TAIL, half, 0, 1], [-VEHICLE_TAIL, -half, 0, 1]])
     return (pose @ corners.T).T[:, :3]
-
-
-def scene_positions(run: Run, rows: Iterable[int]) -> list[np.ndarray]:
-    """Scene position vectors of the given rows of ``/uvms/joint_states``."""
-    built, joints = run.scenario, run.joints
-    assert built is not None and joints is not None
-    scene_cols, joint_cols = _scene_columns(built, joints.names)
-    start = built.scene.positions.copy()
-    out = []
-    for k in rows:
-        q = start.copy()
-        _set_row(q, scene_cols, joints.positions[k, joint_cols])
-        out.append(q)
-    return out
 
 
 # ---------------------------------------------------------------------------------------------- KPIs
@@ -548,19 +674,51 @@ def _rms(values: np.ndarray) -> float | None:
     return float(np.sqrt(np.mean(finite**2))) if finite.size else None
 
 
-def task_errors(run: Run) -> tuple[np.ndarray, list[str], np.ndarray] | None:
-    """(sim times, names, desired − actual per task-reference message and variable) or None if not recorded."""
+@dataclass
+class TaskErrors:
+    """Desired (``/uvms/task_reference``) and actual primary variables at the task-reference stamps."""
+
+    times: np.ndarray                 # (T,) sim time (s) of each task-reference message
+    names: list[str]                  # every variable the task reference names
+    desired: np.ndarray               # (T, n) q_d (m or rad); NaN where a message lacks the variable
+    actual: np.ndarray                # (T, n) q_a (m or rad); NaN where not measured or not recorded
+    errors: np.ndarray                # (T, n) q_d − q_a, angles wrapped to (−π, π] when the scene is known
+    unmeasured: dict[str, str]        # variable → why it has no actual value
+
+
+def task_errors(run: Run, kinematics: Kinematics | None) -> TaskErrors | None:
+    """Desired vs actual task variables, or None when the task reference or the joint states are not recorded.
+
+    Actual values: hardware joints as recorded; virtual variables of closing chains by their closure
+    coordinates (:func:`run_kinematics`, needs the scenario); without the scenario only what
+    ``/uvms/joint_states`` holds.
+    """
     desired, joints = run.series.get(TASK_REFERENCE), run.joints
     if desired is None or joints is None:
         return None
     rows = _matched_rows(desired.stamps, joints.stamps)
-    names = [name for name in desired.names if name in joints.names]
-    actual = np.full((desired.stamps.size, len(names)), np.nan)
     valid = rows >= 0
-    columns = [joints.column(name) for name in names]
-    actual[valid] = joints.positions[rows[valid]][:, columns]
-    wanted = desired.positions[:, [desired.column(name) for name in names]]
-    return desired.stamps, names, wanted - actual
+    built = run.scenario
+    virtual = virtual_variables(built) if built is not None else set()
+    actual = np.full(desired.positions.shape, np.nan)
+    unmeasured: dict[str, str] = {}
+    revolute = np.zeros(len(desired.names), dtype=bool)
+    for column, name in enumerate(desired.names):
+        if name in virtual and kinematics is not None and name in kinematics.measured:
+            source = kinematics.actual(name)
+        elif name not in virtual and name in joints.names:
+            source = joints.positions[:, joints.column(name)]
+        else:
+            unmeasured[name] = ("imposed, not measured: its chain closes no circuit (its error shows in the "
+                                "grasp variables)" if name in virtual else
+                                f"not in {JOINT_STATES}; a virtual variable's actual value needs the scenario")
+            continue
+        actual[valid, column] = source[rows[valid]]
+        if built is not None:
+            revolute[column] = bool(built.scene.revolute_mask[built.scene.indices([built.scene_name[name]])][0])
+    errors = desired.positions - actual
+    errors[:, revolute] = wrap_angle(errors[:, revolute])
+    return TaskErrors(desired.stamps, list(desired.names), desired.positions, actual, errors, unmeasured)
 
 
 def _error_norm(errors: np.ndarray) -> np.ndarray:
@@ -577,43 +735,57 @@ def _missing(what: str) -> str:
 def compute_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
     """Every KPI of a run (see the module docstring and each KPI's description)."""
     kpis: list[Kpi] = []
-    kpis += _task_kpis(run)
-    kpis += _kinematic_kpis(run, kinematics)
+    kpis += _task_kpis(run, kinematics)
+    kpis += _kinematic_kpis(kinematics)
     kpis += _switch_kpis(run)
     kpis += _status_kpis(run)
     kpis.append(_real_time_factor(run))
     return kpis
 
 
-def _task_kpis(run: Run) -> list[Kpi]:
-    result = task_errors(run)
-    description = "norm over the primary variables of desired (/uvms/task_reference) minus actual (/uvms/joint_states)"
+def _task_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
+    result = task_errors(run, kinematics)
+    description = (f"norm over the primary variables of q_d ({TASK_REFERENCE}) − q_a (hardware joints as "
+                   f"recorded, virtual variables by closure of the scene), angles wrapped")
     if result is None:
         note = _missing(f"{TASK_REFERENCE} or {JOINT_STATES}")
-        return [Kpi("task_error_max", None, "m|rad", description, note), Kpi("task_error_rms", None, "m|rad", description, note)]
-    _times, names, errors = result
-    norm = _error_norm(errors)
-    per_variable = {name: _max(np.abs(errors[:, k])) for k, name in enumerate(names)}
-    return [Kpi("task_error_max", _max(norm), "m|rad", "max over time of the " + description, detail=per_variable),
-            Kpi("task_error_rms", _rms(norm), "m|rad", "RMS over time of the " + description)]
+        return [Kpi("task_error_max", None, "m or rad", description, note),
+                Kpi("task_error_rms", None, "m or rad", description, note)]
+    norm = _error_norm(result.errors)
+    per_variable = {name: _max(np.abs(result.errors[:, k])) for k, name in enumerate(result.names)}
+    note = "; ".join(f"{name}: {why}" for name, why in _grouped(result.unmeasured).items())
+    return [Kpi("task_error_max", _max(norm), "m or rad", "max over time of the " + description, note,
+                detail=per_variable),
+            Kpi("task_error_rms", _rms(norm), "m or rad", "RMS over time of the " + description, note)]
 
 
-def _kinematic_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
+def _grouped(reasons: dict[str, str]) -> dict[str, str]:
+    """``{"q_t1, q_t2": reason}`` from ``{"q_t1": reason, "q_t2": reason}``."""
+    names: dict[str, list[str]] = {}
+    for name, reason in reasons.items():
+        names.setdefault(reason, []).append(name)
+    return {", ".join(members): reason for reason, members in names.items()}
+
+
+def _kinematic_kpis(kinematics: Kinematics | None) -> list[Kpi]:
     names = [("ee_position_error_max", "m"), ("ee_position_error_rms", "m"), ("ee_orientation_error_max", "rad"),
              ("grasp_position_error_max", "m"), ("grasp_orientation_error_max", "rad"),
-             ("closure_residual_fk_max", "m|rad"), ("vehicle_travel", "m"), ("vehicle_time_moving", "s")]
+             ("closure_residual_fk_max", "m or rad"), ("vehicle_travel", "m"), ("vehicle_time_moving", "s")]
     descriptions = {
-        "ee_position_error_max": "max end-effector position error by FK (recorded joints vs desired task/grasp chains)",
-        "ee_position_error_rms": "RMS end-effector position error by FK",
-        "ee_orientation_error_max": "max end-effector orientation error by FK",
-        "grasp_position_error_max": "max position error of the grasp circuits by FK",
-        "grasp_orientation_error_max": "max orientation error of the grasp circuits by FK",
-        "closure_residual_fk_max": "max |closure error| of every circuit by FK of the recorded joints",
+        "ee_position_error_max": "max over time and task/grasp circuits of the position closure error with the "
+                                 "recorded joints and the desired virtual chains (q_d)",
+        "ee_position_error_rms": "RMS over time of the largest task/grasp position closure error",
+        "ee_orientation_error_max": "max orientation closure error of the task/grasp circuits (desired virtual chains)",
+        "grasp_position_error_max": "max position closure error of the grasp circuits (desired virtual chains)",
+        "grasp_orientation_error_max": "max orientation closure error of the grasp circuits (desired virtual chains)",
+        "closure_residual_fk_max": f"max |closure error| of every circuit with the recorded joints and the virtual "
+                                   f"chains at guidance's reference q_r of the same instant ({REFERENCE_JOINT_STATES})",
         "vehicle_travel": "path length of the vehicle reference points (sum over vehicles)",
-        "vehicle_time_moving": f"sim time any vehicle moves faster than {MOVING_SPEED} m/s or {MOVING_RATE} rad/s",
+        "vehicle_time_moving": f"sim time during which any vehicle moves faster than {MOVING_SPEED} m/s "
+                               f"or turns faster than {MOVING_RATE} rad/s",
     }
     if kinematics is None:
-        note = "needs the scenario (--scenario) and " + JOINT_STATES
+        note = f"needs the scenario (--scenario) and {JOINT_STATES}"
         return [Kpi(name, None, unit, descriptions[name], note) for name, unit in names]
     ee = [k for k, c in enumerate(kinematics.closing) if kinematics.roles[c] in ("task", "grasp")]
     grasp = [k for k, c in enumerate(kinematics.closing) if kinematics.roles[c] == "grasp"]
@@ -629,12 +801,14 @@ def _kinematic_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
     notes = {
         "ee_position_error_max": "" if ee else "the scene has no task or grasp circuit",
         "grasp_position_error_max": "" if grasp else "the scene has no grasp chain",
-        "closure_residual_fk_max": f"not computed: {JOINT_STATES} misses {kinematics.missing}" if kinematics.missing else "",
+        "closure_residual_fk_max": "" if kinematics.closing else "the scene has no circuit",
     }
     notes["ee_position_error_rms"] = notes["ee_orientation_error_max"] = notes["ee_position_error_max"]
     notes["grasp_orientation_error_max"] = notes["grasp_position_error_max"]
     if values["ee_position_error_max"] is None and ee:
         notes["ee_position_error_max"] = notes["ee_position_error_rms"] = _missing(TASK_REFERENCE)
+    if values["closure_residual_fk_max"] is None and kinematics.closing:
+        notes["closure_residual_fk_max"] = _missing(REFERENCE_JOINT_STATES)
     travel, moving, per_vehicle = vehicle_motion(kinematics)
     values["vehicle_travel"], values["vehicle_time_moving"] = travel, moving
     kpis = [Kpi(name, values[name], unit, descriptions[name], notes.get(name, "")) for name, unit in names]
@@ -666,8 +840,9 @@ def vehicle_motion(kinematics: Kinematics) -> tuple[float | None, float | None, 
 
 
 def velocity_jump(joints: JointSeries, time: float) -> float | None:
-    """Max |Δ velocity| between consecutive joint-state samples ending within SWITCH_WINDOW of ``time``."""
-    later = np.nonzero(np.abs(joints.stamps[1:] - time) <= SWITCH_WINDOW)[0] + 1
+    """Max |Δ velocity| between consecutive joint-state samples ending within SWITCH_WINDOW of ``time``
+    (boundary included: a sample SWITCH_WINDOW away counts whatever the rounding of its stamp)."""
+    later = np.nonzero(np.abs(joints.stamps[1:] - time) <= SWITCH_WINDOW + STAMP_TOLERANCE)[0] + 1
     if later.size == 0:
         return None
     jumps = np.abs(joints.velocities[later] - joints.velocities[later - 1])
@@ -675,10 +850,12 @@ def velocity_jump(joints: JointSeries, time: float) -> float | None:
 
 
 def _switch_kpis(run: Run) -> list[Kpi]:
+    jump_description = (f"max |Δ joint velocity| between consecutive {JOINT_STATES} samples within "
+                        f"±{SWITCH_WINDOW} s of a switch")
     if not run.recorded(OPERATING_STATE):
         note = _missing(OPERATING_STATE)
         return [Kpi("state_switches", None, "", "operating-state changes", note),
-                Kpi("velocity_jump_at_switch_max", None, "m/s|rad/s", "max joint-velocity jump at a switch", note)]
+                Kpi("velocity_jump_at_switch_max", None, "m/s or rad/s", jump_description, note)]
     switches = [{"time": s.time, "system": s.system, "from": s.before, "to": s.after} for s in run.switches]
     jumps = [velocity_jump(run.joints, s.time) if run.joints is not None else None for s in run.switches]
     for entry, jump in zip(switches, jumps):
@@ -688,37 +865,53 @@ def _switch_kpis(run: Run) -> list[Kpi]:
     if run.switches and run.joints is None:
         note = _missing(JOINT_STATES)
     return [Kpi("state_switches", len(run.switches), "", "operating-state changes (times in detail)", detail=switches),
-            Kpi("velocity_jump_at_switch_max", max(known) if known else None, "m/s|rad/s",
-                f"max |Δ joint velocity| between consecutive {JOINT_STATES} samples within ±{SWITCH_WINDOW} s of a switch",
-                note)]
+            Kpi("velocity_jump_at_switch_max", max(known) if known else None, "m/s or rad/s", jump_description, note)]
 
 
 def _status_kpis(run: Run) -> list[Kpi]:
     status = run.status
-    specs = [("solve_time_median", "ms", "solve_time", lambda v: float(np.median(v)) * 1e3, "median guidance solve time"),
+    flags = status.get("flags")
+    held = (flags.astype(np.int64) & FLAG_HOLD) != 0 if flags is not None else None
+    solved = ~held if held is not None else slice(None)
+    specs = [("solve_time_median", "ms", "solve_time", lambda v: float(np.median(v)) * 1e3,
+              "median guidance solve time over the ticks that solved (not held)"),
              ("solve_time_p99", "ms", "solve_time", lambda v: float(np.percentile(v, 99)) * 1e3,
-              "99th percentile of the guidance solve time (linear interpolation)"),
-             ("condition_number_max", "", "condition_number", lambda v: float(np.max(v)), "max condition number of N_s"),
-             ("closure_residual_max", "m|rad", "closure_residual", lambda v: float(np.max(v)),
-              "max closure residual reported by guidance")]
+              "99th percentile (linear interpolation) of the guidance solve time over the ticks that solved"),
+             ("condition_number_max", "", "condition_number", lambda v: float(np.max(v)),
+              "max condition number of N_s (2-norm)"),
+             ("closure_residual_max", "m or rad", "closure_residual", lambda v: float(np.max(v)),
+              "max closure residual reported by guidance (its reference q_r, position kinematics)")]
     kpis = []
     for name, unit, source, reduce, description in specs:
-        values = _finite(status.get(source, np.array([])))
+        values = status.get(source, np.array([]))
+        values = _finite(values[solved] if name.startswith("solve_time") and values.size else values)
         note = "" if values.size else _missing(f"{GUIDANCE_STATUS}.{source}")
+        if not values.size and source in status:
+            note = "guidance held every tick"
         kpis.append(Kpi(name, reduce(values) if values.size else None, unit, description, note))
+    kpis.append(Kpi("guidance_held_ticks", int(np.sum(held)) if held is not None else None, "",
+                    "ticks on which guidance held the last safe reference (FLAG_HOLD)",
+                    "" if held is not None else _missing(f"{GUIDANCE_STATUS}.flags")))
     return kpis
 
 
 def _real_time_factor(run: Run) -> Kpi:
-    description = f"sim-time span / log-time span of {JOINT_STATES}"
-    joints = run.joints
-    if joints is None or joints.stamps.size < 2:
-        return Kpi("real_time_factor", None, "", description, _missing(JOINT_STATES))
-    if np.median(np.abs(joints.log_times - joints.stamps)) < SIM_LOG_TOLERANCE:
-        return Kpi("real_time_factor", None, "", description, "not measurable: the recorder logged in sim time")
-    wall = float(joints.log_times[-1] - joints.log_times[0])
-    sim = float(joints.stamps[-1] - joints.stamps[0])
-    return Kpi("real_time_factor", sim / wall if wall > 0 else None, "", description)
+    description = ("simulated time / wall time of the sim's stepping, from its final OK 'run complete' "
+                   f"diagnostic on {DIAGNOSTICS}")
+    values = run.run_complete
+    if values is None:
+        reason = "not available: no 'run complete' diagnostic in the bag"
+        if not run.complete:
+            reason += " (the recording was cut short)"
+        return Kpi("real_time_factor", None, "", description, reason)
+    try:
+        detail = {"wall_time_s": float(values["wall_time"])}
+        if "sim_time" in values:
+            detail["sim_time_s"] = float(values["sim_time"])
+        factor = float(values["real_time_factor"])
+    except ValueError as error:
+        return Kpi("real_time_factor", None, "", description, f"not available: unreadable run-complete diagnostic: {error}")
+    return Kpi("real_time_factor", factor, "", description, detail=detail)
 
 
 def format_value(value: Any) -> str:
@@ -745,21 +938,24 @@ def kpi_table(kpis: Sequence[Kpi]) -> str:
 
 
 def variable_groups(run: Run, names: Sequence[str]) -> list[tuple[str, list[str], str]]:
-    """(title, variables, unit) groups for plotting: by sub-chain and unit when known."""
+    """(title, variables, unit) groups for plotting: by sub-chain (titled with its role) and unit when known."""
     built = run.scenario
     unit_of: dict[str, str] = {}
     chain_of: dict[str, str] = dict(run.subchain_of)
+    title_of: dict[str, str] = {}
     if built is not None:
         revolute = dict(zip(built.scene.variables, built.scene.revolute_mask.tolist()))
+        roles = chain_roles(built)
         for name in names:
             if name in built.scene_name:
                 unit_of[name] = "rad" if revolute[built.scene_name[name]] else "m"
                 chain_of[name] = built.scene_name[name].split(".")[0]
+                title_of[chain_of[name]] = f"{roles[chain_of[name]]} {chain_of[name]}"
     groups: dict[tuple[str, str], list[str]] = {}
     for name in names:
         key = (chain_of.get(name, name), unit_of.get(name, "m or rad"))
         groups.setdefault(key, []).append(name)
-    return [(chain, members, unit) for (chain, unit), members in groups.items()]
+    return [(title_of.get(chain, chain), members, unit) for (chain, unit), members in groups.items()]
 
 
 def _shade_states(axes: Axes, run: Run, end: float) -> None:
@@ -786,11 +982,34 @@ def _state_legend(figure: Figure, run: Run) -> None:
                   fontsize=8, frameon=False)
 
 
-def _margins(figure: Figure, top: float = 0.7, bottom: float = 0.55, left: float = 1.0) -> None:
+def _margins(figure: Figure, top: float = 0.7, bottom: float = 0.55, left: float = 1.0, right: float = 0.25) -> None:
     """Fixed margins in inches (top room for the state legend); cheaper than tight_layout."""
     width, height = figure.get_size_inches()
-    figure.subplots_adjust(left=left / width, right=1 - 0.25 / width, bottom=bottom / height, top=1 - top / height,
+    figure.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height, top=1 - top / height,
                            hspace=0.3, wspace=0.3)
+
+
+def si_scale(values: np.ndarray, unit: str) -> tuple[float, str]:
+    """(factor, unit) that make small values readable: ``values / factor`` in mm, µm, nm (mrad, ...).
+
+    Applies to units "m", "rad", "m or rad" and their rates ("m/s", ...) when the largest |value| lies
+    between 1 nm (nrad) and SMALL_VALUES; otherwise (1, ``unit``): smaller values are round-off and read
+    best as such (the axis shows its ×1e-16 multiplier).
+    """
+    parts = unit.split(" or ")
+    if any(part.split("/")[0] not in ("m", "rad") for part in parts):
+        return 1.0, unit
+    largest = _max(np.abs(values))
+    if largest is None or not SI_PREFIXES[-1][0] <= largest < SMALL_VALUES:
+        return 1.0, unit
+    factor, prefix = next((f, p) for f, p in SI_PREFIXES if largest >= f)
+    return factor, " or ".join(prefix + part for part in parts)
+
+
+def _row_legend(ax: Axes, handles: list[Any], labels: list[str]) -> None:
+    """The legend of one row of a time-series figure, right of its last panel (never over the data)."""
+    ax.legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False,
+              ncol=2 if len(labels) > 8 else 1)
 
 
 def _readable_limits(ax: Axes) -> None:
@@ -812,32 +1031,42 @@ def _save(figure: Figure, path: Path) -> Path:
     return path
 
 
-def plot_task(run: Run, path: Path) -> Path | None:
-    """Desired vs actual task variables (left) and their errors (right) over sim time."""
-    result = task_errors(run)
-    if result is None:
+def plot_task(run: Run, task: TaskErrors | None, path: Path) -> Path | None:
+    """Desired vs actual task variables (left) and their errors (right) over sim time, one row per
+    sub-chain and unit (small values in mm, µm, ... so that tick labels stay plain numbers)."""
+    if task is None or not task.names:
         return None
-    times, names, errors = result
-    if not names:
-        return None
-    desired, joints = run.series[TASK_REFERENCE], run.joints
-    groups = variable_groups(run, names)
-    figure, axes = plt.subplots(len(groups), 2, figsize=(12, 2.4 * len(groups) + 0.8), squeeze=False, sharex=True)
+    groups = variable_groups(run, task.names)
+    figure, axes = plt.subplots(len(groups), 2, figsize=(12 + ROW_LEGEND_WIDTH, 2.4 * len(groups) + 0.8),
+                                squeeze=False, sharex=True)
     for row, (title, members, unit) in enumerate(groups):
-        for name in members:
-            line, = axes[row, 0].plot(times, desired.positions[:, desired.column(name)], "--", lw=1.2, label=f"{name} desired")
-            axes[row, 0].plot(joints.stamps, joints.positions[:, joints.column(name)], color=line.get_color(), lw=0.9,
-                              label=f"{name} actual")
-            axes[row, 1].plot(times, errors[:, names.index(name)], color=line.get_color(), lw=0.9, label=name)
-        axes[row, 0].set_ylabel(f"{title} [{unit}]")
-        axes[row, 1].set_ylabel(f"{title} error [{unit}]")
-        axes[row, 0].legend(fontsize=7, ncol=2, loc=LEGEND_LOCATION)
-        axes[row, 1].legend(fontsize=7, loc=LEGEND_LOCATION)
-        for column in range(2):
-            _shade_states(axes[row, column], run, float(times[-1]))
-            axes[row, column].grid(alpha=0.3)
-    axes[0, 0].set_title("task variables: desired (dashed) and actual")
-    axes[0, 1].set_title("task error: desired − actual")
+        columns = [task.names.index(name) for name in members]
+        left, right = axes[row]
+        scale, scaled_unit = si_scale(np.concatenate([task.desired[:, columns], task.actual[:, columns]]), unit)
+        error_scale, error_unit = si_scale(task.errors[:, columns], unit)
+        handles, labels = [], []
+        for name, column in zip(members, columns):
+            line, = left.plot(task.times, task.desired[:, column] / scale, "--", lw=1.2)
+            handles.append(line)
+            if name in task.unmeasured:
+                labels.append(f"{name} (q_a not measured)")
+                continue
+            labels.append(name)
+            left.plot(task.times, task.actual[:, column] / scale, color=line.get_color(), lw=0.9)
+            right.plot(task.times, task.errors[:, column] / error_scale, color=line.get_color(), lw=0.9)
+        handles += [plt.Line2D([], [], color="0.3", ls="--"), plt.Line2D([], [], color="0.3")]
+        labels += ["desired q_d", "actual q_a"]
+        left.set_ylabel(f"{title} [{scaled_unit}]")
+        right.set_ylabel(f"{title} error [{error_unit}]")
+        if not right.lines:
+            right.text(0.5, 0.5, "not measured (imposed)", ha="center", va="center", transform=right.transAxes,
+                       color="0.4")
+        _row_legend(right, handles, labels)
+        for ax in (left, right):
+            _shade_states(ax, run, float(task.times[-1]))
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_title("task variables: desired q_d (dashed) and actual q_a (solid)")
+    axes[0, 1].set_title("task error q_d − q_a")
     return _finish_time_figure(figure, axes, run, path)
 
 
@@ -846,90 +1075,146 @@ def _finish_time_figure(figure: Any, axes: Any, run: Run, path: Path) -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("sim time [s]")
     _state_legend(figure, run)
-    _margins(figure)
+    _margins(figure, right=ROW_LEGEND_WIDTH)
     return _save(figure, path)
 
 
 def plot_joints(run: Run, path: Path) -> Path | None:
-    """Every real joint's position and velocity, reference (dashed) and actual, with state episodes."""
+    """Every hardware joint's position and velocity, reference q_r (dashed, at the instant it is for) and
+    actual, with the operating-state episodes shaded and the switches dotted."""
     joints = run.joints
     if joints is None:
         return None
-    reference = run.series.get(REFERENCE_JOINT_STATES)
+    reference = reference_series(run)
     built = run.scenario
     names = joints.names
     if built is not None:
-        virtual = {v for c in built.scenario.chains if c.virtual for v in c.spec.variables}
+        virtual = virtual_variables(built)
         names = [n for n in names if n not in virtual]
     if not names:
         return None
     groups = variable_groups(run, names)
-    figure, axes = plt.subplots(len(groups), 2, figsize=(12, 2.3 * len(groups) + 0.8), squeeze=False, sharex=True)
+    figure, axes = plt.subplots(len(groups), 2, figsize=(12 + ROW_LEGEND_WIDTH, 2.3 * len(groups) + 0.8),
+                                squeeze=False, sharex=True)
     end = float(joints.stamps[-1])
     for row, (title, members, unit) in enumerate(groups):
-        for column, (attribute, label) in enumerate((("positions", unit), ("velocities", f"{unit}/s"))):
+        columns = [joints.column(name) for name in members]
+        for column, (attribute, axis_unit) in enumerate((("positions", unit), ("velocities", f"{unit}/s"))):
             ax = axes[row, column]
-            for name in members:
-                line, = ax.plot(joints.stamps, getattr(joints, attribute)[:, joints.column(name)], lw=0.9, label=name)
+            scale, scaled_unit = si_scale(getattr(joints, attribute)[:, columns], axis_unit)
+            for name, index in zip(members, columns):
+                line, = ax.plot(joints.stamps, getattr(joints, attribute)[:, index] / scale, lw=0.9, label=name)
                 if reference is not None and name in reference.names:
-                    ax.plot(reference.stamps, getattr(reference, attribute)[:, reference.column(name)], "--",
-                            color=line.get_color(), lw=0.9)
-            ax.set_ylabel(f"{title} [{label}]")
+                    ax.plot(reference.stamps, getattr(reference, attribute)[:, reference.column(name)] / scale, "--",
+                            color=line.get_color(), lw=1.2, alpha=0.8)
+            ax.set_ylabel(f"{title} [{scaled_unit}]")
             ax.grid(alpha=0.3)
             _shade_states(ax, run, end)
-        axes[row, 0].legend(fontsize=7, ncol=3, loc=LEGEND_LOCATION)
-    reference_note = " (dashed: reference)" if reference is not None else " (reference not recorded)"
+        handles, labels = axes[row, 0].get_legend_handles_labels()
+        if reference is not None:
+            handles += [plt.Line2D([], [], color="0.3", ls="--"), plt.Line2D([], [], color="0.3")]
+            labels += ["reference q_r", "actual"]
+        _row_legend(axes[row, 1], handles, labels)
+    reference_note = " (solid: actual, dashed: reference)" if reference is not None else " (reference not recorded)"
     axes[0, 0].set_title("joint positions" + reference_note)
     axes[0, 1].set_title("joint velocities" + reference_note)
     return _finish_time_figure(figure, axes, run, path)
 
 
 def plot_guidance(run: Run, path: Path) -> Path | None:
-    """Guidance solve time, condition number, closure residual and task error over sim time."""
+    """Guidance solve time, condition number, closure residual and task error over sim time (held ticks marked)."""
     status = run.status
-    panels = [(name, label, scale) for name, label, scale in (
-        ("solve_time", "solve time [ms]", "linear"), ("condition_number", "condition number of N_s", "log"),
-        ("closure_residual", "closure residual [m|rad]", "log"), ("task_error", "task error [m|rad]", "log"))
+    panels = [(name, label, unit) for name, label, unit in (
+        ("solve_time", "solve time\n(wall clock)", "ms"), ("condition_number", "condition number of N_s", ""),
+        ("closure_residual", "closure residual", "m or rad"), ("task_error", "task error", "m or rad"))
         if name in status]
     if not panels:
         return None
+    held = (status["flags"].astype(np.int64) & FLAG_HOLD) != 0 if "flags" in status else np.zeros(0, dtype=bool)
     figure, axes = plt.subplots(len(panels), 1, figsize=(10, 2.2 * len(panels) + 0.6), sharex=True, squeeze=False)
-    for ax, (name, label, scale) in zip(axes[:, 0], panels):
+    for ax, (name, label, unit) in zip(axes[:, 0], panels):
         values = status[name] * (1e3 if name == "solve_time" else 1.0)
-        ax.plot(status["time"], values, lw=0.8)
         positive = values[values > 0]
-        if scale == "log" and positive.size and positive.max() > LOG_SCALE_SPAN * positive.min():
+        if name != "solve_time" and positive.size and positive.max() > LOG_SCALE_SPAN * positive.min():
             ax.set_yscale("log")
-        ax.set_ylabel(label)
+            ax.yaxis.set_minor_formatter(NullFormatter())   # labelled decades only (minor labels collide)
+        else:
+            scale, unit = si_scale(values, unit)
+            values = values / scale
+        ax.plot(status["time"], values, lw=0.8)
+        ax.set_ylabel(f"{label} [{unit}]" if unit else label)
         ax.grid(alpha=0.3)
         _shade_states(ax, run, float(status["time"][-1]))
-    axes[0, 0].set_title("guidance status")
+    if held.any():
+        axes[0, 0].plot(status["time"][held], np.zeros(int(held.sum())), "|", color="tab:red", ms=8,
+                        label=f"held tick ({int(held.sum())})")
+        axes[0, 0].legend(fontsize=7, loc=LEGEND_LOCATION)
+    axes[0, 0].set_title("guidance status per tick")
     axes[-1, 0].set_xlabel("sim time [s]")
     _state_legend(figure, run)
     _margins(figure)
     return _save(figure, path)
 
 
+def _task_chain(built: BuiltScene) -> str | None:
+    """The scene's task chain (the imposed pose of the end effector or object), if any."""
+    return next((c.name for c in built.scenario.chains if built.scene.chain(c.name).role.value == "task"), None)
+
+
+def desired_task_path(run: Run, kinematics: Kinematics, rows: Sequence[int]) -> np.ndarray | None:
+    """(len(rows), 3) position of the task frame (end of the task chain) with the task chain at q_d (m).
+
+    NaN where the task reference lacks the instant; None without a task chain or task reference.
+    """
+    built, desired = run.scenario, run.series.get(TASK_REFERENCE)
+    name = _task_chain(built) if built is not None else None
+    if name is None or desired is None:
+        return None
+    scene_cols, series_cols = _scene_columns(built, desired.names)
+    matched = _matched_rows(kinematics.times[list(rows)], desired.stamps)
+    out = np.full((len(rows), 3), np.nan)
+    start = built.scene.positions.copy()
+    try:
+        for k, (row, source) in enumerate(zip(rows, matched)):
+            if source < 0:
+                continue
+            q = kinematics.positions[row].copy()
+            _set_row(q, scene_cols, desired.positions[source, series_cols])
+            built.scene.set_positions(q)
+            out[k] = built.scene.end_pose(name)[:3, 3]
+    finally:
+        built.scene.set_positions(start)
+    return out
+
+
 def plot_trajectories(run: Run, kinematics: Kinematics | None, path: Path) -> Path | None:
-    """Vehicle, end-effector and object paths (plane, or a 3D view for spatial scenes)."""
+    """Vehicle, end-effector and desired task-frame paths (plane, or a 3D view for spatial scenes)."""
     if kinematics is None or run.scenario is None:
         return None
-    spatial = run.scenario.scenario.spec.screw_system == "spatial"
+    built = run.scenario
+    spatial = built.scenario.spec.screw_system == "spatial"
     rows = _subsample(kinematics.times.size, 400)
-    geometry = [scene_geometry(run.scenario, q) for q in scene_positions(run, rows)]
-    figure = plt.figure(figsize=(8, 7))
+    geometry = [scene_geometry(built, q) for q in kinematics.positions[rows]]
+    figure = plt.figure(figsize=(8 + ROW_LEGEND_WIDTH, 7))
     ax = figure.add_subplot(projection="3d" if spatial else None)
     dims = 3 if spatial else 2
+    _draw_scene(ax, geometry[0], dims, 0.5, SCENE_START_GREY, label="scene at start")
+    _draw_scene(ax, geometry[-1], dims, 0.8, SCENE_END_GREY, label="scene at end")
+    colours = iter(plt.get_cmap("tab10")(np.arange(10)))
     for name, poses in kinematics.vehicles.items():
-        ax.plot(*poses[:, :3, 3].T[:dims], lw=1.5, label=f"vehicle {name}")
-    for k in range(len(geometry[0]["arms"])):
+        colour = next(colours, None)
+        ax.plot(*poses[rows, :3, 3].T[:dims], lw=2.5, color=colour, label=f"vehicle {name} reference point")
+        ax.plot(*poses[rows[-1], :3, 3, None][:dims], "o", color=colour, ms=6)
+    arms = [c.name for c in built.scenario.chains if built.scene.chain(c.name).role.value == "arm"]
+    for k, arm in enumerate(arms):
         ends = np.array([g["arms"][k][-1] for g in geometry])
-        ax.plot(*ends.T[:dims], lw=1, ls="--", label=f"end effector {k + 1}")
-    if geometry[0]["object"] is not None:
-        ax.plot(*np.array([g["object"] for g in geometry]).T[:dims], lw=1, ls="-.", label="object / task frame")
-    _draw_scene(ax, geometry[0], dims, 0.25)
-    _draw_scene(ax, geometry[-1], dims, 0.9)
-    _draw_obstacles(ax, run.scenario, dims)
+        ax.plot(*ends.T[:dims], lw=1.4, color=next(colours, None), label=f"end effector of {arm}")
+    wanted = desired_task_path(run, kinematics, rows)
+    if wanted is not None:
+        task = _task_chain(built)
+        label = "task frame, desired q_d" if task in kinematics.closing else "object, desired q_d (imposed)"
+        ax.plot(*wanted.T[:dims], ":", color="k", lw=1.5, label=label)
+    _draw_obstacles(ax, built, dims)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     if spatial:
@@ -937,9 +1222,10 @@ def plot_trajectories(run: Run, kinematics: Kinematics | None, path: Path) -> Pa
     else:
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
-    ax.set_title("paths (faint: scene at start, solid: at end)")
-    ax.legend(fontsize=8, loc=LEGEND_LOCATION)
-    _margins(figure, top=0.4)
+    ax.set_title(f"paths over {kinematics.times[0]:.1f}–{kinematics.times[-1]:.1f} s (dot: vehicle at the end)",
+                 fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    _margins(figure, top=0.4, right=ROW_LEGEND_WIDTH + 0.3)
     return _save(figure, path)
 
 
@@ -950,22 +1236,26 @@ def _subsample(count: int, wanted: int) -> list[int]:
     return sorted(set(np.linspace(0, count - 1, wanted).round().astype(int).tolist()))
 
 
-def _draw_scene(ax: Axes, geometry: dict[str, Any], dims: int, alpha: float, label: str | None = None,
-                label_va: str = "bottom") -> list[Any]:
-    """Draw one configuration (``label`` next to the first arm's tip); returns the artists (for animation)."""
+def _draw_scene(ax: Axes, geometry: dict[str, Any], dims: int, alpha: float, colour: Any = None,
+                label: str | None = None) -> list[Any]:
+    """Draw one configuration; returns the artists (for animation).
+
+    Vehicles are outlines, arms lines with joint dots, the object (task frame) a square with its grasps;
+    by default each kind in its own colour, with ``colour`` everything in that colour (one instant of several).
+    """
     artists = []
+    vehicle, arm_colour, grasp_colour = ("tab:blue", "tab:orange", "tab:green") if colour is None else (colour,) * 3
     for hull in geometry["vehicles"]:
-        artists += ax.plot(*hull.T[:dims], color="tab:blue", lw=1.5, alpha=alpha)
+        artists += ax.plot(*hull.T[:dims], color=vehicle, lw=1.5, alpha=alpha)
     for arm in geometry["arms"]:
-        artists += ax.plot(*arm.T[:dims], "-o", color="tab:orange", lw=2, ms=3, alpha=alpha)
+        artists += ax.plot(*arm.T[:dims], "-o", color=arm_colour, lw=2, ms=3, alpha=alpha)
     if geometry["object"] is not None:
-        artists += ax.plot(*geometry["object"][:dims, None], "s", color="tab:green", ms=6, alpha=alpha)
+        artists += ax.plot(*geometry["object"][:dims, None], "s", color=grasp_colour, ms=6, alpha=alpha)
         for grasp in geometry["grasps"]:
             segment = np.array([geometry["object"], grasp])
-            artists += ax.plot(*segment.T[:dims], color="tab:green", lw=1.5, alpha=alpha)
-    if label:
-        anchor = geometry["arms"][0][-1] if geometry["arms"] else np.zeros(3)
-        artists.append(ax.text(*anchor[:dims], f"  {label}", fontsize=8, va=label_va))
+            artists += ax.plot(*segment.T[:dims], color=grasp_colour, lw=1.5, alpha=alpha)
+    if label and artists:
+        artists[0].set_label(label)
     return artists
 
 
@@ -1010,37 +1300,36 @@ def _scene_figure(run: Run, geometry: list[dict[str, Any]], width: float, title_
     return figure, ax, dims
 
 
-def plot_scene(run: Run, path: Path, count: int = SCENE_SNAPSHOTS) -> Path | None:
-    """The scene at ``count`` instants composed in one picture (later instants darker)."""
-    if run.scenario is None or run.joints is None:
+def plot_scene(run: Run, kinematics: Kinematics | None, path: Path, count: int = SCENE_SNAPSHOTS) -> Path | None:
+    """The scene at ``count`` evenly spread instants in one picture, one colour per instant."""
+    if run.scenario is None or kinematics is None:
         return None
-    rows = _subsample(run.joints.stamps.size, count)
-    geometry = [scene_geometry(run.scenario, q) for q in scene_positions(run, rows)]
+    rows = _subsample(kinematics.times.size, count)
+    geometry = [scene_geometry(run.scenario, q) for q in kinematics.positions[rows]]
     figure, ax, dims = _scene_figure(run, geometry, 9.0, title_room=0.9)
-    last = len(rows) - 1
-    for k, (row, g) in enumerate(zip(rows, geometry)):
-        label = f"t = {run.joints.stamps[row]:.1f} s" if k in (0, last) else None
-        _draw_scene(ax, g, dims, 0.2 + 0.8 * k / max(1, last), label, "bottom" if k == 0 else "top")
-    instants = ", ".join(f"{run.joints.stamps[row]:.1f}" for row in rows)
-    ax.set_title(f"scene at t = {instants} s (later: darker)\nvehicles blue, arms orange, object and grasps green",
-                 fontsize=10)
-    _margins(figure, top=0.75)
+    colours = plt.get_cmap(SNAPSHOT_COLOURS)(np.linspace(0.0, 0.85, len(rows)))
+    for row, g, colour in zip(rows, geometry, colours):
+        _draw_scene(ax, g, dims, 0.9, colour, label=f"t = {kinematics.times[row]:.1f} s")
+    ax.set_title("scene at several instants\nvehicle outlines, arms with joints, square: task frame / object "
+                 "(lines to it: grasps)", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="sim time", title_fontsize=8,
+              frameon=False)
+    _margins(figure, top=0.75, right=1.3)
     return _save(figure, path)
 
 
-def animate(run: Run, path: Path, frames: int = ANIMATION_FRAMES) -> Path | None:
+def animate(run: Run, kinematics: Kinematics | None, path: Path, frames: int = ANIMATION_FRAMES) -> Path | None:
     """A GIF of the whole run: ``frames`` subsampled instants at ANIMATION_FPS.
 
     The axes are drawn once; each frame blits the scene onto that background (Pillow writes the GIF).
     """
-    if run.scenario is None or run.joints is None:
+    if run.scenario is None or kinematics is None:
         return None
-    rows = _subsample(run.joints.stamps.size, frames)
-    geometry = [scene_geometry(run.scenario, q) for q in scene_positions(run, rows)]
-    figure, ax, dims = _scene_figure(run, geometry, 6.0, title_room=0.4, dpi=ANIMATION_DPI)
-    _margins(figure, top=0.3, bottom=0.5, left=0.7)
-    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes) if dims == 3 else \
-        ax.text(0.02, 0.95, "", transform=ax.transAxes)
+    rows = _subsample(kinematics.times.size, frames)
+    geometry = [scene_geometry(run.scenario, q) for q in kinematics.positions[rows]]
+    figure, ax, dims = _scene_figure(run, geometry, ANIMATION_WIDTH, title_room=0.4, dpi=ANIMATION_DPI)
+    _margins(figure, top=0.4, bottom=0.5, left=0.7)
+    clock = figure.text(0.5, 1 - 0.25 / figure.get_size_inches()[1], "", ha="center", va="center")
     canvas = figure.canvas
     canvas.draw()
     background = canvas.copy_from_bbox(figure.bbox)
@@ -1049,7 +1338,7 @@ def animate(run: Run, path: Path, frames: int = ANIMATION_FRAMES) -> Path | None
     for row, g in zip(rows, geometry):
         canvas.restore_region(background)
         artists = _draw_scene(ax, g, dims, 1.0)
-        clock.set_text(f"sim time {run.joints.stamps[row]:.2f} s")
+        clock.set_text(f"sim time {kinematics.times[row]:.2f} s")
         for artist in artists + [clock]:
             ax.draw_artist(artist)
         width, height = canvas.get_width_height()
@@ -1076,6 +1365,7 @@ class Review:
     images: dict[str, Path] = field(default_factory=dict)   # caption → file
     report: Path | None = None
     kpi_json: Path | None = None
+    warnings: list[str] = field(default_factory=list)        # what makes the bag suspect
 
 
 def kpis_json(run: Run, kpis: Sequence[Kpi]) -> dict[str, Any]:
@@ -1086,6 +1376,7 @@ def kpis_json(run: Run, kpis: Sequence[Kpi]) -> dict[str, Any]:
         "scenario": run.scenario.scenario.file if run.scenario is not None else None,
         "topics": run.topic_counts,
         "not_recorded": [t for t in SUITE_TOPICS if not run.recorded(t)],
+        "warnings": run.warnings,
         "kpis": {kpi.name: kpi.to_json() for kpi in kpis},
     }
 
@@ -1130,20 +1421,21 @@ def review(path: str | Path, output: str | Path | None = None, scenario: str | P
     except OSError as error:
         raise ReviewError(f"{out}: cannot create the output folder: {error.strerror}") from None
     kinematics = run_kinematics(run)
+    task = task_errors(run, kinematics)
     kpis = compute_kpis(run, kinematics)
-    result = Review(out, kpis)
+    result = Review(out, kpis, warnings=run.warnings)
     result.kpi_json = out / "kpis.json"
     result.kpi_json.write_text(json.dumps(kpis_json(run, kpis), indent=2), encoding="utf-8")
     (out / "kpis.md").write_text(kpi_table(kpis) + "\n", encoding="utf-8")
     makers: list[tuple[str, Callable[[Path], Path | None], str]] = [
-        ("task variables and errors", lambda p: plot_task(run, p), "task.png"),
+        ("task variables and errors", lambda p: plot_task(run, task, p), "task.png"),
         ("joint positions and velocities", lambda p: plot_joints(run, p), "joints.png"),
         ("paths", lambda p: plot_trajectories(run, kinematics, p), "trajectories.png"),
-        ("scene at several instants", lambda p: plot_scene(run, p), "scene.png"),
+        ("scene at several instants", lambda p: plot_scene(run, kinematics, p), "scene.png"),
         ("guidance status", lambda p: plot_guidance(run, p), "guidance.png"),
     ]
     if animation:
-        makers.append(("animation of the run", lambda p: animate(run, p), "animation.gif"))
+        makers.append(("animation of the run", lambda p: animate(run, kinematics, p), "animation.gif"))
     with plt.rc_context(PLOT_STYLE):
         for caption, make, name in makers:
             written = make(out / name)
@@ -1153,6 +1445,7 @@ def review(path: str | Path, output: str | Path | None = None, scenario: str | P
     summary = (f"<p>bag <code>{html.escape(str(run.bag))}</code> ({'complete' if run.complete else 'truncated'}), "
                f"scenario: {html.escape(run.scenario.scenario.file) if run.scenario else 'unknown (no scene pictures)'}"
                f"</p><p>not recorded: {html.escape(', '.join(missing) or 'nothing')}</p>")
+    summary += "".join(f"<p><strong>warning:</strong> {html.escape(w)}</p>" for w in run.warnings)
     figures = "".join(_image_tag(p, out, caption) for caption, p in result.images.items())
     result.report = write_html(out / "report.html", f"Run review: {run_name(run.bag)}",
                                [("Run", summary), ("KPIs", _kpi_html(kpis)), ("Figures", figures)])
@@ -1174,31 +1467,31 @@ def kpi_differences(first: Sequence[Kpi], second: Sequence[Kpi]) -> dict[str, di
     return out
 
 
-def _plot_compare(runs: Sequence[tuple[str, Run]], path: Path) -> Path | None:
+def _plot_compare(runs: Sequence[tuple[str, Run, TaskErrors | None]], path: Path) -> Path | None:
     """Task error norm and max |joint velocity| over sim time of both runs."""
     figure, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     drawn = False
-    for label, run in runs:
-        result = task_errors(run)
-        if result is not None:
-            axes[0].plot(result[0], _error_norm(result[2]), lw=0.9, label=label)
+    for (label, run, task), style in zip(runs, ("-", "--")):
+        if task is not None:
+            axes[0].plot(task.times, _error_norm(task.errors), style, lw=0.9, label=label)
             drawn = True
         if run.joints is not None:
             speeds = np.nanmax(np.abs(run.joints.velocities), axis=1)
-            axes[1].plot(run.joints.stamps, speeds, lw=0.9, label=label)
+            axes[1].plot(run.joints.stamps, speeds, style, lw=0.9, label=label)
             drawn = True
         for switch in run.switches:
             axes[1].axvline(switch.time, ls=":", color="k", lw=0.8)
     if not drawn:
         plt.close(figure)
         return None
-    axes[0].set_ylabel("task error norm [m|rad]")
-    axes[1].set_ylabel("max |joint velocity| [m/s|rad/s]")
+    axes[0].set_ylabel("task error norm [m or rad]")
+    axes[1].set_ylabel("max |joint velocity|\n[m/s or rad/s]")
     axes[1].set_xlabel("sim time [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[0].set_title("A vs B (dotted: state switches)")
+        if ax.lines:
+            ax.legend(fontsize=8, loc=LEGEND_LOCATION)
+    axes[0].set_title("A (solid) vs B (dashed); dotted: state switches")
     _margins(figure, top=0.4)
     return _save(figure, path)
 
@@ -1207,12 +1500,16 @@ def compare(first: str | Path, second: str | Path, output: str | Path,
             scenario: str | Path | None = None) -> tuple[Path, dict[str, dict[str, Any]]]:
     """Compare two bags: ``compare.json`` (KPIs and B − A), ``compare.png`` and ``compare.html``."""
     out = Path(output)
-    out.mkdir(parents=True, exist_ok=True)
     runs, kpis = [], []
     for label, path in (("A", first), ("B", second)):
         run = load_run(path, scenario)
-        runs.append((f"{label}: {run_name(run.bag)}", run))
-        kpis.append(compute_kpis(run, run_kinematics(run)))
+        kinematics = run_kinematics(run)
+        runs.append((f"{label}: {run_name(run.bag)}", run, task_errors(run, kinematics)))
+        kpis.append(compute_kpis(run, kinematics))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ReviewError(f"{out}: cannot create the output folder: {error.strerror}") from None
     differences = kpi_differences(kpis[0], kpis[1])
     document = {"a": str(runs[0][1].bag), "b": str(runs[1][1].bag), "kpis": differences}
     (out / "compare.json").write_text(json.dumps(document, indent=2), encoding="utf-8")
@@ -1222,7 +1519,10 @@ def compare(first: str | Path, second: str | Path, output: str | Path,
     table = f"<table><tr><th>KPI</th><th>A</th><th>B</th><th>B − A</th><th>unit</th></tr>{rows}</table>"
     with plt.rc_context(PLOT_STYLE):
         plot = _plot_compare(runs, out / "compare.png")
-    sections = [("Runs", f"<p>A: <code>{html.escape(document['a'])}</code><br>B: <code>{html.escape(document['b'])}</code></p>"),
+    warnings = "".join(f"<p><strong>warning ({label[0]}):</strong> {html.escape(w)}</p>"
+                       for label, run, _task in runs for w in run.warnings)
+    sections = [("Runs", f"<p>A: <code>{html.escape(document['a'])}</code><br>B: <code>{html.escape(document['b'])}</code>"
+                         f"</p>{warnings}"),
                 ("KPI differences", table)]
     if plot is not None:
         sections.append(("Overlay", _image_tag(plot, out, "task error and joint speed, A vs B")))

@@ -4,9 +4,11 @@
     review --compare A B [--scenario FILE] [--output DIR]
 
 The first form writes into ``<run>/review`` (or ``--output``) and prints the
-KPI table; the second writes ``compare.json``, ``compare.png`` and
+KPI table and any warning about the bag (cut short, damaged, two publishers on
+a stream); the second writes ``compare.json``, ``compare.png`` and
 ``compare.html`` into ``--output`` (default ``./review-compare``) and prints
 the KPI differences (B − A). Errors are one line on stderr, exit status 1.
+See docs/review.md for every KPI.
 """
 
 from __future__ import annotations
@@ -49,9 +51,14 @@ def main(argv: list[str] | None = None) -> int:
         else:
             result = review(args.bag, args.output, args.scenario, animation=not args.no_animation)
             print(kpi_table(result.kpis))
+            for warning in result.warnings:
+                print(f"warning: {warning}")
             print(f"review written to {result.report} ({time.perf_counter() - started:.1f} s)")
     except ReviewError as error:
         print(f"review: error: {error}", file=sys.stderr)
+        return 1
+    except OSError as error:   # writing the output (disk full, permissions)
+        print(f"review: error: {error.filename or ''}: {error.strerror}", file=sys.stderr)
         return 1
     return 0
 
