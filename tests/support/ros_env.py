@@ -17,11 +17,12 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 INSTALL = REPO / "ros2_ws" / "install"
-PYTHON_PACKAGES = ("uvms_guidance", "uvms_mission", "uvms_sim")
+PYTHON_PACKAGES = ("uvms_guidance", "uvms_mission", "uvms_sim", "uvms_bridge")
 EXECUTABLES = {
     "uvms_guidance": "guidance_node",
     "uvms_mission": "mission_node",
     "uvms_sim": "sim_node",
+    "uvms_bridge": "bridge_node",
 }
 
 

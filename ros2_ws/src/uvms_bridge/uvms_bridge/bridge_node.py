@@ -1,0 +1,438 @@
+"""Bridge node: the suite's references to a real vehicle and arm controller, their feedback back.
+
+Parameters: ``scenario`` (as every node of the suite), the mapping of
+:mod:`uvms_bridge.config` (frames, units, joint names, topics), validated at
+start: a wrong frame convention, a missing joint or an unknown parameter ends
+the node with one fatal line naming the file, line, parameter and reason
+(exit code 2, :func:`~uvms_guidance.node_support.run_node`).
+
+Suite side (topics and QoS of :mod:`uvms_guidance.topics`):
+
+- subscribes ``/uvms/reference_joint_states`` (guidance's ``q_r``, scenario
+  names) and publishes, per reference, the setpoints of every mapped chain
+  (:class:`~uvms_bridge.mapping.BridgeMapping`);
+- ``command_rate`` (Hz, 0 = every reference): at most that many command rounds
+  per second, each from the newest reference (guidance at 500 Hz, MAVROS
+  setpoints at 50-100 Hz);
+- publishes ``/uvms/joint_states`` (``q_a``, the scenario's hardware
+  variables, m and rad) every scenario step Δt of wall time, stamped
+  ``t_k = k Δt`` with k counting published ticks (so the mission gets every
+  tick, as from the sim). It is the clock of a realtime run: it starts once
+  ``expected_subscribers`` subscriptions (mission, guidance) match and every
+  feedback stream is fresh, and it *pauses* (publishes nothing, task time
+  stops) while any stream is older than its ``feedback_timeout``: guidance
+  then holds after its ``stale_timeout`` (FLAG_HOLD | FLAG_STALE_INPUT). After
+  the scenario's last step it keeps publishing ``q_a(t_N)``;
+- with ``guidance_topic`` set (e.g. ``/uvms/joint_states_sequenced``, and
+  guidance started with ``-r /uvms/joint_states:=/uvms/joint_states_sequenced``)
+  it also publishes each ``q_a(t_k)`` there, but only once the mission's
+  task-reference sample of ``t_{k+1}`` has arrived on ``/uvms/task_reference``;
+  while the mission has not answered, the clock waits (the next tick is not
+  published), so a slow mission slows task time instead of starving guidance.
+  Without it, guidance's realtime timer often sees ``q_a(t_k)`` before the
+  mission's answer to it and publishes a hold (FLAG_HOLD | FLAG_STALE_INPUT,
+  "no task reference at t = ...") for that tick before solving it at its next
+  timer tick.
+
+Controller side (reliable, volatile, keep last ``qos.command_depth`` for
+commands; ``qos.feedback_reliability`` (best effort by default, which also
+matches reliable publishers), keep last 10 for feedback):
+
+- vehicles: ``geometry_msgs/PoseStamped`` on ``pose_topic`` and
+  ``geometry_msgs/TwistStamped`` on ``twist_topic`` (stamped with the node's
+  clock), feedback ``nav_msgs/Odometry`` on ``odometry_topic``;
+- arms: ``trajectory_msgs/JointTrajectory`` on ``trajectory_topic`` (one
+  point, ``time_from_start`` later, header stamp 0 = start at once, as
+  joint_trajectory_controller reads it), ``std_msgs/Float64MultiArray`` on
+  ``forward_topic`` (positions in ``joint_names`` order, as
+  forward_command_controller expects), feedback ``sensor_msgs/JointState`` on
+  ``joint_states_topic`` (matched by joint name).
+
+Feedback in wrong frames or without a mapped joint is refused (WARN on
+``/diagnostics``) and does not refresh its stream, so a persistent mismatch
+pauses the clock and guidance holds.
+"""
+
+from __future__ import annotations
+
+import functools
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+from builtin_interfaces.msg import Duration as DurationMsg
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from uvms_bridge.config import (BridgeConfigError, ParameterSource, hardware_chains, parse_bridge_config,
+                                read_params_file)
+from uvms_bridge.mapping import (ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping)
+from uvms_guidance import topics
+from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
+from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+
+try:  # the mission's task reference: uvms_msgs/TaskReference where the workspace has it, else JointState
+    from uvms_msgs.msg import TaskReference as TaskReferenceMsg
+except ImportError:  # pragma: no cover - older uvms_msgs
+    TaskReferenceMsg = JointState
+
+NODE = "uvms_bridge"
+MISSION_SILENCE = 1.0  # s of wall time without the mission's answer before a WARN (sequenced mode)
+
+
+def stamp_seconds(msg: JointState) -> float:
+    """The header stamp of ``msg`` in s."""
+    return msg.header.stamp.sec + msg.header.stamp.nanosec / NANOSECONDS_PER_SECOND
+
+
+def shutdown_safe(callback: Callable[..., None]) -> Callable[..., None]:
+    """Wrap a callback: an error raised because Ctrl-C shut the context down mid-callback ends it quietly.
+
+    rclpy's SIGINT handler shuts the context down from another thread; a callback publishing at that
+    moment gets ``RCLError: publisher's context is invalid``. Any other error still propagates.
+    """
+    @functools.wraps(callback)
+    def guarded(*args: Any) -> None:
+        try:
+            callback(*args)
+        except Exception:
+            if rclpy.ok():
+                raise
+    return guarded
+
+
+def command_qos(depth: int) -> QoSProfile:
+    """QoS of the controller commands: reliable, volatile, keep last ``depth`` (ros2_control, MAVROS defaults)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def feedback_qos(reliability: str) -> QoSProfile:
+    """QoS of the feedback subscriptions: keep last 10, volatile, best effort (matches any publisher) or reliable."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if reliability == "best_effort"
+                      else ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+def parameter_sources(argv: Sequence[str]) -> tuple[list[str], set[str]]:
+    """The ``--params-file`` paths and ``-p`` parameter names of a ROS command line, in order."""
+    files, cli, ros_args = [], set(), False
+    tokens = list(argv)
+    for i, token in enumerate(tokens):
+        if token == "--ros-args":
+            ros_args = True
+        elif token == "--":
+            ros_args = False
+        elif ros_args and token == "--params-file" and i + 1 < len(tokens):
+            files.append(tokens[i + 1])
+        elif ros_args and token in ("-p", "--param") and i + 1 < len(tokens):
+            cli.add(tokens[i + 1].split(":=")[0].split(":")[-1])
+    return files, cli
+
+
+class CommandLineSource(ParameterSource):
+    """A :class:`ParameterSource` that knows which parameters ``-p`` set (those win over files)."""
+
+    def __init__(self, files: list, cli: set[str]) -> None:
+        super().__init__(files)
+        self.cli = cli
+
+    def locate(self, key: str) -> tuple[str, int | None]:
+        """``command line (-p key:=...)`` for a ``-p`` parameter, else the file and line."""
+        if key in self.cli:
+            return f"command line (-p {key}:=...)", None
+        return super().locate(key)
+
+
+@dataclass
+class FeedbackStream:
+    """Latest converted feedback of one chain (suite units) and when it arrived (monotonic s)."""
+
+    topic: str
+    timeout: float
+    positions: list[float]
+    velocities: list[float]
+    arrival: float | None = None
+    problem: str = ""
+    count: int = field(default=0)
+
+    def age(self, now: float) -> float:
+        """Seconds since the last good message (infinite before the first)."""
+        return float("inf") if self.arrival is None else now - self.arrival
+
+
+class BridgeNode(Node):
+    """Thin ROS wrapper of :class:`~uvms_bridge.mapping.BridgeMapping` and the realtime tick source."""
+
+    def __init__(self, argv: Sequence[str] | None = None) -> None:
+        super().__init__(NODE, automatically_declare_parameters_from_overrides=True)
+        from uvms_mission.scenario import DEFAULT_SCENARIO
+        from uvms_mission.scene_builder import load_and_build
+
+        if self.has_parameter("executor"):
+            self.undeclare_parameter("executor")  # run_node declares it (with the same override)
+        params = {name: p.value for name, p in self.get_parameters_by_prefix("").items()}
+        files, cli = parameter_sources(sys.argv if argv is None else argv)
+        source = CommandLineSource([read_params_file(f) for f in files], cli)
+        scenario = self._declared("scenario", DEFAULT_SCENARIO)
+        self._expected_subscribers = int(self._declared("expected_subscribers", 2))
+        self._start_delay = float(self._declared("start_delay", 0.5))
+        guidance_topic = str(self._declared("guidance_topic", ""))
+        command_rate = float(self._declared("command_rate", 0.0))
+        if not command_rate >= 0.0:
+            raise NodeConfigurationError(f"command_rate must be 0 (every reference) or a rate in Hz, "
+                                         f"got {command_rate}")
+        self._command_period = 1.0 / command_rate if command_rate > 0 else 0.0
+        self._last_command = -float("inf")
+        built = load_and_build(scenario)
+        spec = built.scenario.spec
+        self._config = parse_bridge_config(params, hardware_chains(built.scenario, built.positions()), source)
+        self._mapping = BridgeMapping(self._config)
+        self._step_ns = step_nanoseconds(spec.time.step)
+        self._ticks = tick_count(spec.time.duration, spec.time.step)
+        self._k = 0
+        self._started = False
+        self._ready_since: float | None = None
+        self._paused = False
+        self._ended = False
+        self._last_problem = ""
+        self._diagnostics = DiagnosticsReporter(self, "mapping")
+        self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
+        # Optional sequencing (see the module docstring): q_a(t_k) reaches guidance only once the
+        # mission has published the task reference of step k.
+        self._guidance_pub = self.create_publisher(JointState, guidance_topic, topics.stream_qos()) \
+            if guidance_topic else None
+        self._pending: JointState | None = None
+        self._pending_since = 0.0
+        self._mission_silent = False
+        self._pending_needs_ns = 0
+        self._newest_sample_ns = -1
+        if guidance_topic:
+            self.create_subscription(TaskReferenceMsg, topics.TASK_REFERENCE, shutdown_safe(self._on_task_reference),
+                                     topics.stream_qos())
+        self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, shutdown_safe(self._on_reference),
+                                 topics.stream_qos())
+        qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
+        self._pose_pubs: dict[str, Any] = {}
+        self._twist_pubs: dict[str, Any] = {}
+        self._trajectory_pubs: dict[str, Any] = {}
+        self._forward_pubs: dict[str, Any] = {}
+        self._streams: list[FeedbackStream] = []
+        for vehicle in self._mapping.vehicles:
+            c = vehicle.config
+            if c.pose_topic:
+                self._pose_pubs[c.chain] = self.create_publisher(PoseStamped, c.pose_topic, qos_out)
+            if c.twist_topic:
+                self._twist_pubs[c.chain] = self.create_publisher(TwistStamped, c.twist_topic, qos_out)
+            stream = FeedbackStream(c.odometry_topic, c.feedback_timeout, list(c.initial), [0.0] * len(c.initial))
+            self._streams.append(stream)
+            self.create_subscription(Odometry, c.odometry_topic,
+                                     shutdown_safe(self._odometry_callback(vehicle, stream)), qos_in)
+        for arm in self._mapping.arms:
+            c = arm.config
+            if c.trajectory_topic:
+                self._trajectory_pubs[c.chain] = self.create_publisher(JointTrajectory, c.trajectory_topic, qos_out)
+            if c.forward_topic:
+                self._forward_pubs[c.chain] = self.create_publisher(Float64MultiArray, c.forward_topic, qos_out)
+            stream = FeedbackStream(c.joint_states_topic, c.feedback_timeout, list(c.initial), [0.0] * len(c.initial))
+            self._streams.append(stream)
+            self.create_subscription(JointState, c.joint_states_topic,
+                                     shutdown_safe(self._joint_state_callback(arm, stream)), qos_in)
+        self._names = self._mapping.variables
+        self._timer = self.create_timer(spec.time.step, shutdown_safe(self._tick))
+        self.get_logger().info(
+            f"scenario {spec.name!r}: ticks of {spec.time.step} s; vehicles "
+            f"{[v.config.chain for v in self._mapping.vehicles]}, arms {[a.config.chain for a in self._mapping.arms]}; "
+            f"waiting for feedback on {[s.topic for s in self._streams]}, {self._expected_subscribers} "
+            f"subscription(s) on {topics.JOINT_STATES}"
+            + (f" and guidance on {guidance_topic} (run it with -r {topics.JOINT_STATES}:={guidance_topic})"
+               if guidance_topic else ""))
+
+    def _declared(self, name: str, default: Any) -> Any:
+        if not self.has_parameter(name):
+            self.declare_parameter(name, default)
+        return self.get_parameter(name).value
+
+    # ------------------------------------------------------------------ feedback
+    def _odometry_callback(self, vehicle: VehicleMapping, stream: FeedbackStream) -> Callable[[Odometry], None]:
+        def on_odometry(msg: Odometry) -> None:
+            p, o = msg.pose.pose.position, msg.pose.pose.orientation
+            v, w = msg.twist.twist.linear, msg.twist.twist.angular
+            try:
+                stream.positions, stream.velocities = vehicle.from_odometry(
+                    msg.header.frame_id, msg.child_frame_id, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w),
+                    (v.x, v.y, v.z), (w.x, w.y, w.z), stream.positions)
+            except FeedbackError as error:
+                self._refuse(stream, str(error))
+                return
+            self._accept(stream)
+        return on_odometry
+
+    def _joint_state_callback(self, arm: ArmMapping, stream: FeedbackStream) -> Callable[[JointState], None]:
+        def on_joint_states(msg: JointState) -> None:
+            try:
+                stream.positions, stream.velocities = arm.from_joint_state(msg.name, msg.position, msg.velocity)
+            except FeedbackError as error:
+                self._refuse(stream, str(error))
+                return
+            self._accept(stream)
+        return on_joint_states
+
+    def _accept(self, stream: FeedbackStream) -> None:
+        stream.arrival = time.monotonic()
+        stream.count += 1
+        if stream.problem:
+            stream.problem = ""
+            self._diagnostics.report(DiagnosticsReporter.OK, f"feedback on {stream.topic} accepted again")
+
+    def _refuse(self, stream: FeedbackStream, reason: str) -> None:
+        if reason != stream.problem:
+            stream.problem = reason
+            self._diagnostics.report(DiagnosticsReporter.WARN, f"feedback refused: {reason}")
+
+    # ------------------------------------------------------------------ clock: q_a(t_k)
+    def _tick(self) -> None:
+        now = time.monotonic()
+        stale = [s for s in self._streams if s.age(now) > s.timeout]
+        if not self._started:
+            ready = (not stale and self._state_pub.get_subscription_count() >= self._expected_subscribers
+                     and (self._guidance_pub is None or self._guidance_pub.get_subscription_count() >= 1))
+            self._ready_since = (self._ready_since or now) if ready else None
+            if ready and now - self._ready_since >= self._start_delay:
+                self._started = True
+                self.get_logger().info("feedback fresh and suite subscribed: clock started at t = 0")
+            else:
+                return
+        if stale:
+            if not self._paused:
+                self._paused = True
+                ages = ", ".join(f"{s.topic} {s.age(now):.3f} s old (timeout {s.timeout} s)" for s in stale)
+                self._diagnostics.report(DiagnosticsReporter.WARN, f"feedback stale: {ages}; {topics.JOINT_STATES} "
+                                         f"paused at t = {self._k * self._step_ns / NANOSECONDS_PER_SECOND:.9g} s",
+                                         {"stale_topics": ",".join(s.topic for s in stale)})
+            return
+        if self._paused:
+            self._paused = False
+            self._diagnostics.report(DiagnosticsReporter.OK, f"feedback fresh again: {topics.JOINT_STATES} resumed "
+                                     f"at t = {self._k * self._step_ns / NANOSECONDS_PER_SECOND:.9g} s")
+        state = JointState(name=self._names, position=[v for s in self._streams for v in s.positions],
+                           velocity=[v for s in self._streams for v in s.velocities])
+        if self._pending is not None:
+            # Sequenced: the mission has not answered q_a(t_k) yet. Task time waits for it; guidance gets the
+            # newest measurement when it does (or holds on stale input if the mission stays silent).
+            state.header.stamp = self._pending.header.stamp
+            self._pending = state
+            if now - self._pending_since > MISSION_SILENCE and not self._mission_silent:
+                self._mission_silent = True
+                self._diagnostics.report(DiagnosticsReporter.WARN, f"no task reference on {topics.TASK_REFERENCE} "
+                                         f"answers q_a(t = {stamp_seconds(state):.9g} s) for {MISSION_SILENCE} s: "
+                                         f"the clock waits (is uvms_mission running?)")
+            return
+        if self._mission_silent:
+            self._mission_silent = False
+            self._diagnostics.report(DiagnosticsReporter.OK, "the mission answers again")
+        self._pending_since = now
+        state.header.stamp.sec, state.header.stamp.nanosec = divmod(self._k * self._step_ns, NANOSECONDS_PER_SECOND)
+        self._state_pub.publish(state)
+        if self._guidance_pub is not None:
+            self._pending, self._pending_needs_ns = state, (self._k + 1) * self._step_ns
+            if self._k >= self._ticks or self._newest_sample_ns >= self._pending_needs_ns:
+                self._release()
+        if self._k < self._ticks:
+            self._k += 1
+        elif not self._ended:
+            self._ended = True
+            self._diagnostics.report(DiagnosticsReporter.OK, f"scenario time ended after {self._ticks} ticks: "
+                                     f"publishing q_a(t_N), controllers keep the last setpoints")
+
+    def _on_task_reference(self, msg: TaskReferenceMsg) -> None:
+        """The mission answered a tick: release the pending q_a to guidance once step k's samples are out."""
+        self._newest_sample_ns = max(self._newest_sample_ns,
+                                     msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec)
+        if self._pending is not None and self._newest_sample_ns >= self._pending_needs_ns:
+            self._release()
+
+    def _release(self) -> None:
+        self._guidance_pub.publish(self._pending)
+        self._pending = None
+
+    # ------------------------------------------------------------------ references → commands
+    def _on_reference(self, msg: JointState) -> None:
+        now = time.monotonic()
+        if now - self._last_command < self._command_period:
+            return  # command_rate: controllers get the newest reference at most that often
+        self._last_command = now
+        try:
+            commands = self._mapping.commands(msg.name, msg.position, msg.velocity)
+        except ReferenceMappingError as error:
+            self._report(f"reference refused: {error}")
+            return
+        stamp = self.get_clock().now().to_msg()
+        for vehicle, pose in commands.poses:
+            out = PoseStamped()
+            out.header.stamp, out.header.frame_id = stamp, pose.frame_id
+            out.pose.position.x, out.pose.position.y, out.pose.position.z = pose.position
+            o = out.pose.orientation
+            o.x, o.y, o.z, o.w = pose.orientation
+            self._pose_pubs[vehicle.config.chain].publish(out)
+        for vehicle, twist in commands.twists:
+            out = TwistStamped()
+            out.header.stamp, out.header.frame_id = stamp, twist.frame_id
+            out.twist.linear.x, out.twist.linear.y, out.twist.linear.z = twist.linear
+            out.twist.angular.x, out.twist.angular.y, out.twist.angular.z = twist.angular
+            self._twist_pubs[vehicle.config.chain].publish(out)
+        for arm, command in commands.arms:
+            chain = arm.config.chain
+            if chain in self._trajectory_pubs:
+                seconds = arm.config.time_from_start
+                point = JointTrajectoryPoint(positions=command.positions,
+                                             velocities=command.velocities if arm.config.trajectory_velocities else [],
+                                             time_from_start=DurationMsg(sec=int(seconds),
+                                                                         nanosec=round((seconds % 1.0) * 1e9)))
+                self._trajectory_pubs[chain].publish(JointTrajectory(joint_names=command.joint_names, points=[point]))
+            if chain in self._forward_pubs:
+                self._forward_pubs[chain].publish(Float64MultiArray(data=command.positions))
+        self._last_problem = ""
+
+    def _report(self, message: str) -> None:
+        if message != self._last_problem:
+            self._last_problem = message
+            self._diagnostics.report(DiagnosticsReporter.WARN, message)
+
+
+def quiet_sigint() -> None:
+    """Make Ctrl-C only shut rclpy down (its handler, installed at init, chains to this no-op one).
+
+    Python's default handler raises KeyboardInterrupt at an arbitrary bytecode; at a few hundred callbacks
+    per second it can land inside rclpy's ``take_message`` and surface as ``RuntimeError: Unable to convert
+    call argument`` (exit 1, traceback) instead of a clean stop. With this, the executor ends with
+    ExternalShutdownException and :func:`run_node` exits 0.
+    """
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run uvms_bridge bridge_node``."""
+    from uvms_mission.scenario import ScenarioError
+
+    quiet_sigint()
+    argv = sys.argv if args is None else args
+    run_quietly(lambda: run_node(lambda: BridgeNode(argv), NODE,
+                                 (BridgeConfigError, ScenarioError, LockstepError, NodeConfigurationError), args))
+
+
+def run_quietly(run: Callable[[], None]) -> None:
+    """``run()``; an error the executor raises because Ctrl-C shut rclpy down mid-spin ends the process with 0."""
+    try:
+        run()
+    except Exception:
+        if rclpy.ok():
+            raise

@@ -1,0 +1,207 @@
+"""Run the realtime chain without hardware and record it: mission + guidance + bridge + fake controller.
+
+:func:`run_realtime` starts the four executables from the installed
+workspace as separate processes (mission and guidance with
+``use_sim_time: false``, guidance in ``mode: realtime`` at ``rate`` Hz), a
+probe node in this process that records, with their monotonic arrival times,
+``/uvms/guidance_status``, ``/uvms/joint_states`` and
+``/uvms/reference_joint_states``; optionally it cuts the fake controller's
+feedback (``fake_controller/stop``) at a given time after the first tick, and
+stops everything (SIGINT) at the end. Used by ``tests/bridge`` and
+``scripts/bench_realtime.py``; needs the environment of ``scripts/env.sh``.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+FLAG_HOLD = 4
+FLAG_STALE_INPUT = 8
+SEQUENCED_TOPIC = "/uvms/joint_states_sequenced"
+
+
+@dataclass
+class Status:
+    """One GuidanceStatus as received: arrival (monotonic s), stamp (ns), flags, task error, message."""
+
+    arrival: float
+    stamp_ns: int
+    flags: int
+    task_error: float
+    message: str
+
+
+@dataclass
+class Sample:
+    """One JointState as received: arrival (monotonic s), stamp (ns), names, positions, velocities."""
+
+    arrival: float
+    stamp_ns: int
+    names: list[str]
+    positions: list[float]
+    velocities: list[float]
+
+
+@dataclass
+class RunRecord:
+    """What the probe saw, plus the processes' output."""
+
+    statuses: list[Status] = field(default_factory=list)
+    actual: list[Sample] = field(default_factory=list)
+    references: list[Sample] = field(default_factory=list)
+    guidance_input: list[Sample] = field(default_factory=list)   # the sequenced q_a guidance reads (if any)
+    stop_time: float | None = None       # monotonic s when the feedback was cut
+    outputs: dict[str, str] = field(default_factory=dict)
+    return_codes: dict[str, int | None] = field(default_factory=dict)
+
+    def first_hold_after(self, t: float, flags: int = FLAG_HOLD | FLAG_STALE_INPUT) -> Status | None:
+        """The first status arriving after ``t`` with all of ``flags``."""
+        return next((s for s in self.statuses if s.arrival > t and s.flags & flags == flags), None)
+
+    def periods(self, samples: Sequence[Status | Sample], start: float, end: float) -> np.ndarray:
+        """Arrival intervals (s) of the samples arriving in [start, end]."""
+        t = np.array([s.arrival for s in samples if start <= s.arrival <= end])
+        return np.diff(t)
+
+
+def _install() -> Path:
+    root = Path(os.environ.get("UVMS_ROOT", Path(__file__).resolve().parents[4]))
+    return root / "ros2_ws" / "install"
+
+
+def executable(package: str, name: str) -> str:
+    """Path of an installed executable ``install/<package>/lib/<package>/<name>``."""
+    return str(_install() / package / "lib" / package / name)
+
+
+def share(package: str, relative: str) -> str:
+    """Path of an installed data file ``install/<package>/share/<package>/<relative>``."""
+    return str(_install() / package / "share" / package / relative)
+
+
+def private_domain_id() -> int:
+    """A ROS domain id (10..99) of this process, so that concurrent runs on one host do not hear each other."""
+    return 10 + os.getpid() % 90
+
+
+def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: float, duration: float,
+                 stop_feedback_after: float | None = None, fake_parameters: dict[str, object] | None = None,
+                 bridge_parameters: dict[str, object] | None = None, startup_timeout: float = 60.0,
+                 domain_id: int | None = None, sequenced: bool = True) -> RunRecord:
+    """Run the chain for ``duration`` s of ticks (after the first q_a) and return what the probe recorded.
+
+    ``stop_feedback_after`` (s after the first tick): cut every feedback stream of the fake controller.
+    Everything runs in ROS domain ``domain_id`` (default :func:`private_domain_id`); the caller's
+    ``ROS_DOMAIN_ID`` is restored afterwards. ``sequenced``: guidance reads q_a from the bridge's
+    ``guidance_topic`` (released once the mission answered the tick), see ``bridge_node``.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from uvms_msgs.msg import GuidanceStatus
+
+    from uvms_guidance import topics
+
+    def args(params: dict[str, object]) -> list[str]:
+        out: list[str] = []
+        for key, value in params.items():
+            text = str(value).lower() if isinstance(value, bool) else (str(value) if value != "" else "''")
+            out += ["-p", f"{key}:={text}"]
+        return out
+
+    common = {"scenario": scenario, "use_sim_time": False}
+    remap = ["-r", f"{topics.JOINT_STATES}:={SEQUENCED_TOPIC}"] if sequenced else []
+    bridge_extra = {"guidance_topic": SEQUENCED_TOPIC if sequenced else ""}
+    commands = {
+        "mission": [executable("uvms_mission", "mission_node"), "--ros-args", "--params-file",
+                    share("uvms_mission", "config/mission.yaml"), *args(common)],
+        "guidance": [executable("uvms_guidance", "guidance_node"), "--ros-args", "--params-file",
+                     share("uvms_guidance", "config/guidance.yaml"),
+                     *args({**common, "mode": "realtime", "rate": float(rate), "stale_timeout": float(stale_timeout)}),
+                     *remap],
+        "bridge": [executable("uvms_bridge", "bridge_node"), "--ros-args", "--params-file", bridge_params,
+                   *args({**common, "expected_subscribers": 2 if sequenced else 3, **bridge_extra,
+                          **(bridge_parameters or {})})],
+        "fake_controller": [executable("uvms_bridge", "fake_controller"), "--ros-args",
+                            *args({"bridge_params_file": bridge_params, "scenario": scenario,
+                                   **(fake_parameters or {})})],
+    }
+    record = RunRecord()
+    lock = threading.Lock()
+    saved_domain = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if domain_id is None else domain_id)
+    rclpy.init()
+    probe = rclpy.create_node("realtime_probe")
+    executor = SingleThreadedExecutor()
+    executor.add_node(probe)
+
+    def stamp(msg) -> int:
+        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+    def on_status(msg: GuidanceStatus) -> None:
+        with lock:
+            record.statuses.append(Status(time.monotonic(), stamp(msg), msg.flags, msg.task_error, msg.message))
+
+    def joint_recorder(target: list[Sample]):
+        def on_joint_state(msg: JointState) -> None:
+            with lock:
+                target.append(Sample(time.monotonic(), stamp(msg), list(msg.name), list(msg.position),
+                                     list(msg.velocity)))
+        return on_joint_state
+
+    probe.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, on_status, topics.stream_qos())
+    probe.create_subscription(JointState, topics.JOINT_STATES, joint_recorder(record.actual), topics.stream_qos())
+    probe.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, joint_recorder(record.references),
+                              topics.stream_qos())
+    if sequenced:
+        probe.create_subscription(JointState, SEQUENCED_TOPIC, joint_recorder(record.guidance_input),
+                                  topics.stream_qos())
+    stop_pub = probe.create_publisher(String, "/fake_controller/stop", 10)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    processes = {name: subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                 for name, command in commands.items()}
+    try:
+        deadline = time.monotonic() + startup_timeout
+        while not record.actual and time.monotonic() < deadline:
+            if any(p.poll() is not None for p in processes.values()):
+                break
+            time.sleep(0.02)
+        if record.actual:
+            first = record.actual[0].arrival
+            if stop_feedback_after is not None:
+                time.sleep(max(0.0, first + stop_feedback_after - time.monotonic()))
+                record.stop_time = time.monotonic()
+                stop_pub.publish(String(data="all"))
+            time.sleep(max(0.0, first + duration - time.monotonic()))
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        for name, process in processes.items():
+            try:
+                output, _ = process.communicate(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                output, _ = process.communicate()
+            record.outputs[name] = output
+            record.return_codes[name] = process.returncode
+        executor.shutdown()
+        probe.destroy_node()
+        rclpy.try_shutdown()
+        spinner.join(timeout=5)
+        if saved_domain is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = saved_domain
+    return record

@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""Benchmark of the realtime chain: guidance loop jitter at 200 Hz and 500 Hz against the fake controller.
+
+Per rate R and run: the BlueROV2 + 5-function-arm scenario with its step set to 1/R, mission and guidance
+(``mode: realtime``, ``rate: R``, ``stale_timeout: 1.5/R``) with the bridge and the fake controller
+(odometry 50 Hz + 20 ms, joint states 100 Hz + 5 ms, noise), recorded by a probe
+(:func:`uvms_bridge.realtime_run.run_realtime`). Figures, each the median over ``--repeat`` runs:
+
+- guidance tick period p50/p99 (ms): intervals between successive ``/uvms/reference_joint_states``
+  arrivals at the probe in the steady window (0.5 s after the first tick until the feedback is cut);
+- bridge tick period p50/p99 (ms): the same for ``/uvms/joint_states`` (the clock of the run);
+- achieved rate (guidance outputs per second), held share of ticks, real-time factor (task time / wall);
+- commands to the fake controller at most ``--command-rate`` Hz (100, the bridge's ``command_rate``);
+- hold latency: from guidance's last q_a to its first FLAG_HOLD | FLAG_STALE_INPUT status, in ticks,
+  after the fake controller's feedback is cut.
+
+Run in ``./uvms shell`` (or after ``source scripts/env.sh``)::
+
+    python scripts/bench_realtime.py --repeat 3
+
+Not a test: the figures depend on the machine and its load, nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from uvms_bridge.realtime_run import FLAG_HOLD, FLAG_STALE_INPUT, run_realtime, share
+
+SCENARIO = Path(share("uvms_bridge", "scenarios/bluerov2_5fn_arm.yaml"))
+PARAMS = share("uvms_bridge", "config/bluerov2_5fn_arm.yaml")
+
+
+def scenario_at(rate: float, folder: Path) -> str:
+    """A scenario extending the BlueROV2 one with step 1/rate (s)."""
+    path = folder / f"bluerov2_{int(rate)}hz.yaml"
+    path.write_text(f"version: 1\nextends: {SCENARIO}\nname: \"BlueROV2 + 5-function arm at {rate:g} Hz\"\n"
+                    f"time: {{step: {1.0 / rate!r}, duration: 8.0, integrator: euler}}\n", encoding="utf-8")
+    return str(path)
+
+
+def one_run(rate: float, scenario: str, steady: float, sequenced: bool, command_rate: float) -> dict[str, float]:
+    """Figures of one run (periods in ms, latency in ticks)."""
+    record = run_realtime(scenario, PARAMS, rate, 1.5 / rate, steady + 1.1, stop_feedback_after=steady + 0.5,
+                          sequenced=sequenced, bridge_parameters={"command_rate": float(command_rate)})
+    bad = {name: code for name, code in record.return_codes.items() if code != 0}
+    if not record.actual or bad:
+        raise RuntimeError(f"run at {rate} Hz failed: exit codes {bad}, {len(record.actual)} q_a received\n"
+                           + "\n".join(f"--- {n}\n{o[-1500:]}" for n, o in record.outputs.items()))
+    start, end = record.actual[0].arrival + 0.5, record.stop_time
+    guidance = record.periods(record.references, start, end) * 1e3
+    bridge = record.periods(record.actual, start, end) * 1e3
+    window = [s for s in record.statuses if start <= s.arrival <= end]
+    actual = [a for a in record.actual if start <= a.arrival <= end]
+    inputs = record.guidance_input or record.actual
+    last_input = max(a.arrival for a in inputs)
+    solved = [i for i, st in enumerate(record.statuses) if not st.flags & FLAG_HOLD]
+    streak = record.statuses[solved[-1] + 1:] if solved else []    # the holds after the last solved tick
+    hold = streak[0] if streak and streak[0].flags & FLAG_STALE_INPUT else None
+    return {
+        "guidance_p50": float(np.percentile(guidance, 50)), "guidance_p99": float(np.percentile(guidance, 99)),
+        "bridge_p50": float(np.percentile(bridge, 50)), "bridge_p99": float(np.percentile(bridge, 99)),
+        "rate": len(window) / (end - start),
+        "held": sum(1 for s in window if s.flags & FLAG_HOLD) / max(1, len(window)),
+        "rtf": (actual[-1].stamp_ns - actual[0].stamp_ns) / 1e9 / (actual[-1].arrival - actual[0].arrival),
+        "task_error_mm": 1e3 * max((s.task_error for s in window if not s.flags & FLAG_HOLD), default=float("nan")),
+        "hold_ticks": (hold.arrival - last_input) * rate if hold else float("nan"),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rates", type=float, nargs="+", default=[200.0, 500.0], help="guidance rates (Hz)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per rate (median reported)")
+    parser.add_argument("--steady", type=float, default=4.0, help="s of steady running per run")
+    parser.add_argument("--command-rate", type=float, default=100.0,
+                        help="the bridge's command_rate (Hz; 0: a command round per reference)")
+    parser.add_argument("--unsequenced", action="store_true",
+                        help="guidance reads /uvms/joint_states directly (no bridge sequencing)")
+    args = parser.parse_args(argv)
+    print(f"realtime chain: mission + guidance (realtime) + bridge + fake controller; median of {args.repeat} "
+          f"run(s), {args.steady:g} s steady each, {'un' if args.unsequenced else ''}sequenced guidance input, "
+          f"command_rate {args.command_rate:g} Hz")
+    print("| rate Hz | guidance period p50 / p99 ms | bridge period p50 / p99 ms | achieved Hz | held | RTF "
+          "| max task error mm | stale hold after (ticks) |")
+    print("|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as folder:
+        for rate in args.rates:
+            scenario = scenario_at(rate, Path(folder))
+            runs = [one_run(rate, scenario, args.steady, not args.unsequenced, args.command_rate)
+                    for _ in range(args.repeat)]
+            m = {key: statistics.median(r[key] for r in runs) for key in runs[0]}
+            print(f"| {rate:g} | {m['guidance_p50']:.2f} / {m['guidance_p99']:.2f} | {m['bridge_p50']:.2f} / "
+                  f"{m['bridge_p99']:.2f} | {m['rate']:.0f} | {100 * m['held']:.1f} % | {m['rtf']:.2f} | "
+                  f"{m['task_error_mm']:.2f} | {m['hold_ticks']:.2f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
