@@ -119,3 +119,21 @@ def test_cli_info_and_recover(full_bag: tuple[Path, list], tmp_path: Path, capsy
     output = capsys.readouterr().out
     assert "Complete:          yes" in output and f"Count: {expected_count(mcap, cut)}" in output
     assert bag.main(["info", str(tmp_path / "missing")]) == 1
+
+
+def test_a_chunk_failing_its_crc_ends_the_reading_without_a_traceback(full_bag: tuple[Path, list],
+                                                                      tmp_path: Path) -> None:
+    """A closed file with one damaged chunk: every chunk before it reads, info says incomplete."""
+    folder, messages = full_bag
+    copy = tmp_path / "damaged"
+    shutil.copytree(folder, copy)
+    mcap = copy / "full_0.mcap"
+    ends = chunk_ends(mcap)
+    middle = len(ends) // 2
+    data = bytearray(mcap.read_bytes())
+    data[ends[middle][0] - 200: ends[middle][0] - 150] = bytes(50)  # inside chunk `middle`'s compressed data
+    mcap.write_bytes(bytes(data))
+    read = [deserialize_message(m.data, message_class(m.type_name)) for m in bag.read_messages(copy)]
+    assert read == messages[: ends[middle - 1][1]]
+    info = bag.bag_info(copy)
+    assert not info.complete and info.message_count == len(read)

@@ -43,7 +43,8 @@ import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, Footer, Message, Schema
-from mcap.stream_reader import StreamReader
+from mcap.stream_reader import CRCValidationError, StreamReader
+from zstandard import ZstdError
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
@@ -476,7 +477,8 @@ def _records(path: Path) -> Iterator[Schema | Channel | Message | Footer]:
     """Schema, channel, message and footer records of ``path`` in file order.
 
     Reads sequentially without the summary, so a truncated file yields every
-    record before the cut (every record of every complete chunk) and stops.
+    record before the cut (every record of every complete chunk) and stops; a
+    chunk that fails its CRC stops the reading the same way.
     The footer comes last, and only when the closing magic follows it.
     """
     footer = None
@@ -487,8 +489,8 @@ def _records(path: Path) -> Iterator[Schema | Channel | Message | Footer]:
                     footer = record
                 elif isinstance(record, (Schema, Channel, Message)):
                     yield record
-        except McapError:
-            return  # truncated tail: an incomplete record or chunk, or no closing magic
+        except (McapError, CRCValidationError, ZstdError, RuntimeError):  # lz4 reports corrupt frames as RuntimeError
+            return  # truncated or damaged tail: an incomplete or corrupt record or chunk, or no closing magic
     if footer is not None:
         yield footer
 

@@ -64,7 +64,6 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from mcap.reader import make_reader  # noqa: E402
-from mcap.stream_reader import CRCValidationError  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from PIL import Image  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
@@ -373,12 +372,7 @@ def _decode(file: Path, topics: set[str], counts: Counter[str]) -> Iterable[tupl
     """
     factory = DecoderFactory()
     decoders: dict[str, Callable[[bytes], Any]] = {}
-    records = messages_with_schemas(file)
-    while True:
-        try:
-            record, schema = next(records)
-        except (StopIteration, CRCValidationError):
-            return
+    for record, schema in messages_with_schemas(file):
         counts[record.topic] += 1
         if record.topic not in topics:
             continue
