@@ -29,7 +29,7 @@ def setup() -> tuple[GuidanceCore, MissionSupervisor, ReferenceBuffer]:
     core.configure(ChainConfig.from_columns(chain.revision, chain.variable_names, chain.primary_mask,
                                             chain.weights, chain.clik_gains))
     buffer = ReferenceBuffer()
-    for sample in plan.samples(tick_sample_stamps(0, STEP, "euler", changed=False)):
+    for sample in plan.samples(tick_sample_stamps(0, STEP, "euler", resend=False)):
         buffer.add(sample.stamp_ns, sample.revision, sample.names, sample.positions, sample.velocities)
     return core, plan, buffer
 
@@ -102,10 +102,10 @@ def test_mission_supervisor_publishes_the_partition_and_samples() -> None:
     assert [n for n, p in zip(chain.variable_names, chain.primary_mask) if p] == list(plan.primary)
     assert len(chain.circuit_matrix) == len(chain.variable_names)
     assert chain.weight_blend_duration == 0.0 and chain.initial_weights == []
-    assert tick_sample_stamps(0, STEP, "euler", changed=False) == [0, STEP]
-    assert tick_sample_stamps(5, STEP, "euler", changed=False) == [6 * STEP]
+    assert tick_sample_stamps(0, STEP, "euler", resend=False) == [0, STEP]
+    assert tick_sample_stamps(5, STEP, "euler", resend=False) == [6 * STEP]
     # After a change of model at t_5 the new primaries need t_5 too.
-    assert tick_sample_stamps(5, STEP, "rk4", changed=True) == [5 * STEP, 5 * STEP + STEP // 2, 6 * STEP]
+    assert tick_sample_stamps(5, STEP, "rk4", resend=True) == [5 * STEP, 5 * STEP + STEP // 2, 6 * STEP]
     samples = plan.samples([0, STEP])
     assert [s.revision for s in samples] == [1, 1] and samples[0].names == list(plan.primary)
 

@@ -14,8 +14,9 @@ chain revision), integrates the step and publishes
 ``q_r(t_{k+1})`` on ``/uvms/reference_joint_states`` (every chain variable,
 stamped ``t_k``) and ``/uvms/guidance_status``. In ``lockstep`` mode a tick
 runs as soon as its inputs are complete; in ``realtime`` mode a timer at
-``rate`` Hz runs it, and inputs older than ``stale_timeout`` s (wall time) or
-missing make guidance hold the last safe reference (FLAG_HOLD |
+``rate`` Hz runs it, and joint states older than ``stale_timeout`` s (wall
+time), or task-reference samples still missing ``stale_timeout`` s after the
+last solved tick, make guidance hold the last safe reference (FLAG_HOLD |
 FLAG_STALE_INPUT) with a diagnostic. In lockstep, a tick waits for the first
 active chain (latched, so it comes as soon as the mission is up); the sim's
 timeout ends a run whose mission never publishes one. Parameter ``recorders``
@@ -70,6 +71,7 @@ class GuidanceNode(Node):
         self._chain_problem = f"no active chain received on {topics.ACTIVE_CHAIN}"
         self._actual: JointState | None = None
         self._actual_arrival = 0.0
+        self._last_solved = time.monotonic()  # wall time of the last solved tick (realtime: how long samples lag)
         self._answered = -1
         self._last_message = ""
         self._chain_received = False
@@ -163,11 +165,12 @@ class GuidanceNode(Node):
                                              guidance_core.FLAG_STALE_INPUT))
         elif k > self._answered and k < self._ticks:
             missing = self._tick_inputs_missing(k)
-            if missing:
+            if not missing:
+                self._run_tick(k)
+            elif time.monotonic() - self._last_solved > self._stale_timeout:
+                # The mission answers q_a(t_k) after guidance sees it: wait for its samples, up to stale_timeout.
                 self._publish(k, self._core.hold(f"no task reference at t = {seconds(missing[0]):.9g} s",
                                                  guidance_core.FLAG_STALE_INPUT))
-            else:
-                self._run_tick(k)
 
     def _run_tick(self, k: int) -> None:
         t_k = k * self._step_ns
@@ -178,6 +181,7 @@ class GuidanceNode(Node):
                                       self._samples.reference())
         self._samples.discard_before(t_k + self._step_ns)
         self._answered = k
+        self._last_solved = time.monotonic()
         self._publish(k, outcome)
 
     def _publish(self, k: int, outcome: TickOutcome) -> None:

@@ -66,6 +66,11 @@ def run_node(
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # Ctrl-C may land inside rclpy's message take (a RuntimeError) or a callback may publish on the
+        # context SIGINT just shut down (an RCLError): both are the shutdown, not a failure of the node.
+        if rclpy.ok(context=node.context):
+            raise
     finally:
         exit_code = getattr(node, "exit_code", 0)
         executor.shutdown()

@@ -318,7 +318,8 @@ class MissionSupervisor:
         return out
 
 
-def tick_sample_stamps(k: int, step_ns: int, method: str, changed: bool) -> list[int]:
-    """Stamps the mission sends on ``q_a(t_k)``: every stage of step k after a change of model at
-    ``t_k`` (the new primaries need ``t_k`` too), else those not sent yet (:func:`new_sample_stamps`)."""
-    return stage_stamps(k, step_ns, method) if changed else new_sample_stamps(k, step_ns, method)
+def tick_sample_stamps(k: int, step_ns: int, method: str, resend: bool) -> list[int]:
+    """Stamps the mission sends on ``q_a(t_k)``: with ``resend`` (a change of model at ``t_k``, whose
+    new primaries need ``t_k`` too, or a tick k − 1 never seen) every stage of step k, else those not
+    sent yet (:func:`new_sample_stamps`)."""
+    return stage_stamps(k, step_ns, method) if resend else new_sample_stamps(k, step_ns, method)

@@ -107,6 +107,7 @@ class MissionNode(Node):
             return
         if k <= self._last_tick or k >= self._ticks or self._stopped:
             return  # a repeated tick (its samples are out already), the end of the run, or a stopped mission
+        skipped = k != self._last_tick + 1  # a realtime source skipped ticks: t_k was never sent
         self._last_tick = k
         try:
             t_k = stamp_ns / NANOSECONDS_PER_SECOND
@@ -119,7 +120,8 @@ class MissionNode(Node):
             return
         if update.changed:
             self._publish_model(stamp_ns)
-        for sample in self._mission.samples(tick_sample_stamps(k, self._step_ns, self._method, update.changed)):
+        stamps = tick_sample_stamps(k, self._step_ns, self._method, update.changed or skipped)
+        for sample in self._mission.samples(stamps):
             reference = TaskReference(chain_revision=sample.revision, name=sample.names, position=sample.positions,
                                       velocity=sample.velocities)
             reference.header.stamp = _time(sample.stamp_ns)
