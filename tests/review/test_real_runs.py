@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import base64
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -35,7 +34,6 @@ RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
 # scenario file and shortened duration (s); §7.1.2b keeps its mobile episode (7 s to about 7.75 s)
 RUNS = {"7.1.1": ("7.1.1.yaml", 4.0), "7.1.2b": ("7.1.2b-hybrid.yaml", 8.5), "7.4.1": ("7.4.1.yaml", 3.0)}
 IMAGES = {"task.png", "joints.png", "trajectories.png", "scene.png", "guidance.png", "animation.gif"}
-PRIVATE_DOMAIN = 1 + os.getpid() % 100     # ROS_DOMAIN_ID of these runs (0, the default, is everyone's)
 RUN_TIMEOUT = 120.0                          # s of wall time per run
 
 
@@ -66,7 +64,6 @@ def real_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("real")
     (root / "chains").symlink_to(REPO / "config" / "chains")
     (root / "scenarios").mkdir()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(PRIVATE_DOMAIN))
     runs = {}
     for name, (file, duration) in RUNS.items():
         scenario = root / "scenarios" / f"{name}-short.yaml"
@@ -74,7 +71,7 @@ def real_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         run = root / name
         result = subprocess.run([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(run), "--no-review",
                                  "--timeout", str(RUN_TIMEOUT)], capture_output=True, text=True,
-                                timeout=RUN_TIMEOUT + 30, env=env)
+                                timeout=RUN_TIMEOUT + 30)
         assert result.returncode == 0, f"run {name} failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}"
         review(run)
         runs[name] = run
