@@ -6,8 +6,7 @@ per executor and prints the median stepping wall time, the real-time factor
 (simulated time / stepping wall time) and the DDS tick round trip (stepping
 wall time / ticks: sim → mission → guidance → sim, every node's callbacks
 included). An executor whose run fails or exceeds ``--timeout`` is reported
-as such (rclpy's EventsExecutor in the Jazzy PyPI wheels never fires timers
-here, so its sim never starts). Run it in the suite's environment:
+as such. Run it in the suite's environment:
 
     ./uvms shell
     python scripts/bench_suite.py --repeat 3

@@ -146,28 +146,33 @@ def test_summary_reports_the_run(runs: list[Path]) -> None:
     assert "real-time factor" in (runs[0] / "summary.txt").read_text()
 
 
-def test_killing_guidance_mid_run_ends_the_run_with_a_clear_message(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("package", "executable"), [("uvms_guidance", "guidance_node"),
+                                                   ("uvms_mission", "mission_node"), ("uvms_sim", "sim_node"),
+                                                   ("uvms_mission", "recorder_node")])
+def test_killing_any_node_mid_run_ends_the_run_with_a_clear_message(tmp_path: Path, package: str,
+                                                                    executable: str) -> None:
     require_built_workspace()
     process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(tmp_path)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
-        guidance = None
-        while time.monotonic() < deadline and guidance is None:
-            found = subprocess.run(["pgrep", "-P", str(process.pid), "-f", "guidance_node"],
+        victim = None
+        while time.monotonic() < deadline and victim is None:
+            found = subprocess.run(["pgrep", "-P", str(process.pid), "-f", f"lib/{package}/{executable}"],
                                    capture_output=True, text=True).stdout.split()
-            guidance = int(found[0]) if found else None
+            victim = int(found[0]) if found else None
             time.sleep(0.1)
-        assert guidance is not None, "guidance never started"
-        time.sleep(6.0)  # well into the run (start-up takes ~2 s, the run ~20 s)
-        subprocess.run(["kill", "-KILL", str(guidance)], check=True)
+        assert victim is not None, f"{executable} never started"
+        time.sleep(6.0)  # well into the run (start-up takes ~2 s, the run ~10 s)
+        subprocess.run(["kill", "-KILL", str(victim)], check=True)
         stdout, stderr = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             process.send_signal(signal.SIGINT)
             process.communicate(timeout=30)
     assert process.returncode == 1
-    assert "node uvms_guidance/guidance_node died mid-run (killed by SIGKILL)" in stdout, stdout + stderr
-    info = bag_info(tmp_path / "bag")
+    assert f"node {package}/{executable} died mid-run (killed by SIGKILL)" in stdout, stdout + stderr
+    info = bag_info(tmp_path / "bag")  # readable, complete or not (a killed recorder leaves no index)
     counts = {t.name: t.message_count for t in info.topics}
     assert 0 < counts["/uvms/joint_states"] < TICKS + 1
+    assert info.complete == (executable != "recorder_node")

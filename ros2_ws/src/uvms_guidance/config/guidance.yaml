@@ -7,4 +7,4 @@ uvms_guidance:
     mode: lockstep        # lockstep: a tick as soon as q_a(t_k) and step k's q_d are in | realtime: timer
     rate: 100.0           # Hz of the realtime timer
     stale_timeout: 0.1    # s of wall time after which realtime inputs are stale (hold + diagnostic)
-    executor: single_threaded   # single_threaded (rclpy default) | events (EventsExecutor: hangs in these wheels)
+    executor: events      # events (rclpy EventsExecutor, faster) | single_threaded (rclpy's default executor)

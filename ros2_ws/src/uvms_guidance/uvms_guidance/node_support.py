@@ -1,10 +1,9 @@
 """What every node executable of the suite shares: its ``main`` and diagnostics.
 
 :func:`run_node` initialises rclpy, builds the node, spins it with the
-executor its ``executor`` parameter names (``single_threaded``: rclpy's
-default executor, the default; ``events``: ``rclpy.experimental.EventsExecutor``,
-which in the Jazzy PyPI wheels never fires timers nor stops on SIGINT here,
-see ``scripts/bench_suite.py``)
+executor its ``executor`` parameter names (``events``, the default:
+``rclpy.experimental.EventsExecutor``, 1.6× the lockstep rate of the other
+in ``scripts/bench_suite.py``; ``single_threaded``: rclpy's default executor)
 until Ctrl-C or shutdown, and turns configuration errors into a one-line
 fatal log and exit code 2 instead of a traceback. A node ends its own run by
 setting ``exit_code`` and calling ``rclpy.shutdown()``; that code becomes the
@@ -30,6 +29,7 @@ from rclpy.publisher import Publisher
 from uvms_guidance import topics
 
 EXIT_BAD_CONFIGURATION = 2
+SPIN_TIMEOUT = 0.1  # s an idle spin waits before checking for shutdown
 
 
 class NodeConfigurationError(ValueError):
@@ -49,7 +49,7 @@ def run_node(
     rclpy.init(args=args)
     try:
         node = make_node()
-        executor_name = node.declare_parameter("executor", "single_threaded").value
+        executor_name = node.declare_parameter("executor", "events").value
         if executor_name not in EXECUTORS:
             node.destroy_node()
             raise NodeConfigurationError(f"executor must be one of {sorted(EXECUTORS)}, got {executor_name!r}")
@@ -63,7 +63,9 @@ def run_node(
     executor = EXECUTORS[executor_name]()
     executor.add_node(node)
     try:
-        executor.spin()
+        # spin_once in a loop rather than spin(): EventsExecutor.spin() never returns after shutdown here.
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:

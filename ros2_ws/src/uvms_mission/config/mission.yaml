@@ -5,4 +5,4 @@ uvms_mission:
     use_sim_time: true
     switching: smooth     # smooth: handoffs and weight blends at switches | abrupt: the thesis's switching
     recorders: 0          # recording subscriptions the streams wait for before their first message (run_suite: 1)
-    executor: single_threaded   # single_threaded (rclpy default) | events (EventsExecutor: hangs in these wheels)
+    executor: events      # events (rclpy EventsExecutor, faster) | single_threaded (rclpy's default executor)

@@ -177,7 +177,7 @@ def _supervise(processes: dict[str, subprocess.Popen[bytes]], sim: str, timeout:
                 continue
             if name == sim and code == 0:
                 return True, "run complete"
-            if name == sim:
+            if name == sim and code > 0:
                 return False, f"{name} ended the run with {describe_exit(code)} (its /diagnostics say why)"
             return False, f"node {name} died mid-run ({describe_exit(code)}); run stopped"
         time.sleep(POLL)
