@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from uvms_mission.scenario import load_scenario
+from uvms_guidance.scenario import load_scenario
 from uvms_mission.task import Task, generator_from_spec
 from uvms_mission.trajectories import Const, Handoff, LinearPoly, Sample
 

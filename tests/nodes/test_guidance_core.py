@@ -13,7 +13,7 @@ from uvms_guidance import guidance_core
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
 from uvms_guidance.lockstep import ReferenceBuffer
 from uvms_mission.mission_core import MissionSupervisor, tick_sample_stamps
-from uvms_mission.scene_builder import load_and_build
+from uvms_guidance.scene_builder import load_and_build
 
 SCENARIO = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
 STEP = 10_000_000

@@ -21,12 +21,13 @@ import pytest
 from support.ros_env import INSTALL, REPO, require_built_workspace
 from uvms_mission.bag import decode_messages
 from uvms_mission.mission_run import MissionHistory, run_mission
-from uvms_mission.scenario import load_scenario
+from uvms_mission.review import review
+from uvms_guidance.scenario import load_scenario
 
 pytestmark = pytest.mark.dds
 
 SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1", "7.3.1", "7.3.2", "7.4.1",
-             "7.1.1-obstacle", "7.3.1-join")
+             "7.1.1-obstacle", "7.3.1-join", "3d-ur5-mobile", "3d-two-uvms")
 RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
 PARALLEL = 2
 FIRST_DOMAIN = 61  # ROS_DOMAIN_ID of the first concurrent run (others follow)
@@ -150,3 +151,16 @@ def test_thesis_episodes_over_dds(runs: dict[str, Path]) -> None:
         assert abs(start - thesis_start) <= 0.1 and abs(end - thesis_end) <= 0.1
     (start, end), = cooperative["uvms1"]
     assert abs(start - 31.32) <= 0.1 and abs(end - 33.76) <= 0.1
+
+
+def test_review_renders_a_3d_run_with_the_errors_of_the_issue(runs: dict[str, Path], tmp_path: Path) -> None:
+    """3d-two-uvms over DDS: end-effector and grasp errors by the review's forward kinematics of the
+    recorded joints (≤ 1e-3 m, ≤ 1e-3 rad), and every figure of the report written."""
+    result = review(runs["3d-two-uvms"] / "bag", tmp_path, REPO / "config" / "scenarios" / "3d-two-uvms.yaml",
+                    animation=False)
+    kpis = {k.name: k.value for k in result.kpis}
+    assert kpis["ee_position_error_max"] <= 1e-3 and kpis["ee_orientation_error_max"] <= 1e-3
+    assert kpis["grasp_position_error_max"] <= 1e-3
+    html = (tmp_path / "report.html").read_text()
+    for image in ("task.png", "joints.png", "trajectories.png", "scene.png", "guidance.png"):
+        assert (tmp_path / image).stat().st_size > 0 and image in html

@@ -18,7 +18,7 @@ import yaml
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
 from uvms_mission.bag import bag_info, decode_messages
-from uvms_mission.scenario import load_scenario
+from uvms_guidance.scenario import load_scenario
 from uvms_mission.mission_run import MissionStepper
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"

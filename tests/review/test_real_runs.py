@@ -23,8 +23,8 @@ import pytest
 from support.ros_env import INSTALL, require_built_workspace
 from uvms_mission.bag import decode_messages
 from uvms_mission.review import compare, review
-from uvms_mission.scenario import load_scenario
-from uvms_mission.scene_builder import build_scene
+from uvms_guidance.scenario import load_scenario
+from uvms_guidance.scene_builder import build_scene
 
 from .synthetic import REPO, planar_end_effector, truncate
 

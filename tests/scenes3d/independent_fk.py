@@ -15,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 
 from uvms_mission.mission_run import MissionHistory
-from uvms_mission.scenario import WORLD, Mount, ResolvedChain, Scenario, UrdfParams
-from uvms_mission.scene_builder import resolve_urdf_path
+from uvms_guidance.scenario import WORLD, Mount, ResolvedChain, Scenario, UrdfParams
+from uvms_guidance.scene_builder import resolve_urdf_path
 
 POSE_CHAINS = ("vehicle_spatial", "task", "grasp")
 

@@ -22,7 +22,7 @@ from scenes3d.test_scenes3d import SCENARIOS, scenario
 from uvms_guidance.kinematics.screws import wrap_angle, zyx_angles
 from uvms_guidance.kinematics.solver import DaviesSolver
 from uvms_mission.mission_run import MissionStepper
-from uvms_mission.scenario import load_scenario
+from uvms_guidance.scenario import load_scenario
 
 HALF_PI = math.pi / 2
 

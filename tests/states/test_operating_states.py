@@ -15,7 +15,7 @@ from uvms_mission.operating_states import (
     OperatingStateMachine,
     count_switches,
 )
-from uvms_mission.scenario import load_scenario, parse_scenario
+from uvms_guidance.scenario import load_scenario, parse_scenario
 from uvms_mission.trajectories import Const, LinearPoly
 
 REPO = Path(__file__).resolve().parents[2]

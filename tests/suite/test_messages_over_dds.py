@@ -15,6 +15,8 @@ MESSAGES = (
     "uvms_msgs/msg/OperatingState",
     "uvms_msgs/msg/SystemOperatingState",
     "uvms_msgs/msg/GuidanceStatus",
+    "uvms_msgs/msg/TaskReference",
+    "uvms_msgs/msg/Environment",
 )
 COUNT = 3
 

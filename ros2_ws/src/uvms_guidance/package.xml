@@ -3,14 +3,15 @@
 <package format="3">
   <name>uvms_guidance</name>
   <version>0.1.0</version>
-  <description>Screw-theory inverse kinematics of underwater vehicle-manipulator systems (Davies' method, partitioning, closed-loop IK) and the guidance node.</description>
+  <description>Screw-theory inverse kinematics of underwater vehicle-manipulator systems (Davies' method, partitioning, closed-loop IK), the scenario model and scene builder, and the guidance node.</description>
   <maintainer email="uvms@example.org">UVMS motion planning maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
-  <!-- uvms_mission (scenario loader and scene builder) is needed at run time too; it is not
-       declared because uvms_mission depends on this package and colcon refuses the cycle. -->
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-pydantic</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

@@ -15,12 +15,15 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+        # The repository's scenarios and chain library, so package://uvms_guidance/scenarios/... resolves.
+        (f"share/{PACKAGE}/scenarios", glob("../../../config/scenarios/*.yaml")),
+        (f"share/{PACKAGE}/chains", glob("../../../config/chains/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
-    description="Screw-theory inverse kinematics of underwater vehicle-manipulator systems (Davies' method, partitioning, closed-loop IK) and the guidance node.",
+    description="Screw-theory inverse kinematics of underwater vehicle-manipulator systems (Davies' method, partitioning, closed-loop IK), the scenario model and scene builder, and the guidance node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

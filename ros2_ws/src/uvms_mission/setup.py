@@ -15,15 +15,12 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
-        # The repository's scenarios and chain library, so package://uvms_mission/scenarios/... resolves.
-        (f"share/{PACKAGE}/scenarios", glob("../../../config/scenarios/*.yaml")),
-        (f"share/{PACKAGE}/chains", glob("../../../config/chains/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
-    description="Scenario model, task trajectories and operating-state machine of UVMS interventions, and the mission node.",
+    description="Task trajectories and operating-state machine of UVMS interventions, the mission node, the recorder, the main job and the run review.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

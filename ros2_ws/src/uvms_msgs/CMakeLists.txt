@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActiveChain.msg"
   "msg/GuidanceStatus.msg"
   "msg/TaskReference.msg"
+  "msg/Environment.msg"
   DEPENDENCIES builtin_interfaces std_msgs
 )
 

@@ -10,7 +10,6 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
   <exec_depend>uvms_guidance</exec_depend>
-  <exec_depend>uvms_mission</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

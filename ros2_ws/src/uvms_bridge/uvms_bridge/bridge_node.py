@@ -174,8 +174,8 @@ class BridgeNode(Node):
 
     def __init__(self, argv: Sequence[str] | None = None) -> None:
         super().__init__(NODE, automatically_declare_parameters_from_overrides=True)
-        from uvms_mission.scenario import DEFAULT_SCENARIO
-        from uvms_mission.scene_builder import load_and_build
+        from uvms_guidance.scenario import DEFAULT_SCENARIO
+        from uvms_guidance.scene_builder import load_and_build
 
         if self.has_parameter("executor"):
             self.undeclare_parameter("executor")  # run_node declares it (with the same override)
@@ -421,7 +421,7 @@ def quiet_sigint() -> None:
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_bridge bridge_node``."""
-    from uvms_mission.scenario import ScenarioError
+    from uvms_guidance.scenario import ScenarioError
 
     quiet_sigint()
     argv = sys.argv if args is None else args

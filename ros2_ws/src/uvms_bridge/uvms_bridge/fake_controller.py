@@ -98,8 +98,8 @@ class FakeController(Node):
 
     def __init__(self) -> None:
         super().__init__("fake_controller")
-        from uvms_mission.scenario import resolve_scenario_file
-        from uvms_mission.scene_builder import load_and_build
+        from uvms_guidance.scenario import resolve_scenario_file
+        from uvms_guidance.scene_builder import load_and_build
 
         params_file = self.declare_parameter("bridge_params_file", "").value
         if not params_file:
@@ -317,7 +317,7 @@ def rclpy_duration(seconds: float):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_bridge fake_controller``."""
-    from uvms_mission.scenario import ScenarioError
+    from uvms_guidance.scenario import ScenarioError
 
     quiet_sigint()
     run_quietly(lambda: run_node(FakeController, "fake_controller",

@@ -38,6 +38,8 @@ from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInput
 from uvms_guidance.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
                                     step_nanoseconds, tick_count)
 from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
+from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_guidance.scene_builder import load_and_build
 
 def _stamp_ns(msg: JointState) -> int:
     return msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
@@ -48,10 +50,6 @@ class GuidanceNode(Node):
 
     def __init__(self) -> None:
         super().__init__("uvms_guidance")
-        # The scenario loader lives in uvms_mission, which depends on this package (see package.xml).
-        from uvms_mission.scenario import DEFAULT_SCENARIO
-        from uvms_mission.scene_builder import load_and_build
-
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         spec = built.scenario.spec
         self._mode = self.declare_parameter("mode", "lockstep").value
@@ -210,6 +208,4 @@ class GuidanceNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_guidance guidance_node``."""
-    from uvms_mission.scenario import ScenarioError
-
     run_node(GuidanceNode, "uvms_guidance", (ScenarioError, LockstepError, NodeConfigurationError), args)

@@ -40,8 +40,8 @@ from uvms_guidance.reconfiguration import (
     remove_runtime_chain,
 )
 from uvms_mission.operating_states import OBSTACLE_SIGNAL_PREFIX, ChainChange, ModelUpdate, OperatingStateMachine
-from uvms_mission.scenario import MEASURES, WORLD, Scenario, ScenarioError
-from uvms_mission.scene_builder import BuiltScene, build_scene
+from uvms_guidance.scenario import MEASURES, WORLD, Scenario, ScenarioError
+from uvms_guidance.scene_builder import BuiltScene, build_scene
 from uvms_mission.task import SwitchingMode, Task
 from uvms_mission.trajectories import Sample
 
@@ -196,12 +196,11 @@ class MissionSupervisor:
 
     def signals(self) -> dict[str, float]:
         """Guard signals now: every variable position, ``distance:<obstacle>`` (m) and the
-        guarded measures ``<measure>:<of>`` (:data:`uvms_mission.scenario.MEASURES`)."""
+        guarded measures ``<measure>:<of>`` (:data:`uvms_guidance.scenario.MEASURES`)."""
         values = dict(zip(self.variables, self.scene.positions.tolist()))
         for obstacle in self.scenario.spec.obstacles:
             link = self.scene.link_pose(obstacle.link if obstacle.link != WORLD else ROOT)
-            point = np.zeros(3)
-            point[: len(obstacle.position)] = obstacle.position
+            point = self.machine.obstacle_positions[obstacle.name]
             values[OBSTACLE_SIGNAL_PREFIX + obstacle.name] = float(np.linalg.norm(link[:3, 3] - point))
         for signal in self._measures:
             kind, _, of = signal.partition(":")

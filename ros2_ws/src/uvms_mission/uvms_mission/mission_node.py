@@ -15,6 +15,10 @@ switching) and the operating state with the reason of every system's state.
 Then it publishes the q_d samples step k needs on ``/uvms/task_reference``
 (uvms_msgs/TaskReference over the primary variables, stamped at the sample
 time, tagged with the chain revision; see :mod:`uvms_guidance.lockstep`).
+Obstacle positions on ``/uvms/environment`` (uvms_msgs/Environment, latched)
+replace the scenario's from the next tick boundary on (a malformed message
+is refused whole with a WARN diagnostic); in lockstep a message that arrives
+during the run applies at the first tick after its arrival.
 ``recorders``: how many recording subscriptions, besides guidance, the task
 reference waits for before its first sample
 (:class:`~uvms_guidance.node_support.StartGate`).
@@ -29,17 +33,20 @@ position and velocity.
 
 from __future__ import annotations
 
+import math
+
 from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from uvms_msgs.msg import ActiveChain, OperatingState, SystemOperatingState, TaskReference
+from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
 from uvms_guidance import topics
 from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
 from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
-from uvms_mission.scenario import DEFAULT_SCENARIO, ScenarioError
-from uvms_mission.scene_builder import load_and_build
+from uvms_mission.operating_states import OperatingStateError
+from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_guidance.scene_builder import load_and_build
 
 
 def _time(stamp_ns: int) -> Time:
@@ -73,7 +80,9 @@ class MissionNode(Node):
         self._gate = StartGate(self, [(self._reference_pub, 1 + recorders)])
         self._last_tick = -1
         self._stopped = ""
+        self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
+        self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
         self._publish_model(0)
         self.get_logger().info(f"scenario {spec.name!r}: primary {list(self._mission.primary)}, switching {switching}")
 
@@ -98,6 +107,19 @@ class MissionNode(Node):
         ]
         self._state_pub.publish(state)
 
+    def _on_environment(self, msg: Environment) -> None:
+        """Obstacle positions to apply at the next tick; a malformed message is refused whole (WARN)."""
+        names, flat = list(msg.obstacle_names), list(msg.obstacle_positions)
+        known = self._mission.machine.obstacle_positions
+        problem = (f"{len(flat)} positions for {len(names)} obstacles (3 each)" if len(flat) != 3 * len(names) else
+                   f"unknown obstacles {sorted(set(names) - set(known))} (scenario: {sorted(known)})"
+                   if not set(names) <= set(known) else
+                   "positions are not finite" if not all(map(math.isfinite, flat)) else "")
+        if problem:
+            self._diagnostics.report(DiagnosticsReporter.WARN, f"{topics.ENVIRONMENT} refused: {problem}")
+            return
+        self._moved_obstacles.update({n: flat[3 * i: 3 * i + 3] for i, n in enumerate(names)})
+
     def _on_joint_states(self, msg: JointState) -> None:
         stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
         k, remainder = divmod(stamp_ns, self._step_ns)
@@ -111,9 +133,12 @@ class MissionNode(Node):
         self._last_tick = k
         try:
             t_k = stamp_ns / NANOSECONDS_PER_SECOND
+            for name, position in self._moved_obstacles.items():
+                self._mission.machine.move_obstacle(name, position)
+            self._moved_obstacles.clear()
             self._mission.observe(msg.name, msg.position, t_k)
             update = self._mission.verify_state(t_k, dict(zip(msg.name, msg.velocity)))
-        except (MissionError, KeyError, ValueError) as error:
+        except (MissionError, OperatingStateError, KeyError, ValueError) as error:
             # No more references: guidance holds and the sim's timeout ends the run with this diagnostic out.
             self._stopped = f"mission stopped at t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s: {error}"
             self._diagnostics.report(DiagnosticsReporter.ERROR, self._stopped)

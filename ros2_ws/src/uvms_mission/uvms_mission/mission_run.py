@@ -50,7 +50,7 @@ from uvms_mission.mission_core import (
     MissionSupervisor,
 )
 from uvms_mission.operating_states import ModelUpdate
-from uvms_mission.scenario import Scenario
+from uvms_guidance.scenario import Scenario
 from uvms_mission.task import SwitchingMode
 
 @dataclass(frozen=True)

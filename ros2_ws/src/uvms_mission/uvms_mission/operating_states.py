@@ -68,7 +68,7 @@ from typing import Iterable, Literal, Mapping
 
 import numpy as np
 
-from uvms_mission.scenario import WORLD, ObstacleSpec, Scenario, Threshold
+from uvms_guidance.scenario import WORLD, ObstacleSpec, Scenario, Threshold
 from uvms_mission.trajectories import Const, LinearPoly, Sample, TrajectoryGenerator
 
 OBSTACLE_SIGNAL_PREFIX = "distance:"
@@ -260,6 +260,9 @@ class OperatingStateMachine:
         self._owner = {v: name for name, system in spec.systems.items() for chain in scenario.chains
                        if chain.name in (system.vehicle, *system.arms) for v in chain.spec.variables}
         self._guards: list[_Guard] = []
+        # Where each obstacle is now (m, world frame; z = 0 in planar scenes): the file's, until moved.
+        self.obstacle_positions: dict[str, np.ndarray] = {
+            o.name: np.array([*o.position, 0.0][:3], dtype=float) for o in spec.obstacles}
         for i, event in enumerate(spec.events):
             ramp = None if event.ramp is None else (event.ramp.variable, event.ramp.target, event.ramp.duration)
             self._guards.append(_Guard(Precedence.EVENT, event.name, event.system, event.state, event.enter.signal,
@@ -318,6 +321,16 @@ class OperatingStateMachine:
         if not math.isfinite(position):
             raise OperatingStateError(f"lock position of {variable!r} is not finite: {position}")
         self._reported.append((float(t), variable, float(position), system, state))
+
+    def move_obstacle(self, name: str, position: Iterable[float]) -> None:
+        """A new position (m, world frame, 3 values) of the scenario's obstacle ``name``, e.g. from
+        perception; its guard reads it from the next tick. A chain o already added keeps its base."""
+        if name not in self.obstacle_positions:
+            raise OperatingStateError(f"unknown obstacle {name!r} (obstacles: {sorted(self.obstacle_positions)})")
+        point = np.asarray(list(position), dtype=float)
+        if point.shape != (3,) or not np.all(np.isfinite(point)):
+            raise OperatingStateError(f"obstacle {name!r}: position must be 3 finite numbers (m), got {point.tolist()}")
+        self.obstacle_positions[name] = point
 
     def add_chain(self, change: ChainChange) -> None:
         """Request a reconfiguration (add a sub-chain); applied at the next tick boundary."""
@@ -418,7 +431,7 @@ class OperatingStateMachine:
         variables = obstacle.chain_variables(order)
         rho = next(v for v in variables if v.endswith("_rho"))
         mount = np.eye(4)
-        mount[: len(obstacle.position), 3] = obstacle.position
+        mount[:3, 3] = self.obstacle_positions[obstacle.name]
         self._pending_chains.append(ChainChange("add", obstacle.chain_name, reason, kind="obstacle", base=WORLD,
                                                 end=obstacle.link, mount=mount, variables=variables, primary=(rho,)))
         return {rho: LinearPoly([t, t + obstacle.clearing_time], [distance, obstacle.clearing_target])}

@@ -57,8 +57,9 @@ SUITE_TOPIC_TYPES = {
     topics.ACTIVE_CHAIN: "uvms_msgs/msg/ActiveChain",
     topics.OPERATING_STATE: "uvms_msgs/msg/OperatingState",
     topics.GUIDANCE_STATUS: "uvms_msgs/msg/GuidanceStatus",
+    topics.ENVIRONMENT: "uvms_msgs/msg/Environment",
 }
-LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE})
+LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.ENVIRONMENT})
 # The recorder's subscriptions keep every sample until its callback has taken it
 # (KEEP_ALL), so a recorder that falls behind under load loses nothing while the
 # publishers' own history still holds the sample.

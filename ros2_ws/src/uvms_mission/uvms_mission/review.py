@@ -76,8 +76,8 @@ from uvms_mission.bag import (  # noqa: E402
     mcap_file,
     message_definition,
 )
-from uvms_mission.scenario import ScenarioError, load_scenario  # noqa: E402
-from uvms_mission.scene_builder import BuiltScene, build_scene  # noqa: E402
+from uvms_guidance.scenario import ScenarioError, load_scenario  # noqa: E402
+from uvms_guidance.scene_builder import BuiltScene, build_scene  # noqa: E402
 
 JOINT_STATES = "/uvms/joint_states"
 REFERENCE_JOINT_STATES = "/uvms/reference_joint_states"

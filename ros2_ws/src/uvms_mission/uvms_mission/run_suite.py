@@ -30,7 +30,7 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_mission.bag import BagError, bag_info, decode_messages
-from uvms_mission.scenario import ScenarioError, load_scenario
+from uvms_guidance.scenario import ScenarioError, load_scenario
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ def describe_exit(code: int) -> str:
 
 def resolve_scenario(argument: Path | None) -> Path:
     """The scenario file: ``--scenario``, else 7.1.1 of the repository ($UVMS_ROOT or the working
-    directory), else the copy ``uvms_mission`` installs in its share folder."""
+    directory), else the copy ``uvms_guidance`` installs in its share folder."""
     if argument is not None:
         return argument.resolve()
     roots = [Path(os.environ["UVMS_ROOT"])] if os.environ.get("UVMS_ROOT") else []
@@ -105,7 +105,7 @@ def resolve_scenario(argument: Path | None) -> Path:
     for root in roots:
         if (root / DEFAULT_SCENARIO).is_file():
             return (root / DEFAULT_SCENARIO).resolve()
-    return Path(get_package_share_directory("uvms_mission")) / "scenarios" / DEFAULT_SCENARIO.name
+    return Path(get_package_share_directory("uvms_guidance")) / "scenarios" / DEFAULT_SCENARIO.name
 
 
 @dataclass

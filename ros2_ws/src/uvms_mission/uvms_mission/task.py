@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from typing import Iterable, Literal, Mapping
 
-from uvms_mission.scenario import ConstGenerator, ScenarioSpec, WaypointGenerator
+from uvms_guidance.scenario import ConstGenerator, ScenarioSpec, WaypointGenerator
 from uvms_mission.trajectories import (
     Const,
     Handoff,

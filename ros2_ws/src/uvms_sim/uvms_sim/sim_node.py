@@ -34,8 +34,8 @@ from sensor_msgs.msg import JointState
 from uvms_guidance import topics
 from uvms_guidance.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
 from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
-from uvms_mission.scenario import DEFAULT_SCENARIO, ScenarioError
-from uvms_mission.scene_builder import load_and_build
+from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_guidance.scene_builder import load_and_build
 from uvms_sim.plant import FaultSchedule, KinematicPlant, PlantInputError
 
 EXIT_REFERENCE_TIMEOUT = 3

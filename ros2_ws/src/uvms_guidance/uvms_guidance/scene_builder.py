@@ -45,7 +45,7 @@ from uvms_guidance.kinematics.subchains import (
     vehicle_planar,
 )
 from uvms_guidance.kinematics.urdf import serial_from_urdf
-from uvms_mission.scenario import (
+from uvms_guidance.scenario import (
     WORLD,
     DHSerialParams,
     Mount,

@@ -853,12 +853,12 @@ def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] |
     return Scenario(spec, chains, file)
 
 
-DEFAULT_SCENARIO = "package://uvms_mission/scenarios/7.1.1.yaml"
+DEFAULT_SCENARIO = "package://uvms_guidance/scenarios/7.1.1.yaml"
 
 
 def resolve_scenario_file(spec: str) -> Path:
     """The file a node's ``scenario`` parameter names: ``package://<package>/<path>`` under the
-    package's installed share folder (``uvms_mission`` installs ``config/scenarios`` and
+    package's installed share folder (``uvms_guidance`` installs ``config/scenarios`` and
     ``config/chains`` as ``scenarios/`` and ``chains/``), or a path (relative to the working directory)."""
     if not spec.startswith("package://"):
         return Path(spec)
