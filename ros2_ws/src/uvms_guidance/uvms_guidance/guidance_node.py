@@ -14,8 +14,9 @@ chain revision), integrates the step and publishes
 ``q_r(t_{k+1})`` on ``/uvms/reference_joint_states`` (every chain variable,
 stamped ``t_k``) and ``/uvms/guidance_status``. In ``lockstep`` mode a tick
 runs as soon as its inputs are complete; in ``realtime`` mode a timer at
-``rate`` Hz runs it, and joint states older than ``stale_timeout`` s (wall
-time), or task-reference samples still missing ``stale_timeout`` s after the
+``rate`` Hz (wall time) runs it, and joint states older than
+``stale_timeout`` s (checked :data:`STALENESS_CHECKS_PER_TICK` times per
+tick), or task-reference samples still missing ``stale_timeout`` s after the
 last solved tick, make guidance hold the last safe reference (FLAG_HOLD |
 FLAG_STALE_INPUT) with a diagnostic. In lockstep, a tick waits for the first
 active chain (latched, so it comes as soon as the mission is up); the sim's
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import time
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
@@ -40,6 +42,9 @@ from uvms_guidance.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, Refer
 from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_guidance.scene_builder import load_and_build
+
+STALENESS_CHECKS_PER_TICK = 4  # realtime: staleness looks per guidance tick
+
 
 def _stamp_ns(msg: JointState) -> int:
     return msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
@@ -70,6 +75,7 @@ class GuidanceNode(Node):
         self._actual: JointState | None = None
         self._actual_arrival = 0.0
         self._last_solved = time.monotonic()  # wall time of the last solved tick (realtime: how long samples lag)
+        self._stale_reported = False  # realtime: a hold went out since the joint states turned stale
         self._answered = -1
         self._last_message = ""
         self._chain_received = False
@@ -86,7 +92,12 @@ class GuidanceNode(Node):
         self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
         if self._mode == "realtime":
-            self.create_timer(1.0 / rate, self._realtime_tick)
+            # Wall-time timers: a realtime run may have no /clock. The staleness watchdog looks
+            # STALENESS_CHECKS_PER_TICK times per tick, so a hold goes out at most that fraction of a
+            # tick after the joint states turn stale, not up to a whole tick later.
+            wall = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(1.0 / rate, self._realtime_tick, clock=wall)
+            self.create_timer(1.0 / (rate * STALENESS_CHECKS_PER_TICK), self._staleness_watchdog, clock=wall)
 
     # ------------------------------------------------------------------ inputs
     def _on_chain(self, msg: ActiveChain) -> None:
@@ -104,7 +115,7 @@ class GuidanceNode(Node):
             self._lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
-        self._actual, self._actual_arrival = msg, time.monotonic()
+        self._actual, self._actual_arrival, self._stale_reported = msg, time.monotonic(), False
         if self._mode == "lockstep":
             self._lockstep_tick()
 
@@ -157,18 +168,31 @@ class GuidanceNode(Node):
         if self._pending_chain is not None:
             self._adopt_chain()
         k = _stamp_ns(self._actual) // self._step_ns
-        age = time.monotonic() - self._actual_arrival
-        if age > self._stale_timeout:
-            self._publish(k, self._core.hold(f"joint states are {age:.3f} s old (> {self._stale_timeout} s)",
+        if self._hold_if_stale() or k <= self._answered or k >= self._ticks:
+            return
+        missing = self._tick_inputs_missing(k)
+        if not missing:
+            self._run_tick(k)
+        elif time.monotonic() - self._last_solved > self._stale_timeout:
+            # The mission answers q_a(t_k) after guidance sees it: wait for its samples, up to stale_timeout.
+            self._publish(k, self._core.hold(f"no task reference at t = {seconds(missing[0]):.9g} s",
                                              guidance_core.FLAG_STALE_INPUT))
-        elif k > self._answered and k < self._ticks:
-            missing = self._tick_inputs_missing(k)
-            if not missing:
-                self._run_tick(k)
-            elif time.monotonic() - self._last_solved > self._stale_timeout:
-                # The mission answers q_a(t_k) after guidance sees it: wait for its samples, up to stale_timeout.
-                self._publish(k, self._core.hold(f"no task reference at t = {seconds(missing[0]):.9g} s",
-                                                 guidance_core.FLAG_STALE_INPUT))
+
+    def _hold_if_stale(self) -> bool:
+        """Publish a hold when the joint states are older than ``stale_timeout``; True if they are."""
+        age = time.monotonic() - self._actual_arrival
+        if age <= self._stale_timeout:
+            return False
+        self._stale_reported = True
+        self._publish(_stamp_ns(self._actual) // self._step_ns,
+                      self._core.hold(f"joint states are {age:.3f} s old (> {self._stale_timeout} s)",
+                                      guidance_core.FLAG_STALE_INPUT))
+        return True
+
+    def _staleness_watchdog(self) -> None:
+        """Between timer ticks: the first hold as soon as the joint states turn stale."""
+        if self._actual is not None and not self._stale_reported:
+            self._hold_if_stale()
 
     def _run_tick(self, k: int) -> None:
         t_k = k * self._step_ns
