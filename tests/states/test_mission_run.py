@@ -276,3 +276,15 @@ def test_a_third_uvms_joins_the_transport_without_a_jump_in_the_piece() -> None:
     assert change[499] <= 0.1 * change.max()                        # the join is not where the piece jerks
     assert closure <= 1e-3                                          # grasps r1, r2, r3 held
     assert "q_r3_1" in stepper.variables
+
+
+def test_7_1_2b_weighted_only_moves_the_vehicle_throughout_and_q_m2_crosses_zero() -> None:
+    """The thesis's §7.1.2 case b with the weighted pseudo-inverse alone: no state switch, the vehicle
+    moves all along (at rest only where the task itself stops: 16 s and the end), and q_m2 changes sign."""
+    history = run("7.1.2b-wpinv", "smooth")
+    assert history.switches == []
+    q_m2 = history.column("q_m2")
+    assert q_m2[0] > 0.0 and q_m2.min() < 0.0 and np.count_nonzero(np.diff(np.sign(q_m2))) == 1
+    vehicle = history.q[:, [history.variables.index(v) for v in ("q_v1", "q_v2", "q_v3")]]
+    still = np.flatnonzero(np.abs(np.diff(vehicle, axis=0)).max(axis=1) <= 1e-9)
+    assert set(still) <= {1599, 1600, len(history.t) - 2}, still
