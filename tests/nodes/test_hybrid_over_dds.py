@@ -164,3 +164,19 @@ def test_review_renders_a_3d_run_with_the_errors_of_the_issue(runs: dict[str, Pa
     html = (tmp_path / "report.html").read_text()
     for image in ("task.png", "joints.png", "trajectories.png", "scene.png", "guidance.png"):
         assert (tmp_path / image).stat().st_size > 0 and image in html
+
+
+def test_abrupt_switching_over_dds_is_the_library_abrupt_run(tmp_path: Path) -> None:
+    """--switching abrupt reaches the mission: 7.1.2b-hybrid matches run_mission(abrupt) and its velocity
+    jump at the switches is the thesis's, over 10x the smooth run's."""
+    require_built_workspace()
+    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    result = subprocess.run([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(tmp_path), "--no-review",
+                             "--switching", "abrupt"], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    abrupt, smooth = run_mission(load_scenario(scenario), "abrupt"), run_mission(load_scenario(scenario), "smooth")
+    joints = _read(tmp_path / "bag").joints
+    worst = max(abs(value - abrupt.q[k, abrupt.variables.index(joint)])
+                for k in range(len(abrupt.t)) for joint, value in joints[k * 10_000_000].items())
+    assert worst <= 1e-9, worst
+    assert abrupt.max_velocity_jump > 10 * smooth.max_velocity_jump

@@ -194,6 +194,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=300.0, help="wall-time limit of the run in s (default 300)")
     parser.add_argument("--executor", choices=("single_threaded", "events"), default=None,
                         help="executor of every node (default: each node's parameter file)")
+    parser.add_argument("--switching", choices=("smooth", "abrupt"), default=None,
+                        help="the mission's switching at state changes (default: its parameter file, smooth)")
     parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
     parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
@@ -211,6 +213,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Mission and guidance hold their first stream messages until the recorder is matched too.
         nodes = {node.name: node.command(*common, "recorders:=1") for node in PEERS}
         nodes[SIM.name] = SIM.command(*common, "expected_subscribers:=3")  # mission, guidance, recorder
+        if args.switching:
+            nodes[PEERS[0].name] = PEERS[0].command(*common, "recorders:=1", f"switching:={args.switching}")
     except PackageNotFoundError as error:
         print(f"run_suite: package {error} is not installed in this environment: "
               "run './uvms setup', then 'source scripts/env.sh'", file=sys.stderr)
