@@ -55,8 +55,6 @@ pauses the clock and guidance holds.
 
 from __future__ import annotations
 
-import functools
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -65,7 +63,6 @@ from typing import Any, Callable, Sequence
 from builtin_interfaces.msg import Duration as DurationMsg
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
-import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -91,22 +88,6 @@ MISSION_SILENCE = 1.0  # s of wall time without the mission's answer before a WA
 def stamp_seconds(msg: JointState) -> float:
     """The header stamp of ``msg`` in s."""
     return msg.header.stamp.sec + msg.header.stamp.nanosec / NANOSECONDS_PER_SECOND
-
-
-def shutdown_safe(callback: Callable[..., None]) -> Callable[..., None]:
-    """Wrap a callback: an error raised because Ctrl-C shut the context down mid-callback ends it quietly.
-
-    rclpy's SIGINT handler shuts the context down from another thread; a callback publishing at that
-    moment gets ``RCLError: publisher's context is invalid``. Any other error still propagates.
-    """
-    @functools.wraps(callback)
-    def guarded(*args: Any) -> None:
-        try:
-            callback(*args)
-        except Exception:
-            if rclpy.ok():
-                raise
-    return guarded
 
 
 def command_qos(depth: int) -> QoSProfile:
@@ -216,9 +197,9 @@ class BridgeNode(Node):
         self._pending_needs_ns = 0
         self._newest_sample_ns = -1
         if guidance_topic:
-            self.create_subscription(TaskReferenceMsg, topics.TASK_REFERENCE, shutdown_safe(self._on_task_reference),
+            self.create_subscription(TaskReferenceMsg, topics.TASK_REFERENCE, self._on_task_reference,
                                      topics.stream_qos())
-        self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, shutdown_safe(self._on_reference),
+        self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
                                  topics.stream_qos())
         qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
         self._pose_pubs: dict[str, Any] = {}
@@ -235,7 +216,7 @@ class BridgeNode(Node):
             stream = FeedbackStream(c.odometry_topic, c.feedback_timeout, list(c.initial), [0.0] * len(c.initial))
             self._streams.append(stream)
             self.create_subscription(Odometry, c.odometry_topic,
-                                     shutdown_safe(self._odometry_callback(vehicle, stream)), qos_in)
+                                     self._odometry_callback(vehicle, stream), qos_in)
         for arm in self._mapping.arms:
             c = arm.config
             if c.trajectory_topic:
@@ -245,9 +226,9 @@ class BridgeNode(Node):
             stream = FeedbackStream(c.joint_states_topic, c.feedback_timeout, list(c.initial), [0.0] * len(c.initial))
             self._streams.append(stream)
             self.create_subscription(JointState, c.joint_states_topic,
-                                     shutdown_safe(self._joint_state_callback(arm, stream)), qos_in)
+                                     self._joint_state_callback(arm, stream), qos_in)
         self._names = self._mapping.variables
-        self._timer = self.create_timer(spec.time.step, shutdown_safe(self._tick))
+        self._timer = self.create_timer(spec.time.step, self._tick)
         self.get_logger().info(
             f"scenario {spec.name!r}: ticks of {spec.time.step} s; vehicles "
             f"{[v.config.chain for v in self._mapping.vehicles]}, arms {[a.config.chain for a in self._mapping.arms]}; "
@@ -408,31 +389,10 @@ class BridgeNode(Node):
             self._diagnostics.report(DiagnosticsReporter.WARN, message)
 
 
-def quiet_sigint() -> None:
-    """Make Ctrl-C only shut rclpy down (its handler, installed at init, chains to this no-op one).
-
-    Python's default handler raises KeyboardInterrupt at an arbitrary bytecode; at a few hundred callbacks
-    per second it can land inside rclpy's ``take_message`` and surface as ``RuntimeError: Unable to convert
-    call argument`` (exit 1, traceback) instead of a clean stop. With this, the executor ends with
-    ExternalShutdownException and :func:`run_node` exits 0.
-    """
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
-
-
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_bridge bridge_node``."""
     from uvms_guidance.scenario import ScenarioError
 
-    quiet_sigint()
     argv = sys.argv if args is None else args
-    run_quietly(lambda: run_node(lambda: BridgeNode(argv), NODE,
-                                 (BridgeConfigError, ScenarioError, LockstepError, NodeConfigurationError), args))
-
-
-def run_quietly(run: Callable[[], None]) -> None:
-    """``run()``; an error the executor raises because Ctrl-C shut rclpy down mid-spin ends the process with 0."""
-    try:
-        run()
-    except Exception:
-        if rclpy.ok():
-            raise
+    run_node(lambda: BridgeNode(argv), NODE, (BridgeConfigError, ScenarioError, LockstepError, NodeConfigurationError),
+             args)

@@ -39,7 +39,6 @@ from trajectory_msgs.msg import JointTrajectory
 
 from uvms_bridge.config import BridgeConfigError, hardware_chains, load_bridge_config, read_params_file
 from uvms_bridge.frames import rotation_from_quaternion, quaternion_from_rotation
-from uvms_bridge.bridge_node import quiet_sigint, run_quietly, shutdown_safe
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, VehicleMapping
 from uvms_guidance.node_support import NodeConfigurationError, run_node
 
@@ -142,26 +141,26 @@ class FakeController(Node):
         for plant in self._vehicles:
             c = plant.mapping.config
             if c.pose_topic:
-                self.create_subscription(PoseStamped, c.pose_topic, shutdown_safe(self._pose_callback(plant)), 10)
+                self.create_subscription(PoseStamped, c.pose_topic, self._pose_callback(plant), 10)
             if c.twist_topic:
-                self.create_subscription(TwistStamped, c.twist_topic, shutdown_safe(self._twist_callback(plant)), 10)
+                self.create_subscription(TwistStamped, c.twist_topic, self._twist_callback(plant), 10)
         for arm_plant in self._arms:
             c = arm_plant.mapping.config
             if c.trajectory_topic:
                 self.create_subscription(JointTrajectory, c.trajectory_topic,
-                                         shutdown_safe(self._trajectory_callback(arm_plant)), 10)
+                                         self._trajectory_callback(arm_plant), 10)
             if c.forward_topic and not c.trajectory_topic:  # a trajectory controller, else a forward one
                 self.create_subscription(Float64MultiArray, c.forward_topic,
-                                         shutdown_safe(self._forward_callback(arm_plant)), 10)
+                                         self._forward_callback(arm_plant), 10)
         self._odometry_pubs = [self.create_publisher(Odometry, p.mapping.config.odometry_topic, 10)
                                for p in self._vehicles]
         self._joint_pubs = [self.create_publisher(JointState, a.mapping.config.joint_states_topic, 10)
                             for a in self._arms]
-        self.create_subscription(String, "fake_controller/stop", shutdown_safe(self._on_stop), 10)
+        self.create_subscription(String, "fake_controller/stop", self._on_stop, 10)
         if self._vehicles:
-            self.create_timer(1.0 / odometry_rate, shutdown_safe(self._publish_odometry))
+            self.create_timer(1.0 / odometry_rate, self._publish_odometry)
         if self._arms:
-            self.create_timer(1.0 / joint_state_rate, shutdown_safe(self._publish_joint_states))
+            self.create_timer(1.0 / joint_state_rate, self._publish_joint_states)
         self.get_logger().info(f"fake controller for {params_file}: odometry {odometry_rate} Hz "
                                f"(+{self._odometry_delay} s), joint states {joint_state_rate} Hz "
                                f"(+{self._joint_state_delay} s)")
@@ -319,6 +318,4 @@ def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_bridge fake_controller``."""
     from uvms_guidance.scenario import ScenarioError
 
-    quiet_sigint()
-    run_quietly(lambda: run_node(FakeController, "fake_controller",
-                                 (BridgeConfigError, ScenarioError, NodeConfigurationError), args))
+    run_node(FakeController, "fake_controller", (BridgeConfigError, ScenarioError, NodeConfigurationError), args)

@@ -14,6 +14,7 @@ stream messages until their subscribers are matched.
 
 from __future__ import annotations
 
+import signal
 import time
 from typing import Any, Callable, Sequence
 
@@ -45,7 +46,11 @@ def run_node(
     configuration_errors: tuple[type[Exception], ...],
     args: list[str] | None = None,
 ) -> None:
-    """Spin the node built by ``make_node`` until shutdown."""
+    """Spin the node built by ``make_node`` until shutdown (Ctrl-C or the node's own ``rclpy.shutdown()``)."""
+    # Ctrl-C only shuts rclpy down: its handler, installed by init, chains to this no-op one. Python's
+    # default handler would raise KeyboardInterrupt at any bytecode, e.g. inside rclpy's message take,
+    # where it surfaces as a RuntimeError with a traceback instead of a clean stop.
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
     rclpy.init(args=args)
     try:
         node = make_node()
@@ -57,20 +62,17 @@ def run_node(
         rclpy.logging.get_logger(logger_name).fatal(f"bad parameters: {error}")
         rclpy.try_shutdown()
         raise SystemExit(EXIT_BAD_CONFIGURATION) from None
-    except KeyboardInterrupt:  # Ctrl-C while the node is still being built
-        rclpy.try_shutdown()
-        return
     executor = EXECUTORS[executor_name]()
     executor.add_node(node)
     try:
         # spin_once in a loop rather than spin(): EventsExecutor.spin() never returns after shutdown here.
         while rclpy.ok(context=node.context):
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     except Exception:
-        # Ctrl-C may land inside rclpy's message take (a RuntimeError) or a callback may publish on the
-        # context SIGINT just shut down (an RCLError): both are the shutdown, not a failure of the node.
+        # A callback that publishes on the context Ctrl-C just shut down raises an RCLError: that is the
+        # shutdown, not a failure of the node.
         if rclpy.ok(context=node.context):
             raise
     finally:
