@@ -68,6 +68,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from uvms_msgs.msg import TaskReference
 
 from uvms_bridge.config import (BridgeConfigError, ParameterSource, hardware_chains, parse_bridge_config,
                                 read_params_file)
@@ -76,10 +77,6 @@ from uvms_guidance import topics
 from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
 from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
 
-try:  # the mission's task reference: uvms_msgs/TaskReference where the workspace has it, else JointState
-    from uvms_msgs.msg import TaskReference as TaskReferenceMsg
-except ImportError:  # pragma: no cover - older uvms_msgs
-    TaskReferenceMsg = JointState
 
 NODE = "uvms_bridge"
 MISSION_SILENCE = 1.0  # s of wall time without the mission's answer before a WARN (sequenced mode)
@@ -197,7 +194,7 @@ class BridgeNode(Node):
         self._pending_needs_ns = 0
         self._newest_sample_ns = -1
         if guidance_topic:
-            self.create_subscription(TaskReferenceMsg, topics.TASK_REFERENCE, self._on_task_reference,
+            self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
                                      topics.stream_qos())
         self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
                                  topics.stream_qos())
@@ -334,7 +331,7 @@ class BridgeNode(Node):
             self._diagnostics.report(DiagnosticsReporter.OK, f"scenario time ended after {self._ticks} ticks: "
                                      f"publishing q_a(t_N), controllers keep the last setpoints")
 
-    def _on_task_reference(self, msg: TaskReferenceMsg) -> None:
+    def _on_task_reference(self, msg: TaskReference) -> None:
         """The mission answered a tick: release the pending q_a to guidance once step k's samples are out."""
         self._newest_sample_ns = max(self._newest_sample_ns,
                                      msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec)

@@ -6,8 +6,9 @@ workspace as separate processes (mission and guidance with
 probe node in this process that records, with their monotonic arrival times,
 ``/uvms/guidance_status``, ``/uvms/joint_states`` and
 ``/uvms/reference_joint_states``; optionally it cuts the fake controller's
-feedback (``fake_controller/stop``) at a given time after the first tick, and
-stops everything (SIGINT) at the end. Used by ``tests/bridge`` and
+feedback (``fake_controller/stop``) at a given time after the first tick,
+optionally routes one input of one process through a relay process (a fault
+injector: :class:`Relay`), and stops everything (SIGINT) at the end. Used by ``tests/bridge`` and
 ``scripts/bench_realtime.py``; needs the environment of ``scripts/env.sh``.
 """
 
@@ -93,16 +94,37 @@ def private_domain_id() -> int:
     return 10 + os.getpid() % 90
 
 
+@dataclass
+class Relay:
+    """``reader`` (``mission``, ``guidance``, ``bridge`` or ``fake_controller``) reads ``topic`` from ``output``,
+    which the process ``command`` publishes from ``topic`` (a fault injector, say)."""
+
+    reader: str
+    topic: str
+    output: str
+    command: list[str]
+
+
+def guidance_input_topic(sequenced: bool) -> str:
+    """The topic guidance reads q_a from: the bridge's sequenced copy, or ``/uvms/joint_states``."""
+    from uvms_guidance import topics
+
+    return SEQUENCED_TOPIC if sequenced else topics.JOINT_STATES
+
+
 def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: float, duration: float,
                  stop_feedback_after: float | None = None, fake_parameters: dict[str, object] | None = None,
                  bridge_parameters: dict[str, object] | None = None, startup_timeout: float = 60.0,
-                 domain_id: int | None = None, sequenced: bool = True) -> RunRecord:
+                 domain_id: int | None = None, sequenced: bool = True,
+                 relay: Relay | None = None) -> RunRecord:
     """Run the chain for ``duration`` s of ticks (after the first q_a) and return what the probe recorded.
 
     ``stop_feedback_after`` (s after the first tick): cut every feedback stream of the fake controller.
     Everything runs in ROS domain ``domain_id`` (default :func:`private_domain_id`); the caller's
     ``ROS_DOMAIN_ID`` is restored afterwards. ``sequenced``: guidance reads q_a from the bridge's
     ``guidance_topic`` (released once the mission answered the tick), see ``bridge_node``.
+    ``relay``: one input of one process goes through another process (e.g. a fault injector), see
+    :class:`Relay`; its output is ``outputs["relay"]``.
     """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -120,7 +142,10 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
         return out
 
     common = {"scenario": scenario, "use_sim_time": False}
-    remap = ["-r", f"{topics.JOINT_STATES}:={SEQUENCED_TOPIC}"] if sequenced else []
+    usual_input = guidance_input_topic(sequenced)
+    relays_guidance_input = relay is not None and relay.reader == "guidance" and relay.topic == usual_input
+    guidance_input = relay.output if relays_guidance_input else usual_input
+    remap = ["-r", f"{topics.JOINT_STATES}:={guidance_input}"] if guidance_input != topics.JOINT_STATES else []
     bridge_extra = {"guidance_topic": SEQUENCED_TOPIC if sequenced else ""}
     commands = {
         "mission": [executable("uvms_mission", "mission_node"), "--ros-args", "--params-file",
@@ -136,6 +161,12 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                             *args({"bridge_params_file": bridge_params, "scenario": scenario,
                                    **(fake_parameters or {})})],
     }
+    if relay is not None:
+        if relay.reader not in commands:
+            raise ValueError(f"relay reader {relay.reader!r} is not one of {sorted(commands)}")
+        if not relays_guidance_input:  # (guidance's usual input is already remapped to the relay's output)
+            commands[relay.reader] += ["-r", f"{relay.topic}:={relay.output}"]
+        commands["relay"] = relay.command
     record = RunRecord()
     lock = threading.Lock()
     saved_domain = os.environ.get("ROS_DOMAIN_ID")
