@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
-"""Floor of the lockstep tick: three Python processes passing a JointState around a ring over DDS.
+"""Floor of the lockstep tick: a JointState around a ring of three Python nodes over DDS, in 3 processes or 1.
 
 The suite's lockstep tick crosses three processes in series (sim → mission →
 guidance → sim). This benchmark runs the same ring with callbacks that only
 republish, so it measures what DDS and rclpy's EventsExecutor cost per tick
 on this machine, without any planning work: the lower bound of the suite's
-``bench_suite.py`` round trip. With ``--listener`` a fourth process
+``bench_suite.py`` round trip. In the ``+ listener`` rows a fourth process
 subscribes (raw, like the recorder) to the three ring topics, which adds
-one reader to every publish.
+one reader to every publish. The ``1 process`` rows run the three members
+in one process on one executor, as ``uvms_sim suite_container`` runs the
+suite's nodes (``run_suite --compose``).
 
     ./uvms shell
     python scripts/bench_dds_ring.py --repeat 5 --ticks 3000
@@ -86,15 +88,52 @@ def member(index: int, ticks: int, readers: int) -> None:
     rclpy.shutdown()
 
 
-def one_run(ticks: int, listener: bool) -> float:
-    """Wall time (s) of ``ticks`` round trips of the ring."""
+def in_process_ring(ticks: int, readers: int) -> None:
+    """The whole ring in this process, its members on one EventsExecutor (as ``suite_container`` runs
+    mission, guidance and sim); prints the wall time of ``ticks`` round trips."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import JointState
+
+    rclpy.init()
+    qos, msg = _qos(), _message()
+    executor = EventsExecutor()
+    nodes = [rclpy.create_node(f"ring_{index}") for index in range(RING)]
+    publishers = [node.create_publisher(JointState, f"/ring/t{index}", qos) for index, node in enumerate(nodes)]
+    count = [0]
+
+    def on_return(received: JointState) -> None:
+        count[0] += 1
+        if count[0] < ticks:
+            publishers[0].publish(msg)
+
+    def relay(index: int):
+        return lambda received: publishers[index].publish(msg)
+
+    for index, node in enumerate(nodes):
+        node.create_subscription(JointState, f"/ring/t{(index - 1) % RING}",
+                                 on_return if index == 0 else relay(index), qos)
+        executor.add_node(node)
+    while publishers[0].get_subscription_count() < readers:
+        executor.spin_once(timeout_sec=0.05)
+    time.sleep(1.0)
+    start = time.perf_counter()
+    publishers[0].publish(msg)
+    while count[0] < ticks:
+        executor.spin_once(timeout_sec=1.0)
+    print(f"{time.perf_counter() - start:.6f}", flush=True)
+    rclpy.shutdown()
+
+
+def one_run(ticks: int, listener: bool, composed: bool) -> float:
+    """Wall time (s) of ``ticks`` round trips of the ring (``composed``: its members in one process)."""
     script = os.path.abspath(__file__)
-    others = [subprocess.Popen([sys.executable, script, "--member", str(i), "--ticks", str(ticks)])
-              for i in range(1, RING)]
+    others = [] if composed else [subprocess.Popen([sys.executable, script, "--member", str(i), "--ticks", str(ticks)])
+                                  for i in range(1, RING)]
     if listener:
         others.append(subprocess.Popen([sys.executable, script, "--member", str(RING), "--ticks", str(ticks)]))
     try:
-        out = subprocess.run([sys.executable, script, "--member", "0", "--ticks", str(ticks),
+        out = subprocess.run([sys.executable, script, "--member", "-1" if composed else "0", "--ticks", str(ticks),
                               "--readers", str(2 if listener else 1)],
                              capture_output=True, text=True, timeout=120, check=True)
         return float(out.stdout.strip().splitlines()[-1])
@@ -106,22 +145,30 @@ def one_run(ticks: int, listener: bool) -> float:
 
 
 def main() -> int:
-    """Print the median ring time per tick, with and without a listener."""
+    """Print the median ring time per tick: 3 processes or 1, with and without a listener."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--ticks", type=int, default=3000)
     parser.add_argument("--member", type=int, default=None, help=argparse.SUPPRESS)
     parser.add_argument("--readers", type=int, default=1, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.member == -1:
+        in_process_ring(args.ticks, args.readers)
+        return 0
     if args.member is not None:
         member(args.member, args.ticks, args.readers)
         return 0
-    print(f"{'ring':24} {'runs':>4} {'per tick (ms)':>14} {'RTF at 10 ms':>13}")
-    for listener in (False, True):
-        times = [one_run(args.ticks, listener) for _ in range(args.repeat)]
-        per_tick = statistics.median(times) / args.ticks
-        label = "3 processes + listener" if listener else "3 processes"
-        print(f"{label:24} {len(times):>4} {1e3 * per_tick:>14.3f} {STEP / per_tick:>13.1f}")
+    rows = [(composed, listener) for composed in (False, True) for listener in (False, True)]
+    times: dict[tuple[bool, bool], list[float]] = {row: [] for row in rows}
+    for _ in range(args.repeat):  # rows interleaved: a busy spell of the machine does not fall on one row
+        for composed, listener in rows:
+            times[composed, listener].append(one_run(args.ticks, listener, composed))
+    print(f"{'ring':26} {'runs':>4} {'per tick (ms)':>14} {'RTF at 10 ms':>13} {'vs first':>9}")
+    first = statistics.median(times[rows[0]]) / args.ticks
+    for composed, listener in rows:
+        per_tick = statistics.median(times[composed, listener]) / args.ticks
+        label = ("1 process" if composed else "3 processes") + (" + listener" if listener else "")
+        print(f"{label:26} {args.repeat:>4} {1e3 * per_tick:>14.3f} {STEP / per_tick:>13.1f} {first / per_tick:>8.1f}x")
     return 0
 
 

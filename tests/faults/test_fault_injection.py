@@ -16,7 +16,9 @@ checked:
 - no message on ``/uvms/reference_joint_states`` ever has a non-finite value;
 - faults that lose nothing (delay, duplicate, reorder, clock faults) record
   joints bit-identical to the clean run, and a run that completes loses no
-  message in the bag.
+  message in the bag;
+- a lost joint state, or one with a wrong stamp, stalls its tick until the
+  sim sends the tick again; then the run goes on bit-identical to the clean run.
 
 The module prints the tally (faults injected per class, the outcome seen,
 runs survived, messages lost in the bags of the completed runs) at its end.
@@ -41,7 +43,7 @@ import pytest
 
 from support.ros_env import REPO, installed_node_command, require_built_workspace
 from uvms_guidance.guidance_core import FLAG_HOLD
-from uvms_guidance.node_support import STOP_LIMIT
+from uvms_guidance.node_support import STOP_LIMIT, CountingNode
 from uvms_mission.bag import bag_info, decode_messages
 
 pytestmark = pytest.mark.dds
@@ -53,6 +55,7 @@ TICKS = round(DURATION / STEP)
 STEP_NS = 10_000_000
 FAULT_AT = 50         # the message index (= tick on the per-tick streams) that is faulted
 REFERENCE_TIMEOUT = 5.0   # s the sim waits for a reference before ending the run (exit 3; the default)
+RESEND_PERIOD = 0.5       # s after which the sim sends a waiting tick again (the default)
 RUN_TIMEOUT = 120.0
 EXIT_REFERENCE_TIMEOUT = 3
 
@@ -97,6 +100,7 @@ class Run:
     joints: dict[int, np.ndarray] = field(default_factory=dict)
     diagnostics: list[tuple[int, str, str]] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
+    published: dict[str, dict[str, int]] = field(default_factory=dict)  # node → topic → count it reported
     bag_complete: bool = False
     non_finite_references: int = 0
 
@@ -205,6 +209,8 @@ def run_suite_with(folder: Path, scenario: Path, injection: Injection | None) ->
         elif message.topic == "/diagnostics":
             run.diagnostics += [(int.from_bytes(s.level, "little") if isinstance(s.level, bytes) else int(s.level),
                                  s.name, s.message) for s in decoded.status]
+            run.published.update({s.name.split(":")[0]: {kv.key: int(kv.value) for kv in s.values}
+                                  for s in decoded.status if s.message == CountingNode.PUBLISHED})
     return run
 
 
@@ -277,11 +283,14 @@ def _stopped(run: Run, name: str) -> bool:
 
 
 def _lost(run: Run) -> int:
-    """Messages the bag lacks of a completed lockstep run: one per tick of every stream."""
-    expected = {"/clock": TICKS + 1, "/uvms/joint_states": TICKS + 1, "/uvms/task_reference": TICKS + 1,
-                "/uvms/reference_joint_states": TICKS, "/uvms/guidance_status": TICKS,
-                "/uvms/active_chain": 1, "/uvms/operating_state": 1}
-    return sum(max(0, count - run.counts.get(topic, 0)) for topic, count in expected.items())
+    """Messages the bag of a completed run lacks: per topic, what mission, guidance and sim say they
+    published (their ``published counts`` at their stop) minus what the bag holds."""
+    assert sorted(run.published) == ["uvms_guidance", "uvms_mission", "uvms_sim"], run.published
+    published: dict[str, int] = {}
+    for counts in run.published.values():
+        for topic, count in counts.items():
+            published[topic] = published.get(topic, 0) + count
+    return sum(max(0, count - run.counts.get(topic, 0)) for topic, count in published.items())
 
 
 def _record(injection: Injection, run: Run, outcome: str) -> None:
@@ -324,6 +333,10 @@ def _assert_identical_joints(run: Run, clean: Run) -> None:
 def test_the_clean_run_completes_and_loses_nothing(clean: Run) -> None:
     assert _survived(clean), clean.outputs()
     assert _lost(clean) == 0 and clean.non_finite_references == 0
+    # What the nodes say they published is one message per tick of every stream, as the bag holds.
+    assert clean.published["uvms_sim"]["/uvms/joint_states"] == clean.counts["/uvms/joint_states"] == TICKS + 1
+    assert clean.published["uvms_guidance"]["/uvms/reference_joint_states"] == TICKS
+    assert clean.published["uvms_mission"]["/uvms/task_reference"] == TICKS + 1
     assert not any(s.flags & FLAG_HOLD for s in clean.statuses.values())
     LOST["clean"] = _lost(clean)
 
@@ -381,17 +394,23 @@ def test_an_out_of_range_measured_joint_never_gives_a_non_finite_or_silent_refer
 # --------------------------------------------------------------------------- lost, late, repeated, reordered
 
 
-def test_a_dropped_joint_state_ends_the_run_cleanly_with_the_reason(tmp_path: Path, scenario: Path) -> None:
+def _resent_ticks(run: Run) -> list[str]:
+    """The sim's WARN diagnostics for ticks it sent again (no reference within its resend period)."""
+    return [m for m in run.diagnostics_of("uvms_sim") if "sent again" in m]
+
+
+def test_a_dropped_joint_state_is_sent_again_and_the_run_completes_unchanged(tmp_path: Path, scenario: Path,
+                                                                              clean: Run) -> None:
     injection = Injection("q_a dropped -> guidance", fault="drop", **GUIDANCE_JOINTS)
     run = run_suite_with(tmp_path, scenario, injection)
-    errors = run.diagnostics_of("uvms_sim", 2)
-    _record(injection, run, f"sim ended the run (exit {run.exit_codes['sim']}): {errors[:1]}")
+    resent = _resent_ticks(run)
+    _record(injection, run, f"the sim sent the tick again ({resent[:1]}); run "
+            f"{'completed' if run.completed else 'stopped'}")
     _common_checks(run, injection)
-    assert run.exit_codes["sim"] == EXIT_REFERENCE_TIMEOUT
-    assert any(f"no reference stamped t = {FAULT_AT * STEP:g} s" in m for m in errors), errors
-    assert max(run.references) == _tick_stamp(FAULT_AT - 1)  # guidance answered every tick up to the lost one
-    # Every reference answered moved the sim on: one more joint state than references, none lost.
-    assert run.counts["/uvms/joint_states"] == run.counts["/uvms/reference_joint_states"] + 1 == FAULT_AT + 1
+    assert run.completed, run.outputs()
+    assert resent == [f"tick t = {FAULT_AT * STEP:g} s sent again: no reference within {RESEND_PERIOD:g} s"]
+    _assert_identical_joints(run, clean)
+    assert not any(s.flags & FLAG_HOLD for s in run.statuses.values())
 
 
 @pytest.mark.parametrize("injection", [
@@ -430,17 +449,19 @@ def test_faults_that_lose_nothing_leave_the_run_bit_identical(tmp_path: Path, sc
     Injection("q_a stamp jumps +0.5 s -> guidance", fault="jump", options=("--value", "0.5"), **GUIDANCE_JOINTS),
 ], ids=lambda injection: injection.name)
 def test_a_joint_state_with_a_wrong_stamp_is_never_solved_for_another_tick(tmp_path: Path, scenario: Path,
-                                                                            injection: Injection) -> None:
-    """A stamp not of the tick in flight: guidance must not answer the tick in flight with it (lockstep stalls,
-    the sim ends the run with the reason) nor publish a reference for a tick that never came."""
+                                                                            clean: Run, injection: Injection) -> None:
+    """A stamp not of the tick in flight: guidance must not answer the tick in flight with it nor publish a
+    reference for a tick that never came; the tick stalls until the sim sends it again, then the run goes on
+    as if nothing happened."""
     run = run_suite_with(tmp_path, scenario, injection)
-    errors = run.diagnostics_of("uvms_sim", 2)
-    _record(injection, run, f"sim ended the run (exit {run.exit_codes['sim']}): {errors[:1]}; guidance "
-            f"diagnostics: {run.diagnostics_of('uvms_guidance')[:1]}")
+    resent = _resent_ticks(run)
+    _record(injection, run, f"tick {FAULT_AT} stalled until the sim sent it again ({resent[:1]}); run "
+            f"{'completed' if run.completed else 'stopped'}")
     _common_checks(run, injection)
-    assert run.exit_codes["sim"] == EXIT_REFERENCE_TIMEOUT
-    assert any(f"no reference stamped t = {FAULT_AT * STEP:g} s" in m for m in errors), errors
-    assert sorted(run.references) == [_tick_stamp(k) for k in range(FAULT_AT)]
+    assert run.completed, run.outputs()
+    assert resent == [f"tick t = {FAULT_AT * STEP:g} s sent again: no reference within {RESEND_PERIOD:g} s"]
+    assert sorted(run.references) == [_tick_stamp(k) for k in range(TICKS)]
+    _assert_identical_joints(run, clean)
 
 
 # --------------------------------------------------------------------------- bad references into the sim

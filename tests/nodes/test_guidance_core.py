@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -162,3 +163,49 @@ def test_euler_secant_is_the_mean_rate_over_the_step() -> None:
     assert position[0] == 1.0 and velocity[0] == pytest.approx(2.1)  # (1.1² − 1²) / 0.1, not q̇_d(1) = 2
     position, velocity = reference(1.1)  # the step's end: the generator's own sample
     assert position[0] == pytest.approx(1.21) and velocity[0] == pytest.approx(2.2)
+
+
+@pytest.mark.parametrize("scenario", ["7.1.1", "7.3.1", "3d-two-uvms"])
+def test_a_guidance_started_mid_run_plans_the_libraries_next_step(scenario: str) -> None:
+    """A restarted guidance has its scene at the scenario's start. Its first step at t_k > 0, from the
+    measured joints and the mission's samples alone, must give the library run's next hardware positions:
+    nothing guidance integrated before t_k (its virtual chains' values) enters the step."""
+    from uvms_guidance.scenario import load_scenario
+    from uvms_mission.mission_run import MissionStepper
+
+    file = str(REPO / "config" / "scenarios" / f"{scenario}.yaml")
+    loaded = load_scenario(file)
+    step, k = loaded.spec.time.step, 150
+    stepper = MissionStepper(loaded)
+    for tick in range(k):
+        stepper.tick(tick * step)
+    at_k = dict(zip(stepper.variables, stepper.positions().tolist()))
+    stepper.tick(k * step)
+    next_positions = dict(zip(stepper.variables, stepper.positions().tolist()))
+    core, plan = configured_guidance(file)  # a fresh guidance: its scene at the scenario's start
+    buffer = ReferenceBuffer()
+    step_ns = round(step * 1e9)
+    for sample in plan.samples(tick_sample_stamps(k, step_ns, loaded.spec.time.integrator, resend=True)):
+        buffer.add(sample.stamp_ns, sample.revision, sample.names, sample.positions, sample.velocities)
+    hardware = [v for chain in loaded.chains if not chain.virtual for v in chain.spec.variables]
+    start = dict(zip(core.variables, core.scene.positions.tolist()))
+    assert max(abs(start[n] - at_k[n]) for n in hardware) > 0.05  # the fresh scene is far from t_k
+    outcome = core.step(k * step, step, hardware, [at_k[n] for n in hardware], buffer.reference())
+    assert not outcome.held, outcome.message
+    planned = dict(zip(outcome.names, outcome.positions))
+    assert max(abs(planned[n] - next_positions[n]) for n in hardware) <= 1e-12
+
+
+def test_a_mission_joining_mid_run_numbers_its_models_above_its_predecessors() -> None:
+    from uvms_mission.mission_core import MissionError
+
+    built = load_and_build(SCENARIO)
+    plan = MissionSupervisor(built.scenario, built=built)
+    plan.join_at(40)
+    # A predecessor that ran ticks 0..40 changed the model at most 41 times: revision 42 at most.
+    assert plan.revision == 43 and plan.active_chain().revision == 43
+    assert {s.revision for s in plan.samples([41 * STEP])} == {43}
+    changed = MissionSupervisor(built.scenario, built=load_and_build(SCENARIO))
+    changed.update = dataclasses.replace(changed.update, revision=1)  # as after one change of model
+    with pytest.raises(MissionError, match="only a fresh mission joins"):
+        changed.join_at(50)

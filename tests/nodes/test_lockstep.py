@@ -69,3 +69,17 @@ def test_gate_accepts_only_the_pending_stamp_and_times_out() -> None:
     assert gate.offer(STEP)
     assert not gate.offer(STEP)  # answered once
     assert not gate.timed_out(1e9)
+
+
+def test_gate_sends_a_waiting_tick_again_every_resend_period_until_answered() -> None:
+    gate = LockstepGate(timeout=5.0, resend_period=0.5)
+    assert not gate.resend_due(100.0)  # nothing pending
+    gate.expect(STEP, now=100.0)
+    assert not gate.resend_due(100.4)
+    assert gate.resend_due(100.5)      # due, and counted as sent at 100.5
+    assert not gate.resend_due(100.9)
+    assert gate.resend_due(101.0)
+    assert gate.timed_out(105.1)       # the timeout still counts from the first send
+    assert gate.offer(STEP)
+    assert not gate.resend_due(200.0)  # answered: nothing to send again
+    assert not LockstepGate(timeout=5.0).resend_due(1e9)  # no resend period: never

@@ -32,17 +32,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from support.ros_env import REPO, installed_node_command, require_built_workspace
-from uvms_guidance.scenario import load_scenario
+from support.ros_env import installed_node_command, require_built_workspace
+from support.suite_runs import JOINTS, SCENARIO, TICKS, library_only
 from uvms_mission.bag import bag_info, decode_messages
-from uvms_mission.mission_run import MissionStepper
 
 pytestmark = pytest.mark.dds
 
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
-TICKS = 3200
-STEP_NS = 10_000_000
-JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
 VEHICLE_ADDRESS, TOPSIDE_ADDRESS = "10.231.0.1", "10.231.0.2"
 PREFIX = 30
 RUN_TIMEOUT = 240.0
@@ -188,16 +183,6 @@ def run_two_hosts(hosts: Hosts, folder: Path, static_peers: bool, start_timeout:
                       hosts.link_bytes() - before, time.monotonic() - started)
 
 
-def _library_only() -> dict[int, np.ndarray]:
-    stepper = MissionStepper(load_scenario(SCENARIO))
-    columns = [stepper.variables.index(j) for j in JOINTS]
-    states = {0: stepper.positions()[columns]}
-    for k in range(TICKS):
-        stepper.tick(k * STEP_NS / 1e9)
-        states[(k + 1) * STEP_NS] = stepper.positions()[columns]
-    return states
-
-
 def test_the_scenario_runs_across_two_hosts_with_static_peers(hosts: Hosts, tmp_path: Path,
                                                              capsys: pytest.CaptureFixture[str]) -> None:
     run = run_two_hosts(hosts, tmp_path, static_peers=True)
@@ -221,7 +206,7 @@ def test_the_scenario_runs_across_two_hosts_with_static_peers(hosts: Hosts, tmp_
                 values = {kv.key: kv.value for kv in status.values}
                 if "real_time_factor" in values:
                     factor, stepping = float(values["real_time_factor"]), float(values["wall_time"])
-    expected = _library_only()
+    expected = library_only()
     assert sorted(recorded) == sorted(expected)
     worst = max(float(np.max(np.abs(recorded[s] - expected[s]))) for s in expected)
     assert worst <= 1e-9, worst

@@ -1,14 +1,17 @@
 """§7.1.1 through the three nodes over DDS (lockstep), against the library alone and the closed form.
 
-One main-job run per module (plus a second for determinism and one killed mid-run):
-they take seconds of wall time each, so the checks share them.
+One main-job run per module (plus a second for determinism, one with the nodes
+composed in one process, and one killed mid-run per node): they take seconds
+of wall time each, so the checks share them.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -16,47 +19,13 @@ import numpy as np
 import pytest
 import yaml
 
-from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_mission.bag import bag_info, decode_messages
-from uvms_guidance.scenario import load_scenario
-from uvms_mission.mission_run import MissionStepper
+from support.suite_runs import (TICKS, joint_states, library_only, node_pid, run_main_job, start_main_job,
+                                wait_for_recorded)
+from uvms_mission.bag import bag_info
 
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
-RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
-TICKS = 3200
 L_V3, LINKS = 2.65, (2.0, 2.0, 2.15)
-JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
 
 pytestmark = pytest.mark.dds
-
-
-def _run(output: Path, *options: str, timeout: float = 240) -> subprocess.CompletedProcess[str]:
-    require_built_workspace()
-    return subprocess.run([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(output), *options],
-                          capture_output=True, text=True, timeout=timeout)
-
-
-def _wait_for_recorded(metadata: Path, count: int, deadline: float) -> bool:
-    """Wait until the bag's metadata.yaml reports at least ``count`` messages (False at ``deadline``)."""
-    while time.monotonic() < deadline:
-        try:
-            recorded = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]["message_count"]
-        except (OSError, yaml.YAMLError, KeyError, TypeError):
-            recorded = 0
-        if recorded >= count:
-            return True
-        time.sleep(0.05)
-    return False
-
-
-def _joint_states(bag: Path) -> dict[int, np.ndarray]:
-    """Recorded actual joints by stamp (ns), in JOINTS order."""
-    out = {}
-    for message, decoded in decode_messages(bag):
-        if message.topic == "/uvms/joint_states":
-            assert list(decoded.name) == JOINTS
-            out[decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec] = np.array(decoded.position)
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -66,22 +35,19 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
     for i in range(2):
         folder = tmp_path_factory.mktemp(f"run{i}")
         # The first run is reviewed as the main job does (without the animation); the second is not.
-        result = _run(folder, "--no-animation" if i == 0 else "--no-review")
+        result = run_main_job(folder, "--no-animation" if i == 0 else "--no-review")
         assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
         folders.append(folder)
     return folders
 
 
-def _library_only() -> dict[int, np.ndarray]:
-    """The same scenario with the library alone (MissionStepper: same step, integrator and task)."""
-    stepper = MissionStepper(load_scenario(SCENARIO))
-    columns = [stepper.variables.index(j) for j in JOINTS]
-    step_ns = 10_000_000
-    states = {0: stepper.positions()[columns]}
-    for k in range(TICKS):
-        stepper.tick(k * step_ns / 1e9)
-        states[(k + 1) * step_ns] = stepper.positions()[columns]
-    return states
+@pytest.fixture(scope="module")
+def composed(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A main-job run with mission, guidance and sim in one process (``--compose``); it must end with exit 0."""
+    folder = tmp_path_factory.mktemp("composed")
+    result = run_main_job(folder, "--compose", "--no-review")
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return folder
 
 
 def _end_effector(q: np.ndarray) -> np.ndarray:
@@ -94,15 +60,23 @@ def _end_effector(q: np.ndarray) -> np.ndarray:
 
 
 def test_dds_run_matches_the_library_only_run_to_1e9(runs: list[Path]) -> None:
-    recorded = _joint_states(runs[0] / "bag")
-    expected = _library_only()
+    recorded = joint_states(runs[0] / "bag")
+    expected = library_only()
     assert sorted(recorded) == sorted(expected)
     worst = max(float(np.max(np.abs(recorded[s] - expected[s]))) for s in expected)
     assert worst <= 1e-9, worst
 
 
+def test_composed_run_records_the_same_joints_as_separate_processes(runs: list[Path], composed: Path) -> None:
+    separate, together = joint_states(runs[0] / "bag"), joint_states(composed / "bag")
+    assert sorted(together) == sorted(separate)
+    assert all(np.array_equal(together[s], separate[s]) for s in separate)
+    summary = json.loads((composed / "summary.json").read_text())
+    assert summary["ok"] and summary["outcome"] == "run complete" and summary["held_ticks"] == 0
+
+
 def test_main_job_reviews_the_run_with_the_end_effector_error_seen_here(runs: list[Path]) -> None:
-    recorded = _joint_states(runs[0] / "bag")
+    recorded = joint_states(runs[0] / "bag")
     p0 = _end_effector(recorded[0])
     from uvms_mission.trajectories import LinearPoly
     path = LinearPoly([0.0, 8.0, 16.0, 24.0, 32.0], [p0[0] + d for d in (0.0, 2.2, 0.0, 2.2, 0.0)])
@@ -118,7 +92,7 @@ def test_main_job_reviews_the_run_with_the_end_effector_error_seen_here(runs: li
 
 
 def test_end_effector_error_from_recorded_joints_is_below_a_millimetre(runs: list[Path]) -> None:
-    recorded = _joint_states(runs[0] / "bag")
+    recorded = joint_states(runs[0] / "bag")
     p0 = _end_effector(recorded[0])
     # The §7.1.1 task: x moves 2.2 m and back twice (quintic rest-to-rest, 8 s legs), y constant.
     from uvms_mission.trajectories import LinearPoly
@@ -128,14 +102,16 @@ def test_end_effector_error_from_recorded_joints_is_below_a_millimetre(runs: lis
     assert max(errors) <= 1e-3, max(errors)
 
 
-def test_two_runs_record_identical_joint_states(runs: list[Path]) -> None:
-    first, second = (_joint_states(r / "bag") for r in runs)
+def test_two_runs_record_identicaljoint_states(runs: list[Path]) -> None:
+    first, second = (joint_states(r / "bag") for r in runs)
     assert sorted(first) == sorted(second)
     assert all(np.array_equal(first[s], second[s]) for s in first)
 
 
-def test_bag_holds_every_topic_with_schema_qos_and_one_message_per_tick(runs: list[Path]) -> None:
-    info = bag_info(runs[0] / "bag")
+@pytest.mark.parametrize("layout", ["separate", "composed"])
+def test_bag_holds_every_topic_with_schema_qos_and_one_message_per_tick(runs: list[Path], composed: Path,
+                                                                       layout: str) -> None:
+    info = bag_info((runs[0] if layout == "separate" else composed) / "bag")
     assert info.complete
     topics = {t.name: t for t in info.topics}
     expected = {"/clock": TICKS + 1, "/uvms/joint_states": TICKS + 1, "/uvms/task_reference": TICKS + 1,
@@ -161,23 +137,18 @@ def test_summary_reports_the_run(runs: list[Path]) -> None:
 
 @pytest.mark.parametrize(("package", "executable"), [("uvms_guidance", "guidance_node"),
                                                    ("uvms_mission", "mission_node"), ("uvms_sim", "sim_node"),
-                                                   ("uvms_mission", "recorder_node")])
+                                                   ("uvms_mission", "recorder_node"),
+                                                   ("uvms_sim", "suite_container")])
 def test_killing_any_node_mid_run_ends_the_run_with_a_clear_message(tmp_path: Path, package: str,
                                                                     executable: str) -> None:
-    require_built_workspace()
-    process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(tmp_path)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    layout = ["--compose"] if executable == "suite_container" else []
+    process = start_main_job(tmp_path, *layout)
     try:
         deadline = time.monotonic() + 60
-        victim = None
-        while time.monotonic() < deadline and victim is None:
-            found = subprocess.run(["pgrep", "-P", str(process.pid), "-f", f"lib/{package}/{executable}"],
-                                   capture_output=True, text=True).stdout.split()
-            victim = int(found[0]) if found else None
-            time.sleep(0.1)
+        victim = node_pid(process, package, executable, deadline)
         assert victim is not None, f"{executable} never started"
         # Well into the run: the recorder has flushed a chunk (its metadata counts are rewritten at each).
-        assert _wait_for_recorded(tmp_path / "bag" / "metadata.yaml", 1000, deadline), \
+        assert wait_for_recorded(tmp_path / "bag" / "metadata.yaml", 1000, deadline), \
             "the run recorded no 1000 messages before the deadline"
         subprocess.run(["kill", "-KILL", str(victim)], check=True)
         stdout, stderr = process.communicate(timeout=60)
@@ -191,3 +162,33 @@ def test_killing_any_node_mid_run_ends_the_run_with_a_clear_message(tmp_path: Pa
     counts = {t.name: t.message_count for t in info.topics}
     assert 0 < counts["/uvms/joint_states"] < TICKS + 1
     assert info.complete == (executable != "recorder_node")
+
+
+def test_killing_the_whole_process_group_leaves_a_bag_that_recovers(tmp_path: Path) -> None:
+    """SIGKILL to the main job and every node at once (a power cut of the computer, ``kill -9 -PGID``): the bag
+    reads up to near the kill, and ``bag recover`` makes it complete and indexed again."""
+    job = start_main_job(tmp_path, "--no-review", new_session=True)
+    try:
+        assert wait_for_recorded(tmp_path / "bag" / "metadata.yaml", 1000, time.monotonic() + 90), \
+            "the run recorded no 1000 messages before the deadline"
+        os.killpg(job.pid, signal.SIGKILL)
+        job.communicate(timeout=30)
+    finally:
+        if job.poll() is None:
+            job.kill()
+            job.communicate(timeout=30)
+    assert job.returncode == -signal.SIGKILL
+    # Killed processes may linger as zombies until reaped; none of the group may still run.
+    listing = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(job.pid)], capture_output=True, text=True).stdout
+    running = [line for line in listing.splitlines() if not line.split()[1].startswith("Z")]
+    assert not running, f"processes of the group still running: {running}"
+    cut = bag_info(tmp_path / "bag")
+    assert not cut.complete
+    readable = {t.name: t.message_count for t in cut.topics}
+    assert 1000 <= sum(readable.values()) < 5 * TICKS
+    recovered = subprocess.run([sys.executable, "-m", "uvms_mission.bag", "recover", str(tmp_path / "bag")],
+                               capture_output=True, text=True, timeout=60)
+    assert recovered.returncode == 0, recovered.stdout + recovered.stderr
+    info = bag_info(tmp_path / "bag")
+    assert info.complete and {t.name: t.message_count for t in info.topics} == readable
+    assert len(joint_states(tmp_path / "bag")) == readable["/uvms/joint_states"]

@@ -27,6 +27,7 @@ setup(
     entry_points={
         "console_scripts": [
             'sim_node = uvms_sim.sim_node:main',
+            'suite_container = uvms_sim.suite_container:main',
         ],
     },
 )

@@ -22,7 +22,7 @@ FLAG_STALE_INPUT) with a diagnostic. In lockstep, a tick waits for the first
 active chain (latched, so it comes as soon as the mission is up); the sim's
 timeout ends a run whose mission never publishes one. Parameter ``recorders``
 (lockstep): how many recording subscriptions, besides the sim, the streams
-wait for before their first message
+and diagnostics wait for before their first message
 (:class:`~uvms_guidance.node_support.StartGate`).
 """
 
@@ -31,7 +31,6 @@ from __future__ import annotations
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
 
@@ -39,7 +38,7 @@ from uvms_guidance import guidance_core, topics
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
 from uvms_guidance.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
                                     step_nanoseconds, tick_count)
-from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
+from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_guidance.scene_builder import load_and_build
 
@@ -50,11 +49,13 @@ def _stamp_ns(msg: JointState) -> int:
     return msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
 
 
-class GuidanceNode(Node):
+class GuidanceNode(CountingNode):
     """Per-tick screw-theory guidance over DDS; holds safely on bad, stale or missing input."""
 
-    def __init__(self) -> None:
-        super().__init__("uvms_guidance")
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        """``cli_args``: ROS arguments of this node only (``--ros-args --params-file ...``), as a
+        process hosting several nodes gives them (:mod:`uvms_sim.suite_container`)."""
+        super().__init__("uvms_guidance", "solver", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         spec = built.scenario.spec
         self._mode = self.declare_parameter("mode", "lockstep").value
@@ -86,13 +87,14 @@ class GuidanceNode(Node):
         self._chain_received = False
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
-        self._diagnostics = DiagnosticsReporter(self, "solver")
         recorders = int(self.declare_parameter("recorders", 0).value)
         if recorders < 0:
             raise NodeConfigurationError(f"recorders must be 0 or more, got {recorders}")
         # In lockstep, streams wait for the sim and the recorders to be matched; in realtime they never wait.
         self._gate = StartGate(self, [] if self._mode == "realtime" else
-                               [(self._reference_pub, 1 + recorders), (self._status_pub, recorders)])
+                               [(self._reference_pub, 1 + recorders), (self._status_pub, recorders),
+                                (self.diagnostics.publisher, recorders)])
+        self.diagnostics.gate = self._gate
         self.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
         self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
@@ -241,7 +243,7 @@ class GuidanceNode(Node):
         """A WARN diagnostic when the reason to hold or refuse changes (not once per tick)."""
         if message != self._last_message:
             self._last_message = message
-            self._diagnostics.report(DiagnosticsReporter.WARN, message)
+            self.diagnostics.report(DiagnosticsReporter.WARN, message)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -19,6 +19,12 @@ Step k integrates from ``t_k`` to ``t_{k+1}``. Per tick (lockstep mode):
 4. the sim applies it, advances to ``t_{k+1}`` and goes back to 1; after the
    last step (k = N − 1) it publishes ``q_a(t_N)`` and ends the run.
 
+A tick after the first whose reference has not come within the sim's resend
+period is sent again (same messages): a node restarted mid-run then gets ``q_a(t_k)``, the
+mission answers a repeated ``q_a(t_k)`` with every stage sample of step k
+again, and guidance answers each tick once. That is how a restarted mission
+or guidance resumes a lockstep run.
+
 :class:`LockstepGate` is the sim's side of step 3–4, including the wall-time
 timeout that ends a run whose reference never comes.
 """
@@ -140,16 +146,32 @@ class ReferenceBuffer:
 
 @dataclass
 class LockstepGate:
-    """The sim's wait for the reference of the tick it published (wall-time timeout in s)."""
+    """The sim's wait for the reference of the tick it published (wall-time timeout in s).
+
+    ``resend_period`` (s of wall time, ``inf``: never): a tick still waiting that
+    long since it was last sent is due to be sent again (:meth:`resend_due`), so
+    that a node restarted mid-run, which missed the volatile ``q_a(t_k)``, gets
+    it. The timeout still counts from the first send.
+    """
 
     timeout: float
+    resend_period: float = math.inf
     expected_stamp: int | None = None
     deadline: float = math.inf
+    sent_at: float = math.inf
 
     def expect(self, stamp_ns: int, now: float) -> None:
         """Tick ``stamp_ns`` was published at wall time ``now``: wait for its reference."""
         self.expected_stamp = stamp_ns
         self.deadline = now + self.timeout
+        self.sent_at = now
+
+    def resend_due(self, now: float) -> bool:
+        """True (and the resend counted as done at ``now``) when the pending tick waited ``resend_period``."""
+        if self.expected_stamp is None or now - self.sent_at < self.resend_period:
+            return False
+        self.sent_at = now
+        return True
 
     def offer(self, stamp_ns: int) -> bool:
         """True (and stop waiting) when a reference stamped ``stamp_ns`` answers the pending tick.

@@ -5,9 +5,11 @@ executor its ``executor`` parameter names (``events``, the default:
 ``rclpy.experimental.EventsExecutor``, 1.6× the lockstep rate of the other
 in ``scripts/bench_suite.py``; ``single_threaded``: rclpy's default executor)
 until Ctrl-C or shutdown, and turns configuration errors into a one-line
-fatal log and exit code 2 instead of a traceback. A node ends its own run by
-setting ``exit_code`` and calling ``rclpy.shutdown()``; that code becomes the
-process's. Signals are handled on the node's thread (:class:`StopRequest`);
+fatal log and exit code 2 instead of a traceback (:func:`run_nodes`: several
+nodes on one executor in one process). A node ends its own run by setting
+``exit_code``; that code becomes the process's. A :class:`CountingNode`
+counts what it publishes and reports the counts on ``/diagnostics`` when it
+stops. Signals are handled on the node's thread (:class:`StopRequest`);
 a node that must not lose what is still on its way at Ctrl-C (the recorder)
 keeps spinning until it has been idle for a while. :class:`DiagnosticsReporter`
 logs a problem and publishes it on ``/diagnostics``; :class:`StartGate` holds a node's first
@@ -46,6 +48,10 @@ EXECUTORS: dict[str, Callable[[], Executor]] = {"events": EventsExecutor, "singl
 
 
 STOP_LIMIT = 5.0  # s a node may take to tear down once it stops spinning
+# s a stopping process keeps its publishers alive for its last messages (the counts) to be taken: a
+# subscriber reads a shared-memory sample from the writer's segment, which dies with the process. The
+# acknowledgement usually comes later (Fast DDS acknowledges on a 3-s heartbeat), so this is mostly a linger.
+LAST_WORDS_WAIT = 0.5
 
 
 class StopRequest:
@@ -102,37 +108,72 @@ def run_node(
     args: list[str] | None = None,
     stop: StopRequest | None = None,
 ) -> None:
-    """Spin the node built by ``make_node`` until Ctrl-C, SIGTERM or the node's own ``rclpy.shutdown()``.
+    """Spin the node built by ``make_node`` until Ctrl-C, SIGTERM or the node ends its run (``exit_code``).
 
     ``stop`` (default: stop at once) says how a signal ends the node (:class:`StopRequest`).
+    """
+    run_nodes([make_node], logger_name, configuration_errors, args, stop)
+
+
+def run_nodes(
+    make_nodes: Sequence[Callable[[], Node]],
+    logger_name: str,
+    configuration_errors: tuple[type[Exception], ...],
+    args: list[str] | None = None,
+    stop: StopRequest | None = None,
+) -> None:
+    """Build the nodes in order and spin them on one executor in this process (:func:`run_node`'s loop).
+
+    The nodes' ``executor`` parameters must agree. The process ends on a signal
+    (:class:`StopRequest`), when a node shuts the context down, or when a node
+    ends its run by setting ``exit_code``; then every :class:`CountingNode`
+    reports what it published, and the process's exit code is the first
+    non-zero ``exit_code`` of the nodes, in build order.
     """
     stop = stop or StopRequest()
     stop.install()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    nodes: list[Node] = []
     try:
-        node = make_node()
-        executor_name = node.declare_parameter("executor", "events").value
-        if executor_name not in EXECUTORS:
-            node.destroy_node()
-            raise NodeConfigurationError(f"executor must be one of {sorted(EXECUTORS)}, got {executor_name!r}")
+        for make_node in make_nodes:
+            nodes.append(make_node())
+        names = {node.get_name(): node.declare_parameter("executor", "events").value for node in nodes}
+        unknown = {name: value for name, value in names.items() if value not in EXECUTORS}
+        if unknown:
+            raise NodeConfigurationError(f"executor must be one of {sorted(EXECUTORS)}, got {unknown}")
+        if len(set(names.values())) > 1:
+            raise NodeConfigurationError(f"nodes of one process share one executor, got {names}")
     except (*configuration_errors, NodeConfigurationError, ParameterException) as error:
+        for node in nodes:
+            node.destroy_node()
         rclpy.logging.get_logger(logger_name).fatal(f"bad parameters: {error}")
         rclpy.try_shutdown()
         raise SystemExit(EXIT_BAD_CONFIGURATION) from None
-    executor = EXECUTORS[executor_name]()
-    executor.add_node(node)
+    executor = EXECUTORS[names[nodes[0].get_name()]]()
+    for node in nodes:
+        executor.add_node(node)
+    context = nodes[0].context
     try:
         # spin_once in a loop rather than spin(): EventsExecutor.spin() never returns after shutdown here.
-        while rclpy.ok(context=node.context) and not stop.done(node):
+        while (rclpy.ok(context=context) and not all(stop.done(node) for node in nodes)
+               and all(getattr(node, "exit_code", None) is None for node in nodes)):
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     except ExternalShutdownException:
         pass
     finally:
-        if stop.requested is None:  # the node ended its own run: its teardown gets STOP_LIMIT
+        if stop.requested is None:  # a node ended its own run: the teardown gets STOP_LIMIT
             faulthandler.dump_traceback_later(STOP_LIMIT, exit=True)
-        exit_code = getattr(node, "exit_code", 0)
+        if rclpy.ok(context=context):
+            counting = [node for node in nodes if isinstance(node, CountingNode)]
+            for node in counting:
+                node.report_published()
+            deadline = time.monotonic() + LAST_WORDS_WAIT
+            for node in counting:
+                node.diagnostics.wait_for_acknowledgement(max(0.0, deadline - time.monotonic()))
+        exit_code = next((code for code in (getattr(node, "exit_code", None) for node in nodes) if code), 0)
         executor.shutdown()
-        node.destroy_node()
+        for node in nodes:
+            node.destroy_node()
         rclpy.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
     if exit_code:
@@ -149,7 +190,13 @@ class DiagnosticsReporter:
     def __init__(self, node: Node, component: str) -> None:
         self._node = node
         self._name = f"{node.get_name()}: {component}"
-        self._publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.stream_qos())
+        self.publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.stream_qos())
+        self.topic = self.publisher.topic_name
+        self.gate: StartGate | None = None  # when set, statuses wait with the node's other first messages
+
+    def wait_for_acknowledgement(self, timeout: float) -> bool:
+        """Block until every reliable subscriber acknowledged the diagnostics published so far (or ``timeout`` s)."""
+        return self.publisher.wait_for_all_acked(Duration(seconds=timeout))
 
     def report(self, level: bytes, message: str, values: dict[str, str] | None = None) -> None:
         """Publish one status (with ``values`` as key-value pairs); WARN and ERROR are also logged."""
@@ -161,11 +208,58 @@ class DiagnosticsReporter:
         diagnostics = DiagnosticArray(status=[DiagnosticStatus(level=level, name=self._name, message=message,
                                                                values=pairs)])
         diagnostics.header.stamp = self._node.get_clock().now().to_msg()
-        self._publisher.publish(diagnostics)
+        if self.gate is not None:
+            self.gate.publish(self.publisher, diagnostics)
+        else:
+            self.publisher.publish(diagnostics)
 
-    def wait_for_acknowledgement(self, timeout: float) -> bool:
-        """Block until every reliable subscriber has the diagnostics published so far (or ``timeout`` s)."""
-        return self._publisher.wait_for_all_acked(Duration(seconds=timeout))
+
+class CountingNode(Node):
+    """A node that counts the messages it publishes per topic and reports the counts when it stops.
+
+    The bag's count check against the publishers (``run_suite``'s summary:
+    recorded = published on every topic, after a clean stop) rests on these
+    counts. Every publisher the node creates counts its successful
+    ``publish`` calls; :func:`run_nodes` calls :meth:`report_published` once
+    the node stops spinning, while the context is still up, and the node's
+    :attr:`diagnostics` carries them as one OK status whose values are
+    ``topic → count`` (that status counted on ``/diagnostics``). A node that
+    ends its own run sets :attr:`exit_code` (None while it runs).
+    """
+
+    PUBLISHED = "published counts"  # the message of the status carrying the counts
+    published: dict[str, int] | None = None  # None while rclpy's Node sets up its own (parameter events)
+
+    def __init__(self, node_name: str, component: str, **node_options: Any) -> None:
+        super().__init__(node_name, **node_options)
+        self.published = {}
+        self.exit_code: int | None = None
+        self.diagnostics = DiagnosticsReporter(self, component)
+
+    def create_publisher(self, msg_type: Any, topic: str, qos_profile: Any, **options: Any) -> Publisher:
+        """``Node.create_publisher``, counting each message its ``publish`` sent."""
+        publisher = super().create_publisher(msg_type, topic, qos_profile, **options)
+        if self.published is None:
+            return publisher
+        publish, name, published = publisher.publish, publisher.topic_name, self.published
+        published.setdefault(name, 0)
+
+        def counted_publish(message: Any) -> None:
+            publish(message)
+            published[name] += 1
+
+        publisher.publish = counted_publish
+        return publisher
+
+    def report_published(self) -> None:
+        """Publish the counts (this status included) on ``/diagnostics``.
+
+        :func:`run_nodes` then keeps the publisher alive up to
+        :data:`LAST_WORDS_WAIT` s for the recorder to take it.
+        """
+        counts = dict(self.published)
+        counts[self.diagnostics.topic] = counts.get(self.diagnostics.topic, 0) + 1
+        self.diagnostics.report(DiagnosticsReporter.OK, self.PUBLISHED, {t: str(n) for t, n in counts.items()})
 
 
 class StartGate:

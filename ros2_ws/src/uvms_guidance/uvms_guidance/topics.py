@@ -2,7 +2,9 @@
 
 Latched topics (active chain, operating state) are reliable and
 transient_local with depth 1, so a node that starts or restarts late still
-receives the current model. Streaming topics (joint states, references,
+receives the current model, as long as its publisher lives (DDS keeps a
+latched sample in its writer: a restarted mission finds none of its
+predecessor's). Streaming topics (joint states, references,
 status) are reliable, volatile, keep-last.
 """
 

@@ -142,6 +142,7 @@ class MissionSupervisor:
         for system, state in scenario.initial_states().items():
             state_code(scenario.file, system, state)
         self.update: ModelUpdate = self.machine.current
+        self._revision_offset = 0  # join_at: revisions above a predecessor's
         self.task = Task(scenario.spec, self.built.positions(), self.update.primary, switching=switching,
                          transition_time=transition_time)
         self.weights = self._full_weights(self.update.weights)
@@ -168,8 +169,23 @@ class MissionSupervisor:
     @property
     def revision(self) -> int:
         """Revision of the active chain in force: 1 for the initial model, + 1 at every change
-        (the state machine's revision + 1; 0 is no chain at all)."""
-        return self.update.revision + 1
+        (the state machine's revision + 1; 0 is no chain at all), above every revision of a
+        predecessor after :meth:`join_at`."""
+        return self.update.revision + 1 + self._revision_offset
+
+    def join_at(self, k: int) -> None:
+        """Number the models of a mission that joins a run at tick ``k`` above its predecessor's.
+
+        A mission restarted mid-run cannot read the model its predecessor was in
+        (a latched sample dies with its writer), so it starts again from the
+        scenario's initial states; its first revision is ``k + 3``. The state
+        machine changes the model at most once per tick boundary, so a
+        predecessor that ran ticks 0..k reached at most revision ``k + 2``, and
+        guidance sees a new revision, never an old number with a new meaning.
+        """
+        if self.update.revision:
+            raise MissionError(f"join_at({k}) after {self.update.revision} model changes: only a fresh mission joins")
+        self._revision_offset = k + 2
 
     def _full_weights(self, weights: Mapping[str, float]) -> dict[str, float]:
         """Weights of every scenario variable (default 1; run-time chains keep the solver's default)."""

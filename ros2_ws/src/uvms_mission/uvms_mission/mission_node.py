@@ -19,8 +19,15 @@ Obstacle positions on ``/uvms/environment`` (uvms_msgs/Environment, latched)
 replace the scenario's from the next tick boundary on (a malformed message
 is refused whole with a WARN diagnostic); in lockstep a message that arrives
 during the run applies at the first tick after its arrival.
-``recorders``: how many recording subscriptions, besides guidance, the task
-reference waits for before its first sample
+Joint states of the tick just answered (the sim sends a tick again when no
+reference came) get every stage sample of that step again, for a guidance
+restarted since. A mission whose first joint states are of a tick k > 0
+joins a run in progress (it was restarted, or started late): it cannot read
+its predecessor's model, so it starts from the scenario's initial states
+under revision k + 3 (above any of its predecessor's, published at once
+after the revision 1 of its start) with a WARN diagnostic.
+``recorders``: how many recording subscriptions, besides guidance, the
+mission's first messages (model, samples, diagnostics) wait for
 (:class:`~uvms_guidance.node_support.StartGate`).
 
 The mission's scene holds the measured joints and, for the virtual primary
@@ -36,13 +43,12 @@ from __future__ import annotations
 import math
 
 from builtin_interfaces.msg import Time
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
 from uvms_guidance import topics
 from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
-from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
+from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
 from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
@@ -54,11 +60,13 @@ def _time(stamp_ns: int) -> Time:
     return Time(sec=sec, nanosec=nanosec)
 
 
-class MissionNode(Node):
+class MissionNode(CountingNode):
     """Operating state, latched model topics and the per-tick task reference of one scenario."""
 
-    def __init__(self) -> None:
-        super().__init__("uvms_mission")
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        """``cli_args``: ROS arguments of this node only (``--ros-args --params-file ...``), as a
+        process hosting several nodes gives them (:mod:`uvms_sim.suite_container`)."""
+        super().__init__("uvms_mission", "task", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         switching = self.declare_parameter("switching", "smooth").value
         recorders = int(self.declare_parameter("recorders", 0).value)
@@ -75,9 +83,12 @@ class MissionNode(Node):
         self._chain_pub = self.create_publisher(ActiveChain, topics.ACTIVE_CHAIN, topics.latched_qos())
         self._state_pub = self.create_publisher(OperatingState, topics.OPERATING_STATE, topics.latched_qos())
         self._reference_pub = self.create_publisher(TaskReference, topics.TASK_REFERENCE, topics.stream_qos())
-        self._diagnostics = DiagnosticsReporter(self, "task")
-        # q_d goes out once guidance and the recorders are matched (none of step 0 is lost to discovery).
-        self._gate = StartGate(self, [(self._reference_pub, 1 + recorders)])
+        # Everything goes out once guidance and the recorders are matched: none of step 0 is lost to
+        # discovery, and a restarted mission's first model and diagnostics reach the recorder (a latched
+        # topic keeps only the last sample for a late subscriber).
+        self._gate = StartGate(self, [(self._reference_pub, 1 + recorders), (self._chain_pub, 1 + recorders),
+                                      (self._state_pub, recorders), (self.diagnostics.publisher, recorders)])
+        self.diagnostics.gate = self._gate
         self._last_tick = -1
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
@@ -91,7 +102,7 @@ class MissionNode(Node):
         data = self._mission.active_chain()
         chain = ActiveChain(**{name: getattr(data, name) for name in data.__dataclass_fields__})
         chain.header.stamp = _time(stamp_ns)
-        self._chain_pub.publish(chain)
+        self._gate.publish(self._chain_pub, chain)
         state = OperatingState(chain_revision=data.revision)
         state.header.stamp = chain.header.stamp
         file = self._mission.scenario.file
@@ -105,7 +116,7 @@ class MissionNode(Node):
                 since=_time(stamp_of(current.since)))
             for system, current in self._mission.update.states.items()
         ]
-        self._state_pub.publish(state)
+        self._gate.publish(self._state_pub, state)
 
     def _on_environment(self, msg: Environment) -> None:
         """Obstacle positions to apply at the next tick; a malformed message is refused whole (WARN)."""
@@ -116,7 +127,7 @@ class MissionNode(Node):
                    if not set(names) <= set(known) else
                    "positions are not finite" if not all(map(math.isfinite, flat)) else "")
         if problem:
-            self._diagnostics.report(DiagnosticsReporter.WARN, f"{topics.ENVIRONMENT} refused: {problem}")
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.ENVIRONMENT} refused: {problem}")
             return
         self._moved_obstacles.update({n: flat[3 * i: 3 * i + 3] for i, n in enumerate(names)})
 
@@ -124,11 +135,16 @@ class MissionNode(Node):
         stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
         k, remainder = divmod(stamp_ns, self._step_ns)
         if remainder:
-            self._diagnostics.report(DiagnosticsReporter.WARN, f"joint states stamped {stamp_ns} ns fall between "
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"joint states stamped {stamp_ns} ns fall between "
                                      f"ticks of {self._step_ns} ns: ignored")
             return
-        if k <= self._last_tick or k >= self._ticks or self._stopped:
-            return  # a repeated tick (its samples are out already), the end of the run, or a stopped mission
+        if k < self._last_tick or k >= self._ticks or self._stopped:
+            return  # an older tick (its samples are out already), the end of the run, or a stopped mission
+        if k == self._last_tick:  # sent again: a guidance restarted since may lack step k's samples
+            self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, True))
+            return
+        if self._last_tick < 0 < k:
+            self._join(k)
         skipped = k != self._last_tick + 1  # a realtime source skipped ticks: t_k was never sent
         self._last_tick = k
         try:
@@ -141,16 +157,33 @@ class MissionNode(Node):
         except (MissionError, OperatingStateError, KeyError, ValueError) as error:
             # No more references: guidance holds and the sim's timeout ends the run with this diagnostic out.
             self._stopped = f"mission stopped at t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s: {error}"
-            self._diagnostics.report(DiagnosticsReporter.ERROR, self._stopped)
+            self.diagnostics.report(DiagnosticsReporter.ERROR, self._stopped)
             return
         if update.changed:
             self._publish_model(stamp_ns)
-        stamps = tick_sample_stamps(k, self._step_ns, self._method, update.changed or skipped)
+        self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, update.changed or skipped))
+
+    def _publish_samples(self, stamps: list[int]) -> None:
+        """The task reference at ``stamps`` (ns), tagged with the revision in force."""
         for sample in self._mission.samples(stamps):
             reference = TaskReference(chain_revision=sample.revision, name=sample.names, position=sample.positions,
                                       velocity=sample.velocities)
             reference.header.stamp = _time(sample.stamp_ns)
             self._gate.publish(self._reference_pub, reference)
+
+    def _join(self, k: int) -> None:
+        """The first joint states are of tick k > 0: this mission joins a run in progress (restarted).
+
+        It starts from the scenario's initial states under a revision above any
+        of its predecessor's (:meth:`MissionSupervisor.join_at`), published now;
+        the guards then run on the measured joints as at every tick.
+        """
+        self._mission.join_at(k)
+        self._publish_model(k * self._step_ns)
+        self.diagnostics.report(
+            DiagnosticsReporter.WARN, f"joined the run at t = {k * self._step_ns / NANOSECONDS_PER_SECOND:.9g} s "
+            f"(first joint states of tick {k}): operating states start from the scenario's initial ones, "
+            f"active chain revision {self._mission.revision}", {"joined_tick": str(k)})
 
 
 def main(args: list[str] | None = None) -> None:

@@ -10,7 +10,20 @@ node that dies before (or the sim ending with an error, or ``--timeout``)
 ends the run with a message naming it; the bag stays readable. The summary
 (``summary.txt`` and ``summary.json`` in the run folder, also printed) holds
 the max task error and closure residual (from ``/uvms/guidance_status``), the
-operating-state changes, wall time and real-time factor.
+operating-state changes, wall time and real-time factor, and the bag's count
+check: mission, guidance and sim report on ``/diagnostics`` how many messages
+they published per topic when they stop
+(:class:`~uvms_guidance.node_support.CountingNode`); a completed run whose bag
+holds fewer on any topic, or lacks a node's report, is not ok.
+
+With ``--compose`` mission, guidance and sim run in one process
+(``uvms_sim suite_container``, same nodes and parameters) whose exit ends the
+run; the recorder stays a process of its own. The topics and the recorded
+numbers are the same; a lockstep tick no longer wakes three processes in turn.
+With ``--restart`` a mission or guidance that dies mid-run is started again
+(the sim sends the waiting tick again until it answers) and the summary lists
+each restart; the sim and the recorder are not restarted (the plant's state
+and the open bag die with them), so their death still ends the run.
 """
 from __future__ import annotations
 
@@ -31,24 +44,30 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_mission.bag import BagError, bag_info, decode_messages
 from uvms_guidance.scenario import ScenarioError, load_scenario
-from uvms_guidance.node_support import StopRequest
-from uvms_mission.suite import RECORDER, SIM, SuiteNode, parameter_argument, suite_nodes
+from uvms_guidance.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
+from uvms_mission.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
 
 
 def node_command(node: SuiteNode) -> list[str]:
     """The command line ``ros2 run`` would start for ``node``: its installed executable with its
     package's parameter file, then the run's overrides."""
     prefix = Path(get_package_prefix(node.package))
-    share = Path(get_package_share_directory(node.package))
-    command = [str(prefix / "lib" / node.package / node.executable), "--ros-args",
-               "--params-file", str(share / "config" / node.params_file)]
-    for name, value in node.overrides.items():
-        command += ["-p", parameter_argument(name, value)]
+    return [str(prefix / "lib" / node.package / node.executable), *node_arguments(node)]
+
+
+def container_command(scenario: str, executor: str | None, switching: str | None, plant: str | None) -> list[str]:
+    """The command line of ``uvms_sim suite_container`` hosting mission, guidance and sim for a run."""
+    package, executable = CONTAINER.split("/")
+    command = [str(Path(get_package_prefix(package)) / "lib" / package / executable), "--scenario", scenario]
+    for option, value in (("--executor", executor), ("--switching", switching), ("--plant", plant)):
+        command += [option, value] if value is not None else []
     return command
 
 
+COUNTING_NODES = ("uvms_mission", "uvms_guidance", "uvms_sim")  # their published counts close a clean run
 DEFAULT_SCENARIO = Path("config") / "scenarios" / "7.1.1.yaml"
 RECORDER_STOP_WITHIN = StopRequest(quiet=0.5).stop_within  # s the recorder may take at Ctrl-C (drain, close)
+MAX_RESTARTS = 3   # restarts of one node in a run (--restart)
 STOP_GRACE = 0.5   # s between the sim's end and stopping the other nodes (last messages reach the recorder)
 POLL = 0.05        # s between process checks
 SIGNAL_NAMES = {-s.value: s.name for s in signal.Signals}
@@ -104,19 +123,27 @@ class RunSummary:
     bag: str = ""
     bag_complete: bool = False
     topic_counts: dict[str, int] = field(default_factory=dict)
+    published_counts: dict[str, int] = field(default_factory=dict)  # per topic, summed over the nodes' reports
+    counted_nodes: list[str] = field(default_factory=list)          # nodes whose published counts are in the bag
+    messages_lost: dict[str, int] = field(default_factory=dict)     # published − recorded, where positive
+    restarts: list[str] = field(default_factory=list)               # nodes restarted mid-run (--restart)
 
     def lines(self) -> list[str]:
         """The human-readable summary."""
-        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}",
-               f"ticks: {self.ticks}   max task error: {self.max_task_error:.3g}   "
-               f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}",
-               f"operating-state changes: {len(self.operating_state_changes)}"]
+        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}"]
+        out += [f"restart: {entry}" for entry in self.restarts]
+        out += [f"ticks: {self.ticks}   max task error: {self.max_task_error:.3g}   "
+                f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}",
+                f"operating-state changes: {len(self.operating_state_changes)}"]
         out += [f"  {change}" for change in self.operating_state_changes]
         out.append(f"wall time: {self.wall_time:.3f} s stepping, {self.total_wall_time:.3f} s in all; "
                    f"real-time factor {self.real_time_factor:.1f}")
         out.append(f"bag {self.bag}: {sum(self.topic_counts.values())} messages on {len(self.topic_counts)} topics, "
                    f"{'complete' if self.bag_complete else 'TRUNCATED (python -m uvms_mission.bag recover <bag>)'}")
         out += [f"  {topic:32} {count:8d}" for topic, count in sorted(self.topic_counts.items())]
+        lost = ", ".join(f"{topic} {count}" for topic, count in sorted(self.messages_lost.items())) or "none"
+        out.append(f"publisher counts of {', '.join(self.counted_nodes) or 'no node'}: "
+                   f"{sum(self.published_counts.values())} published, lost in the bag: {lost}")
         return out
 
 
@@ -137,26 +164,48 @@ def summarise_bag(summary: RunSummary, bag_dir: Path) -> None:
         elif message.topic == "/diagnostics":
             for status in decoded.status:
                 values = {kv.key: kv.value for kv in status.values}
+                if status.message == CountingNode.PUBLISHED:
+                    summary.counted_nodes.append(status.name.split(":")[0])
+                    for topic, count in values.items():
+                        summary.published_counts[topic] = summary.published_counts.get(topic, 0) + int(count)
                 if "real_time_factor" in values:
                     summary.ticks = int(values["ticks"])
                     summary.wall_time = float(values["wall_time"])
                     summary.real_time_factor = float(values["real_time_factor"])
+    summary.messages_lost = {topic: count - summary.topic_counts.get(topic, 0)
+                             for topic, count in summary.published_counts.items()
+                             if count > summary.topic_counts.get(topic, 0)}
     summary.max_task_error = max(task_errors, default=math.nan)
     summary.max_closure_residual = max(residuals, default=math.nan)
 
 
-def _supervise(processes: dict[str, subprocess.Popen[bytes]], sim: str, timeout: float) -> tuple[bool, str]:
-    """Wait for the sim to end the run; (ok, outcome) naming the node that ended it otherwise."""
-    deadline = time.monotonic() + timeout
+def _supervise(processes: dict[str, subprocess.Popen[bytes]], ends_run: str, timeout: float,
+               restart: dict[str, list[str]], restarts: list[str]) -> tuple[bool, str]:
+    """Wait for ``ends_run`` to end the run; (ok, outcome) naming the node that ended it otherwise.
+
+    A node of ``restart`` (name → command) that dies is started again (its new
+    process replaces the old one in ``processes``), at most
+    :data:`MAX_RESTARTS` times, unless it refused its parameters (exit 2:
+    it would again); each restart is listed in ``restarts``.
+    """
+    started = time.monotonic()
+    deadline = started + timeout
     while time.monotonic() < deadline:
-        for name, process in processes.items():
+        for name, process in list(processes.items()):
             code = process.poll()
             if code is None:
                 continue
-            if name == sim and code == 0:
+            if name == ends_run and code == 0:
                 return True, "run complete"
-            if name == sim and code > 0:
+            if name == ends_run and code > 0:
                 return False, f"{name} ended the run with {describe_exit(code)} (its /diagnostics say why)"
+            restarted = sum(entry.startswith(f"{name} ") for entry in restarts)
+            if name in restart and code != EXIT_BAD_CONFIGURATION and restarted < MAX_RESTARTS:
+                restarts.append(f"{name} restarted {time.monotonic() - started:.2f} s into the job "
+                                f"({describe_exit(code)})")
+                print(f"run_suite: {restarts[-1]}", flush=True)
+                processes[name] = subprocess.Popen(restart[name])
+                continue
             return False, f"node {name} died mid-run ({describe_exit(code)}); run stopped"
         time.sleep(POLL)
     return False, f"run did not end within --timeout {timeout:g} s; stopped"
@@ -176,6 +225,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="the mission's switching at state changes (default: its parameter file, smooth)")
     parser.add_argument("--plant", choices=("kinematic", "dynamic"), default=None,
                         help="the sim's plant (default: the scenario's plant.model, kinematic if absent)")
+    parser.add_argument("--compose", action="store_true",
+                        help="run mission, guidance and sim in one process (uvms_sim suite_container, faster "
+                             "lockstep); the recorder stays a process of its own")
+    parser.add_argument("--restart", action="store_true",
+                        help="restart mission or guidance when it dies mid-run (at most 3 times each); "
+                             "the run resumes at the tick it was on")
     parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
     parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
@@ -189,8 +244,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         run_dir = args.output if args.output is not None else Path("runs") / f"{scenario.stem}-{stamp}"
         bag_dir = run_dir / "bag"
         commands = {node.name: node_command(node)
-                    for node in suite_nodes(str(scenario), str(bag_dir), args.executor, args.switching, args.plant)}
+                    for node in suite_nodes(str(scenario), str(bag_dir), args.executor, args.switching, args.plant,
+                                            restarts=args.restart)}
         recorder = {RECORDER: commands.pop(RECORDER)}
+        if args.compose:
+            commands = {CONTAINER: container_command(str(scenario), args.executor, args.switching, args.plant)}
+        ends_run = CONTAINER if args.compose else SIM
+        restart = {name: command for name, command in commands.items() if args.restart and name in RESTARTABLE}
     except PackageNotFoundError as error:
         print(f"run_suite: package {error} is not installed in this environment: "
               "run './uvms setup', then 'source scripts/env.sh'", file=sys.stderr)
@@ -204,20 +264,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     # The recorder starts first and stops last, so it sees the whole run.
     recording = {n: subprocess.Popen(c) for n, c in recorder.items()}
     processes = {n: subprocess.Popen(c) for n, c in commands.items()}
+    restarts: list[str] = []
+    supervised = {**recording, **processes}  # restarted nodes replace their dead process here
     try:
-        ok, outcome = _supervise({**recording, **processes}, SIM, args.timeout)
+        ok, outcome = _supervise(supervised, ends_run, args.timeout, restart, restarts)
         if ok:
             time.sleep(STOP_GRACE)
     finally:
-        _stop(processes)
+        _stop({n: p for n, p in supervised.items() if n not in recording})
         _stop(recording, timeout=RECORDER_STOP_WITHIN + 1.0)  # it first takes what is still on its way
-    summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started)
+    summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started, restarts=restarts)
     try:
         summarise_bag(summary, bag_dir)
     except BagError as error:
         summary.ok, summary.outcome = False, f"{outcome}; bag {bag_dir} unreadable: {error}"
+    uncounted = sorted(set(COUNTING_NODES) - set(summary.counted_nodes))
     if ok and not summary.bag_complete:
         summary.ok, summary.outcome = False, f"{outcome}, but the bag is incomplete"
+    elif ok and (summary.messages_lost or uncounted):
+        summary.ok = False
+        summary.outcome = (f"{outcome}, but the bag lacks messages the nodes published: {summary.messages_lost}"
+                           if summary.messages_lost else f"{outcome}, but no published counts from {uncounted}")
     text = "\n".join(summary.lines())
     (run_dir / "summary.txt").write_text(text + "\n")
     (run_dir / "summary.json").write_text(json.dumps(asdict(summary), indent=2, allow_nan=True) + "\n")

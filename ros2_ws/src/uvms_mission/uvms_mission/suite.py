@@ -17,7 +17,10 @@ then the overrides of the run:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
+
+from ament_index_python.packages import get_package_share_directory
 
 ParameterValue = bool | int | float | str
 
@@ -40,16 +43,23 @@ class SuiteNode:
 
 RECORDER = "uvms_mission/recorder_node"
 SIM = "uvms_sim/sim_node"
+CONTAINER = "uvms_sim/suite_container"  # mission, guidance and sim in one process
+# Nodes a run may restart when they die mid-run: they resume from the latched active chain and the
+# ticks the sim sends again. The sim's plant state (and the recorder's open file) die with them.
+RESTARTABLE = ("uvms_mission/mission_node", "uvms_guidance/guidance_node")
+RESTART_REFERENCE_TIMEOUT = 30.0  # s a tick may wait for its reference while a restarted node starts
 
 
 def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = None,
-                plant: Any = None) -> list[SuiteNode]:
+                plant: Any = None, restarts: bool = False) -> list[SuiteNode]:
     """The nodes of a lockstep run of ``scenario`` recorded to the bag folder ``bag``, recorder first.
 
     ``executor`` (``events`` / ``single_threaded``), ``switching`` (``smooth``
     / ``abrupt``) and the sim's ``plant`` (``kinematic`` / ``dynamic``;
     empty: the scenario's) override the parameter files when given. The
     values are strings, or launch substitutions resolved at launch time.
+    With ``restarts`` (nodes of :data:`RESTARTABLE` are restarted when they
+    die) the sim waits up to :data:`RESTART_REFERENCE_TIMEOUT` s for a reference.
     """
     common: dict[str, Any] = {"scenario": scenario}
     if executor is not None:
@@ -62,8 +72,19 @@ def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = 
         SuiteNode("uvms_mission", "mission_node", "mission.yaml", mission),
         SuiteNode("uvms_guidance", "guidance_node", "guidance.yaml", {**common, "recorders": 1}),
         SuiteNode("uvms_sim", "sim_node", "sim.yaml",
-                  {**common, "expected_subscribers": 3, **({"plant": plant} if plant is not None else {})}),
+                  {**common, "expected_subscribers": 3, **({"plant": plant} if plant is not None else {}),
+                   **({"reference_timeout": RESTART_REFERENCE_TIMEOUT} if restarts else {})}),
     ]
+
+
+def node_arguments(node: SuiteNode) -> list[str]:
+    """The ROS arguments ``ros2 run`` would give ``node``: its package's parameter file, then the
+    run's overrides (``--ros-args --params-file <share>/config/<file> -p name:=value ...``)."""
+    share = Path(get_package_share_directory(node.package))
+    arguments = ["--ros-args", "--params-file", str(share / "config" / node.params_file)]
+    for name, value in node.overrides.items():
+        arguments += ["-p", parameter_argument(name, value)]
+    return arguments
 
 
 def parameter_argument(name: str, value: ParameterValue) -> str:

@@ -21,7 +21,11 @@ Modes (parameter ``mode``):
   ``q_a(t_k)`` and waits for the reference stamped ``t_k``
   (:class:`~uvms_guidance.lockstep.LockstepGate`); then it applies it, steps
   and publishes ``t_{k+1}``. No reference within ``reference_timeout`` s of
-  wall time ends the run with an ERROR diagnostic and exit code 3.
+  wall time ends the run with an ERROR diagnostic and exit code 3. A tick
+  after the first still waiting after ``resend_period`` s (default 0.5; 0:
+  never) is sent again
+  (a WARN diagnostic once per tick), so that a mission or guidance restarted
+  mid-run gets ``q_a(t_k)`` and the run resumes.
 - ``realtime``: one step per Δt of wall time, applying the latest reference.
 
 After the last step the sim publishes ``q_a(t_N)``, an OK diagnostic
@@ -31,10 +35,9 @@ that is how the main job knows the run has ended.
 
 from __future__ import annotations
 
+import math
 import time
 
-import rclpy
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -42,7 +45,7 @@ from sensor_msgs.msg import JointState
 
 from uvms_guidance import topics
 from uvms_guidance.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
-from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, run_node
 from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_guidance.scene_builder import load_and_build
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
@@ -64,11 +67,13 @@ def _pairs(node: Node, names_parameter: str, values_parameter: str) -> dict[str,
     return dict(zip(names, (float(v) for v in values)))
 
 
-class SimNode(Node):
+class SimNode(CountingNode):
     """ROS 2 wrapper of :class:`KinematicPlant` with its own simulated clock."""
 
-    def __init__(self) -> None:
-        super().__init__("uvms_sim")
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        """``cli_args``: ROS arguments of this node only (``--ros-args --params-file ...``), as a
+        process hosting several nodes gives them (:mod:`uvms_sim.suite_container`)."""
+        super().__init__("uvms_sim", "plant", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         scenario = built.scenario
         spec = scenario.spec
@@ -78,7 +83,8 @@ class SimNode(Node):
         self._expected_subscribers = int(self.declare_parameter("expected_subscribers", 2).value)
         self._start_delay = float(self.declare_parameter("start_delay", 0.3).value)
         self._start_timeout = float(self.declare_parameter("start_timeout", 30.0).value)
-        self._gate = LockstepGate(float(self.declare_parameter("reference_timeout", 5.0).value))
+        self._gate = LockstepGate(float(self.declare_parameter("reference_timeout", 5.0).value),
+                                  float(self.declare_parameter("resend_period", 0.5).value) or math.inf)
         model = self.declare_parameter("plant", "").value or spec.plant.model
         if model not in PLANT_MODELS:
             raise NodeConfigurationError(f"plant must be one of {list(PLANT_MODELS)} (or empty: the scenario's), "
@@ -104,10 +110,10 @@ class SimNode(Node):
         self._biting: dict[str, list[str]] = {}  # limit → what it bites on now (rate limits, saturation, ...)
         self._saturated_time: dict[str, float] = {}
         self._latest_reference: JointState | None = None
-        self.exit_code = 0
+        self._sent: tuple[JointState, Clock] | None = None  # q_a(t_k) and /clock of the tick last published
+        self._resent_stamp: int | None = None
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, topics.stream_qos())
         self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
-        self._diagnostics = DiagnosticsReporter(self, "plant")
         self._reference_sub = self.create_subscription(
             JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.stream_qos())
         self._created = time.monotonic()
@@ -130,7 +136,7 @@ class SimNode(Node):
         stamp_ns = self._k * self._step_ns
         for joint in self._faults.due(seconds(stamp_ns)):
             self._plant.lock(joint)
-            self._diagnostics.report(DiagnosticsReporter.WARN, f"fault: joint {joint} locked at t = {seconds(stamp_ns):g} s",
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"fault: joint {joint} locked at t = {seconds(stamp_ns):g} s",
                                      {"locked_joints": ",".join(self._plant.locked), "t": f"{seconds(stamp_ns):.9g}"})
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
@@ -139,6 +145,7 @@ class SimNode(Node):
         state.name = self._plant.names
         state.position = self._plant.positions
         state.velocity = self._plant.velocities
+        self._sent = (state, clock)
         self._state_pub.publish(state)
         self._clock_pub.publish(clock)
         if self._k >= self._ticks:
@@ -151,10 +158,10 @@ class SimNode(Node):
         try:
             report = self._plant.apply_reference(msg.name, msg.position, self._step)
         except PlantInputError as error:
-            self._diagnostics.report(DiagnosticsReporter.ERROR, f"reference rejected: {error}")
+            self.diagnostics.report(DiagnosticsReporter.ERROR, f"reference rejected: {error}")
             return
         if report.unknown:
-            self._diagnostics.report(DiagnosticsReporter.WARN, f"reference names unknown to the plant: {report.unknown}")
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"reference names unknown to the plant: {report.unknown}")
         if isinstance(self._plant, KinematicPlant):
             self._report_biting("rate limit", report.rate_limited)
             return
@@ -171,7 +178,7 @@ class SimNode(Node):
             return
         self._biting[limit] = items
         text = f"{limit} bites on {items}" if items else f"{limit} no longer bites"
-        self._diagnostics.report(DiagnosticsReporter.WARN if items else DiagnosticsReporter.OK, text,
+        self.diagnostics.report(DiagnosticsReporter.WARN if items else DiagnosticsReporter.OK, text,
                                  {limit.replace(" ", "_"): ",".join(items)})
 
     def _on_reference(self, msg: JointState) -> None:
@@ -203,6 +210,15 @@ class SimNode(Node):
                           f"{self._state_pub.get_subscription_count()}/{self._expected_subscribers} subscribers on "
                           f"{topics.JOINT_STATES}, {self._reference_sub.get_publisher_count()} publisher(s) on "
                           f"{topics.REFERENCE_JOINT_STATES} (is uvms_guidance running with an active chain?)")
+        elif self._k > 0 and self._gate.resend_due(now) and not self._gate.timed_out(now):
+            # Not tick 0: its wait is the peers' discovery of each other (seconds on a loaded machine), not a loss.
+            state, clock = self._sent
+            self._state_pub.publish(state)
+            self._clock_pub.publish(clock)
+            if self._resent_stamp != self._gate.expected_stamp:  # once per tick, not per resend
+                self._resent_stamp = self._gate.expected_stamp
+                self.diagnostics.report(DiagnosticsReporter.WARN, f"tick t = {seconds(self._gate.expected_stamp):.9g} s "
+                                        f"sent again: no reference within {self._gate.resend_period:g} s")
         elif self._gate.timed_out(now):
             self._end(EXIT_REFERENCE_TIMEOUT,
                       f"no reference stamped t = {seconds(self._gate.expected_stamp):.9g} s on "
@@ -227,20 +243,17 @@ class SimNode(Node):
                   "real_time_factor": f"{factor:.6g}", "locked_joints": ",".join(self._plant.locked)}
         if isinstance(self._plant, DynamicPlant):  # seconds each thruster was saturated over the run
             values["thrust_saturation_times"] = ",".join(f"{k}={t:.3f}" for k, t in self._saturated_time.items())
-        self._diagnostics.report(
+        self.diagnostics.report(
             DiagnosticsReporter.OK, f"run complete: {self._ticks} steps, {sim_time:g} s simulated in {wall:.3f} s "
             f"(real-time factor {factor:.1f})", values)
         self._end(0, "")
 
     def _end(self, code: int, message: str) -> None:
-        """Publish the reason (if any), let subscribers receive everything, and stop spinning."""
+        """Publish the reason (if any) and end the run (``exit_code``: :func:`run_nodes` stops spinning)."""
         if message:
-            self._diagnostics.report(DiagnosticsReporter.ERROR, message)
-        self._diagnostics.wait_for_acknowledgement(2.0)
-        self._state_pub.wait_for_all_acked(Duration(seconds=2.0))
+            self.diagnostics.report(DiagnosticsReporter.ERROR, message)
         self.exit_code = code
         self._watchdog.cancel()
-        rclpy.shutdown()
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,0 +1,71 @@
+"""The lockstep nodes of a run in one process: mission, guidance and sim on one executor.
+
+``ros2 run uvms_sim suite_container [--scenario FILE] [--executor E] [--switching S] [--plant P]``
+builds the same three nodes, with the same parameter files and overrides, as
+the main job starts in three processes (:func:`uvms_mission.suite.suite_nodes`;
+each node gets its own arguments, as in a ROS 2 component container). They
+still talk over DDS, so a recorder, ``ros2 topic echo`` or a bridge in another
+process sees every topic as before. What changes is the hop between them:
+a message from one node to another in the process is handed over by Fast DDS
+in the publishing thread (intra-process delivery), not woken up in another
+process through shared memory. In lockstep a tick crosses sim → mission →
+guidance → sim, three such hops in series, and on a 2-core machine the
+wake-ups of the three-process ring cost more than the planning itself
+(``scripts/bench_dds_ring.py``, ``scripts/bench_suite.py --compose``).
+
+The recorder stays a process of its own, so a crash here does not take the
+record down with it. The process ends with the sim: exit 0 after the last
+step, the sim's exit code on a timeout; a mission or guidance that stops
+with an error leaves the sim to time out, as in separate processes. Further
+ROS arguments (``--ros-args -r ...``) apply to every node.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from functools import partial
+from typing import Callable, Sequence
+
+from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
+
+from uvms_guidance.guidance_node import GuidanceNode
+from uvms_guidance.lockstep import LockstepError
+from uvms_guidance.node_support import NodeConfigurationError, run_nodes
+from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_mission.mission_node import MissionNode
+from uvms_mission.suite import RECORDER, node_arguments, suite_nodes
+from uvms_sim.plant import PlantInputError
+from uvms_sim.sim_node import SimNode
+
+NODE_CLASSES: dict[str, Callable[..., Node]] = {
+    "uvms_mission/mission_node": MissionNode,
+    "uvms_guidance/guidance_node": GuidanceNode,
+    "uvms_sim/sim_node": SimNode,
+}
+
+
+def node_makers(scenario: str, executor: str | None = None, switching: str | None = None,
+                plant: str | None = None) -> list[Callable[[], Node]]:
+    """One constructor per lockstep node of the suite table, each with its own ROS arguments."""
+    nodes = [node for node in suite_nodes(scenario, "", executor, switching, plant) if node.name != RECORDER]
+    missing = [node.name for node in nodes if node.name not in NODE_CLASSES]
+    if missing:
+        raise NodeConfigurationError(f"the suite table names nodes this container cannot host: {missing}")
+    return [partial(NODE_CLASSES[node.name], cli_args=node_arguments(node)) for node in nodes]
+
+
+def main(args: Sequence[str] | None = None) -> None:
+    """Entry point of ``ros2 run uvms_sim suite_container``."""
+    argv = list(sys.argv if args is None else args)
+    parser = argparse.ArgumentParser(prog="suite_container", description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="scenario file (path or package://...)")
+    parser.add_argument("--executor", choices=("events", "single_threaded"), default=None,
+                        help="executor of the process (default: the nodes' parameter files)")
+    parser.add_argument("--switching", choices=("smooth", "abrupt"), default=None)
+    parser.add_argument("--plant", choices=("kinematic", "dynamic"), default=None)
+    options = parser.parse_args(remove_ros_args(argv)[1:])
+    makers = node_makers(options.scenario, options.executor, options.switching, options.plant)
+    run_nodes(makers, "uvms_suite_container",
+              (PlantInputError, ScenarioError, LockstepError, NodeConfigurationError), argv)

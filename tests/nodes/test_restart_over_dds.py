@@ -1,0 +1,89 @@
+"""Restarts mid-run (``run_suite --restart``): mission and guidance resume; the sim's death still ends the run.
+
+Each test runs §7.1.1 through the main job, kills one node with SIGKILL once
+the bag holds a third of the run, and lets the job go on. The sim sends the
+waiting tick again every 0.5 s; the restarted node answers it from the
+latched active chain and the tick's messages, and the run ends as usual.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from support.suite_runs import TICKS, joint_states, library_only, node_pid, start_main_job, wait_for_recorded
+from uvms_mission.bag import bag_info, decode_messages
+
+pytestmark = pytest.mark.dds
+
+
+def _kill_mid_run(folder: Path, package: str, executable: str) -> subprocess.Popen[str]:
+    """Start the main job with ``--restart``, kill ``executable`` a third into the run, return the job."""
+    job = start_main_job(folder, "--restart", "--no-review")
+    deadline = time.monotonic() + 90
+    victim = node_pid(job, package, executable, deadline)
+    assert victim is not None, f"{executable} never started"
+    assert wait_for_recorded(folder / "bag" / "metadata.yaml", 5 * TICKS // 3, deadline), "the run did not get going"
+    subprocess.run(["kill", "-KILL", str(victim)], check=True)
+    return job
+
+
+def _finish(job: subprocess.Popen[str]) -> tuple[str, str]:
+    try:
+        return job.communicate(timeout=180)
+    finally:
+        if job.poll() is None:
+            job.send_signal(signal.SIGINT)
+            job.communicate(timeout=30)
+
+
+def _diagnostics(bag: Path) -> list[str]:
+    return [status.message for message, decoded in decode_messages(bag) if message.topic == "/diagnostics"
+            for status in decoded.status]
+
+
+@pytest.mark.parametrize(("package", "executable"), [("uvms_guidance", "guidance_node"),
+                                                   ("uvms_mission", "mission_node")])
+def test_a_restarted_node_resumes_the_run_and_it_ends_as_the_library_run(tmp_path: Path, package: str,
+                                                                         executable: str) -> None:
+    stdout, stderr = _finish(_kill_mid_run(tmp_path, package, executable))
+    assert f"restart: {package}/{executable} restarted" in stdout and "(killed by SIGKILL)" in stdout, stdout + stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
+    assert summary["ticks"] == TICKS and summary["held_ticks"] == 0
+    # The restarted node planned from the resent tick alone: the run is the library run, to 1e-9.
+    recorded, expected = joint_states(tmp_path / "bag"), library_only()
+    assert sorted(recorded) == sorted(expected)
+    assert max(float(np.max(np.abs(recorded[s] - expected[s]))) for s in expected) <= 1e-9
+    diagnostics = _diagnostics(tmp_path / "bag")
+    assert any(m.startswith("tick t = ") and "sent again" in m for m in diagnostics), diagnostics
+    # The bag holds what every node alive at the end published; the killed one's counts died with it.
+    assert summary["messages_lost"] == {} and sorted(summary["counted_nodes"]) == [
+        "uvms_guidance", "uvms_mission", "uvms_sim"]
+    if executable == "mission_node":
+        joined = [m for m in diagnostics if m.startswith("joined the run at t = ")]
+        assert len(joined) == 1, diagnostics
+        revision = int(joined[0].rsplit(" ", 1)[1])
+        assert revision > 3  # above any revision the first mission could have reached
+        # The first mission's model (and the second's at its start), then the second's as it joined.
+        changes = summary["operating_state_changes"]
+        assert changes[-1] == f"revision {revision}: uvms1: stationary", changes
+        assert changes[:-1] == ["revision 1: uvms1: stationary"] * 2, changes
+
+
+@pytest.mark.parametrize(("package", "executable"), [("uvms_sim", "sim_node"), ("uvms_mission", "recorder_node")])
+def test_the_sim_or_the_recorder_dying_still_ends_the_run(tmp_path: Path, package: str, executable: str) -> None:
+    """They are not restarted: the plant's state and the open bag die with them."""
+    job = _kill_mid_run(tmp_path, package, executable)
+    stdout, stderr = _finish(job)
+    assert job.returncode == 1
+    assert f"node {package}/{executable} died mid-run (killed by SIGKILL); run stopped" in stdout, stdout + stderr
+    assert "restart:" not in stdout
+    info = bag_info(tmp_path / "bag")
+    assert 0 < {t.name: t.message_count for t in info.topics}["/uvms/joint_states"] < TICKS + 1

@@ -1,0 +1,81 @@
+"""Main-job runs of §7.1.1 for the DDS tests: starting them, reading their bags, the library-only reference."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from support.ros_env import INSTALL, REPO, require_built_workspace
+from uvms_guidance.scenario import load_scenario
+from uvms_mission.bag import decode_messages
+from uvms_mission.mission_run import MissionStepper
+
+SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
+RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+TICKS = 3200
+STEP_NS = 10_000_000
+JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
+
+
+def run_main_job(output: Path, *options: str, timeout: float = 240) -> subprocess.CompletedProcess[str]:
+    """``run_suite`` on §7.1.1 into ``output`` with ``options``, to its end."""
+    require_built_workspace()
+    return subprocess.run([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(output), *options],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def start_main_job(output: Path, *options: str, new_session: bool = False) -> subprocess.Popen[str]:
+    """``run_suite`` on §7.1.1 into ``output`` with ``options``, started (output captured); with
+    ``new_session`` it and its nodes form a process group of their own (its id: the job's pid)."""
+    require_built_workspace()
+    return subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(output), *options],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=new_session)
+
+
+def node_pid(job: subprocess.Popen[str], package: str, executable: str, deadline: float) -> int | None:
+    """The pid of the job's child running ``lib/<package>/<executable>`` (None at ``deadline``)."""
+    while time.monotonic() < deadline:
+        found = subprocess.run(["pgrep", "-P", str(job.pid), "-f", f"lib/{package}/{executable}"],
+                               capture_output=True, text=True).stdout.split()
+        if found:
+            return int(found[0])
+        time.sleep(0.1)
+    return None
+
+
+def wait_for_recorded(metadata: Path, count: int, deadline: float) -> bool:
+    """Wait until the bag's metadata.yaml reports at least ``count`` messages (False at ``deadline``)."""
+    while time.monotonic() < deadline:
+        try:
+            recorded = yaml.safe_load(metadata.read_text())["rosbag2_bagfile_information"]["message_count"]
+        except (OSError, yaml.YAMLError, KeyError, TypeError):
+            recorded = 0
+        if recorded >= count:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def joint_states(bag: Path) -> dict[int, np.ndarray]:
+    """Recorded actual joints by stamp (ns), in JOINTS order (a tick sent again appears once)."""
+    out = {}
+    for message, decoded in decode_messages(bag):
+        if message.topic == "/uvms/joint_states":
+            assert list(decoded.name) == JOINTS
+            out[decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec] = np.array(decoded.position)
+    return out
+
+
+def library_only() -> dict[int, np.ndarray]:
+    """§7.1.1 with the library alone (MissionStepper: same step, integrator and task), by stamp (ns)."""
+    stepper = MissionStepper(load_scenario(SCENARIO))
+    columns = [stepper.variables.index(j) for j in JOINTS]
+    states = {0: stepper.positions()[columns]}
+    for k in range(TICKS):
+        stepper.tick(k * STEP_NS / 1e9)
+        states[(k + 1) * STEP_NS] = stepper.positions()[columns]
+    return states
