@@ -5,7 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from support.ros_env import INSTALL, REPO, require_built_workspace
+from support.ros_env import INSTALL, REPO, installed_node_command, require_built_workspace
 
 TWO_NODES = """
 import sys
@@ -69,3 +69,11 @@ def test_the_suite_container_names_a_missing_scenario_file(tmp_path) -> None:
     assert result.returncode == 2
     assert "bad parameters" in result.stderr and str(missing) in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_a_negative_resend_period_is_refused_by_the_sim() -> None:
+    require_built_workspace()
+    command = installed_node_command("uvms_sim", "sim_node", "sim.yaml", "resend_period:=-1.0")
+    result = subprocess.run(command, capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert result.returncode == 2
+    assert "bad parameters: resend_period must be 0 (never) or a positive time in s, got -1.0" in result.stderr

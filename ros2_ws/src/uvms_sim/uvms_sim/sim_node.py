@@ -23,9 +23,9 @@ Modes (parameter ``mode``):
   and publishes ``t_{k+1}``. No reference within ``reference_timeout`` s of
   wall time ends the run with an ERROR diagnostic and exit code 3. A tick
   after the first still waiting after ``resend_period`` s (default 0.5; 0:
-  never) is sent again
-  (a WARN diagnostic once per tick), so that a mission or guidance restarted
-  mid-run gets ``q_a(t_k)`` and the run resumes.
+  never) is sent again (a WARN diagnostic once per tick), so that a lost
+  ``q_a(t_k)`` is made good and a mission or guidance restarted mid-run gets
+  it and the run resumes.
 - ``realtime``: one step per Δt of wall time, applying the latest reference.
 
 After the last step the sim publishes ``q_a(t_N)``, an OK diagnostic
@@ -83,8 +83,11 @@ class SimNode(CountingNode):
         self._expected_subscribers = int(self.declare_parameter("expected_subscribers", 2).value)
         self._start_delay = float(self.declare_parameter("start_delay", 0.3).value)
         self._start_timeout = float(self.declare_parameter("start_timeout", 30.0).value)
+        resend_period = float(self.declare_parameter("resend_period", 0.5).value)
+        if not (math.isfinite(resend_period) and resend_period >= 0.0):
+            raise NodeConfigurationError(f"resend_period must be 0 (never) or a positive time in s, got {resend_period}")
         self._gate = LockstepGate(float(self.declare_parameter("reference_timeout", 5.0).value),
-                                  float(self.declare_parameter("resend_period", 0.5).value) or math.inf)
+                                  resend_period or math.inf)
         model = self.declare_parameter("plant", "").value or spec.plant.model
         if model not in PLANT_MODELS:
             raise NodeConfigurationError(f"plant must be one of {list(PLANT_MODELS)} (or empty: the scenario's), "
