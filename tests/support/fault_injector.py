@@ -7,9 +7,12 @@ ROS remapping, e.g. guidance with ``-r /uvms/joint_states:=/uvms/joint_states_fa
         --input /uvms/joint_states --output /uvms/joint_states_faulty \\
         --fault nan --at 50 --index 4 --wait-subscribers 1 --report /tmp/report.json
 
-Messages are counted from 0 in the order they arrive on ``--input``; the
-fault applies to the messages ``--at`` lists (comma-separated) and to every
-message from ``--from`` on. Faults:
+Messages are counted from 0 in the order they arrive on ``--input`` (with
+``--count-after-match``, from the first one after the output's subscribers
+matched: the messages queued before are released in a burst, which a
+best-effort reader with a short queue may not keep whole); the fault applies
+to the messages ``--at`` lists (comma-separated) and to every message from
+``--from`` on. Faults:
 
 ==============  =====================================================================
 drop            the message is not relayed
@@ -125,6 +128,7 @@ class FaultInjector(Node):
         self._last_stamp: int | None = None     # of the last message relayed unfaulted
         self._frozen: int | None = None
         self.received = 0
+        self._counted = 0  # messages counted for --at / --from
         self.relayed = 0
         self.injected: dict[str, int] = {}
         self.faulted: list[dict[str, Any]] = []
@@ -155,9 +159,12 @@ class FaultInjector(Node):
         return index in self._at or (self._from is not None and index >= self._from)
 
     def _on_message(self, msg: Any) -> None:
-        index = self.received
         self.received += 1
-        fault = self._args.fault if self._selected(index) else None
+        if self._args.count_after_match and not self._open:
+            fault = None  # before the output is matched: relayed (queued), not counted
+        else:
+            index, self._counted = self._counted, self._counted + 1
+            fault = self._args.fault if self._selected(index) else None
         if fault is None:
             self._relay(msg)
             try:
@@ -223,6 +230,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument("--delay", type=float, default=0.5, help="s: delay fault, and reorder's longest hold")
     parser.add_argument("--latched", action="store_true", help="reliable + transient_local depth 1 (latched topics)")
     parser.add_argument("--wait-subscribers", type=int, default=1, help="output subscriptions to wait for")
+    parser.add_argument("--count-after-match", action="store_true",
+                        help="count messages for --at/--from from the first one after the output matched")
     parser.add_argument("--report", type=Path, default=None, help="JSON report written on shutdown")
     parser.add_argument("--name", default="fault_injector", help="node name")
     args = parser.parse_args(argv)
