@@ -190,6 +190,7 @@ def _supervise(processes: dict[str, subprocess.Popen[bytes]], ends_run: str, tim
     """
     started = time.monotonic()
     deadline = started + timeout
+    restarted = {name: 0 for name in restart}
     while time.monotonic() < deadline:
         for name, process in list(processes.items()):
             code = process.poll()
@@ -199,8 +200,8 @@ def _supervise(processes: dict[str, subprocess.Popen[bytes]], ends_run: str, tim
                 return True, "run complete"
             if name == ends_run and code > 0:
                 return False, f"{name} ended the run with {describe_exit(code)} (its /diagnostics say why)"
-            restarted = sum(entry.startswith(f"{name} ") for entry in restarts)
-            if name in restart and code != EXIT_BAD_CONFIGURATION and restarted < MAX_RESTARTS:
+            if name in restart and code != EXIT_BAD_CONFIGURATION and restarted[name] < MAX_RESTARTS:
+                restarted[name] += 1
                 restarts.append(f"{name} restarted {time.monotonic() - started:.2f} s into the job "
                                 f"({describe_exit(code)})")
                 print(f"run_suite: {restarts[-1]}", flush=True)
