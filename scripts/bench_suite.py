@@ -10,16 +10,22 @@ median stepping wall time, the real-time factor (simulated time / stepping
 wall time) and the DDS tick round trip (stepping wall time / ticks: sim →
 mission → guidance → sim, every node's callbacks included), with each row's
 real-time factor as a ratio to the first row's. A row whose runs all fail or
-exceed ``--timeout`` is reported as such. Run it in the suite's environment:
+exceed ``--timeout`` is reported as such. With ``--baseline DIR`` (another
+checkout of the repo, set up with ``./uvms setup``, e.g. the previous commit)
+every row is run from that checkout too, in its own environment and
+interleaved with this one's, and the ratio column compares each row with its
+baseline twin. Run it in the suite's environment:
 
     ./uvms shell
     python scripts/bench_suite.py --repeat 3
+    python scripts/bench_suite.py --repeat 5 --layouts composed --executors events --baseline /tmp/previous
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import statistics
 import subprocess
 import sys
@@ -27,14 +33,21 @@ import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-RUN_SUITE = REPO / "ros2_ws" / "install" / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
 
 
-def one_run(scenario: Path, executor: str, layout: str, timeout: float) -> dict | str:
-    """The summary of one run, or why it failed."""
+def run_suite_of(checkout: Path) -> Path:
+    """The installed main job of a checkout."""
+    return checkout / "ros2_ws" / "install" / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+
+
+def one_run(checkout: Path, scenario: Path, executor: str, layout: str, timeout: float) -> dict | str:
+    """The summary of one run of ``checkout``'s main job (in that checkout's environment), or why it failed."""
     with tempfile.TemporaryDirectory() as folder:
-        command = [str(RUN_SUITE), "--scenario", str(scenario), "--output", folder, "--executor", executor,
+        command = [str(run_suite_of(checkout)), "--scenario", str(scenario), "--output", folder, "--executor", executor,
                    "--timeout", str(timeout), "--no-review", *(["--compose"] if layout == "composed" else [])]
+        if checkout != REPO:  # its own venv, install and ament index, not this checkout's
+            command = ["bash", "-c", f"source {shlex.quote(str(checkout / 'scripts' / 'env.sh'))} && exec "
+                       + shlex.join(command)]
         try:
             result = subprocess.run(command, capture_output=True, text=True, timeout=timeout + 30)
         except subprocess.TimeoutExpired:
@@ -46,31 +59,45 @@ def one_run(scenario: Path, executor: str, layout: str, timeout: float) -> dict 
 
 
 def main() -> int:
-    """Print one line per executor and layout: median wall time, real-time factor, tick round trip, ratio."""
+    """Print one line per checkout, executor and layout: median wall time, real-time factor, tick round trip, ratio."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, default=REPO / "config" / "scenarios" / "7.1.1.yaml")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--executors", nargs="+", default=["single_threaded", "events"])
     parser.add_argument("--layouts", nargs="+", choices=("separate", "composed"), default=["separate", "composed"])
     parser.add_argument("--timeout", type=float, default=90.0, help="wall-time limit of one run (s)")
+    parser.add_argument("--baseline", type=Path, help="another checkout, set up, whose rows each row is compared with")
     args = parser.parse_args()
-    rows = [(executor, layout) for layout in args.layouts for executor in args.executors]
-    results: dict[tuple[str, str], list[dict | str]] = {row: [] for row in rows}
+    checkouts = [REPO]
+    if args.baseline is not None:
+        baseline = args.baseline.resolve()
+        if not run_suite_of(baseline).is_file():
+            parser.error(f"--baseline {baseline}: no {run_suite_of(baseline)} (run ./uvms setup there)")
+        checkouts = [baseline, REPO]
+    rows = [(checkout, executor, layout) for layout in args.layouts for executor in args.executors
+            for checkout in checkouts]
+    results: dict[tuple[Path, str, str], list[dict | str]] = {row: [] for row in rows}
     for _ in range(args.repeat):
-        for executor, layout in rows:
-            results[executor, layout].append(one_run(args.scenario, executor, layout, args.timeout))
-    print(f"{'executor':16} {'layout':9} {'runs':>4} {'wall (s)':>9} {'RTF':>6} {'round trip (ms)':>16} {'RTF ratio':>9}")
-    baseline = None
-    for executor, layout in rows:
-        good = [r for r in results[executor, layout] if isinstance(r, dict)]
+        for row in rows:
+            results[row].append(one_run(*row[:1], args.scenario, *row[1:], args.timeout))
+    label = {checkout: "baseline" if checkout != REPO else "this" for checkout in checkouts}
+    print(f"{'checkout':9} {'executor':16} {'layout':9} {'runs':>4} {'wall (s)':>9} {'RTF':>6} {'round trip (ms)':>16} "
+          f"{'RTF ratio':>9}")
+    first_rtf, twin_rtf = None, {}
+    for checkout, executor, layout in rows:
+        good = [r for r in results[checkout, executor, layout] if isinstance(r, dict)]
+        head = f"{label[checkout]:9} {executor:16} {layout:9}"
         if not good:
-            print(f"{executor:16} {layout:9} {0:>4}  failed: {results[executor, layout][0]}")
+            print(f"{head} {0:>4}  failed: {results[checkout, executor, layout][0]}")
             continue
         wall = statistics.median(r["wall_time"] for r in good)
         rtf = statistics.median(r["real_time_factor"] for r in good)
         trip = 1e3 * statistics.median(r["wall_time"] / r["ticks"] for r in good)
-        baseline = baseline or rtf
-        print(f"{executor:16} {layout:9} {len(good):>4} {wall:9.3f} {rtf:6.2f} {trip:16.3f} {rtf / baseline:9.2f}")
+        first_rtf = first_rtf or rtf
+        if checkout != REPO:
+            twin_rtf[executor, layout] = rtf
+        reference = twin_rtf.get((executor, layout), first_rtf) if args.baseline is not None else first_rtf
+        print(f"{head} {len(good):>4} {wall:9.3f} {rtf:6.2f} {trip:16.3f} {rtf / reference:9.2f}")
     return 0
 
 

@@ -153,10 +153,17 @@ def run_nodes(
     for node in nodes:
         executor.add_node(node)
     context = nodes[0].context
+    ending = [node for node in nodes if hasattr(node, "exit_code")]  # nodes that may end the run
+
+    def running() -> bool:
+        """False once the nodes should stop spinning (checked after every callback, so kept cheap)."""
+        if stop.requested is not None and all(stop.done(node) for node in nodes):
+            return False
+        return context.ok() and all(node.exit_code is None for node in ending)
+
     try:
         # spin_once in a loop rather than spin(): EventsExecutor.spin() never returns after shutdown here.
-        while (rclpy.ok(context=context) and not all(stop.done(node) for node in nodes)
-               and all(getattr(node, "exit_code", None) is None for node in nodes)):
+        while running():
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     except ExternalShutdownException:
         pass
@@ -225,6 +232,10 @@ class CountingNode(Node):
     :attr:`diagnostics` carries them as one OK status whose values are
     ``topic → count`` (that status counted on ``/diagnostics``). A node that
     ends its own run sets :attr:`exit_code` (None while it runs).
+
+    ``node_options`` go to rclpy's ``Node``; the suite's nodes pass ``cli_args``,
+    the ROS arguments of this node only (``--ros-args --params-file ...``), as a
+    process hosting several nodes gives them (:mod:`uvms_sim.suite_container`).
     """
 
     PUBLISHED = "published counts"  # the message of the status carrying the counts

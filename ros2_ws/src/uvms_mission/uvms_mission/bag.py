@@ -58,6 +58,9 @@ METADATA_VERSION = 9
 STORAGE_IDENTIFIER = "mcap"
 ROSBAG2_METADATA_RECORD = "rosbag2"
 SERIALIZED_METADATA_KEY = "serialized_metadata"
+# libyaml's emitter when PyYAML was built with it (the PyPI wheels are): metadata.yaml is rewritten
+# at every flushed chunk, and the pure-Python emitter took ~2 ms per rewrite.
+METADATA_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 DEFINITION_SEPARATOR = "=" * 80
 DEFAULT_CHUNK_SIZE = 256 * 1024
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
@@ -356,7 +359,7 @@ class BagWriter:
         self._writer.flush()
         self._writer.add_metadata(
             ROSBAG2_METADATA_RECORD,
-            {SERIALIZED_METADATA_KEY: yaml.safe_dump(self.bag_metadata(), sort_keys=False), "ROS_DISTRO": ROS_DISTRO},
+            {SERIALIZED_METADATA_KEY: dump_metadata(self.bag_metadata()), "ROS_DISTRO": ROS_DISTRO},
         )
         self._writer.finish()
         self._file.close()
@@ -411,10 +414,15 @@ class BagWriter:
             return
         temporary = self._metadata_path.with_name(self._metadata_path.name + ".tmp")
         try:
-            temporary.write_text(yaml.safe_dump(self.bag_metadata(), sort_keys=False), encoding="utf-8")
+            temporary.write_text(dump_metadata(self.bag_metadata()), encoding="utf-8")
             os.replace(temporary, self._metadata_path)
         except OSError as error:
             raise BagOutputError(f"cannot write {self._metadata_path}: {error.strerror}") from None
+
+
+def dump_metadata(metadata: dict[str, Any]) -> str:
+    """rosbag2 bag metadata as YAML text, keys in rosbag2's order."""
+    return yaml.dump(metadata, Dumper=METADATA_DUMPER, sort_keys=False)
 
 
 def default_bag_name(now: datetime | None = None) -> str:
@@ -594,7 +602,7 @@ def recover(path: str | Path, chunk_size: int = DEFAULT_CHUNK_SIZE, compression:
     writer.close()
     os.replace(temporary, source)
     if in_folder:
-        metadata = yaml.safe_dump(writer.bag_metadata(), sort_keys=False)
+        metadata = dump_metadata(writer.bag_metadata())
         (source.parent / METADATA_FILE).write_text(metadata, encoding="utf-8")
     return bag_info(source)
 

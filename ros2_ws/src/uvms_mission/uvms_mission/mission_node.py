@@ -64,8 +64,7 @@ class MissionNode(CountingNode):
     """Operating state, latched model topics and the per-tick task reference of one scenario."""
 
     def __init__(self, cli_args: list[str] | None = None) -> None:
-        """``cli_args``: ROS arguments of this node only (``--ros-args --params-file ...``), as a
-        process hosting several nodes gives them (:mod:`uvms_sim.suite_container`)."""
+        """``cli_args``: this node's own ROS arguments (:class:`~uvms_guidance.node_support.CountingNode`)."""
         super().__init__("uvms_mission", "task", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         switching = self.declare_parameter("switching", "smooth").value

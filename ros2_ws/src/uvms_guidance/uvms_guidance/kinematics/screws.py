@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from .errors import ChainDefinitionError
 
@@ -162,6 +163,10 @@ def transform_screws(t: np.ndarray, screws: np.ndarray, out: np.ndarray | None =
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b on (...,3) arrays (np.cross is slow for small batches)."""
+    if a.ndim == 1 and b.ndim == 1:  # one pair: Python floats beat array ops at this size
+        a0, a1, a2 = a.tolist()
+        b0, b1, b2 = b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
@@ -224,19 +229,12 @@ class ScrewExponentials:
 
 
 def rotation_vector(r: np.ndarray) -> np.ndarray:
-    """Axis-angle vector θ·s of a rotation matrix (log map of SO(3)), robust near 0 and π."""
-    cos_t = np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)
-    theta = float(np.arccos(cos_t))
-    vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    if theta < 1e-6:
-        return 0.5 * vee
-    if np.pi - theta > 1e-6:
-        return theta / (2.0 * np.sin(theta)) * vee
-    # θ ≈ π: axis from the diagonal of (R + I)/2 = s sᵀ
-    m = (r + np.eye(3)) / 2.0
-    i = int(np.argmax(np.diag(m)))
-    axis = m[:, i] / np.sqrt(m[i, i])
-    return theta * axis
+    """Axis-angle vector θ·s of a rotation matrix (log map of SO(3)), robust near 0 and π.
+
+    Pinocchio's ``log3``: θ = arccos((tr R − 1)/2) ∈ [0, π], s from the skew part of R
+    (from its symmetric part near θ = π, where the skew part vanishes).
+    """
+    return pin.log3(r)
 
 
 def pose_error(t_a: np.ndarray, t_b: np.ndarray) -> np.ndarray:

@@ -33,15 +33,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from uvms_guidance.kinematics.screws import cross
 from uvms_sim.dynamics.parameters import PlantParameters
 
 PLANAR_DOFS = np.array([0, 1, 5])
 """Rows of the surge–sway–yaw subset in [u v w p q r]."""
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b of two 3-vectors (``np.cross`` costs ~15 µs of axis bookkeeping per call)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def coriolis_added_mass(added_mass: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
