@@ -228,8 +228,8 @@ class GuidanceCore:
         self.variables = scenario_variables(self.scene, self._scene_name)
         self._columns = {name: i for i, name in enumerate(self.variables)}
         self._published = np.array([self._columns[v] for v in self.scenario_variables], dtype=int)
-        # last measured names → (columns, lower limits, upper limits)
-        self._measured: tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray] | None = None
+        # last measured names → (columns, lower limits, upper limits, and both widened by LIMIT_TOLERANCE)
+        self._measured: tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def _reconfigure(self, chains: Sequence[RuntimeChain]) -> None:
         """Make the scene's run-time chains those of ``chains`` (removing, then adding, in order)."""
@@ -291,9 +291,9 @@ class GuidanceCore:
                 return self.hold(f"actual joint states name variables unknown to the scenario: {unknown}")
             columns = np.array([self._columns[n] for n in key], dtype=int)
             infos = self.scene.variable_info
-            self._measured = (key, columns, np.array([infos[c].lower for c in columns]),
-                              np.array([infos[c].upper for c in columns]))
-        _, measured_columns, lower, upper = self._measured
+            lower, upper = np.array([infos[c].lower for c in columns]), np.array([infos[c].upper for c in columns])
+            self._measured = (key, columns, lower, upper, lower - LIMIT_TOLERANCE, upper + LIMIT_TOLERANCE)
+        _, measured_columns, lower, upper, refused_below, refused_above = self._measured
         previous, self._previous = self._previous, (key, t, q_a)
         if previous is not None and previous[0] == key and t > previous[1]:
             speed = np.abs(q_a - previous[2]) / (t - previous[1])
@@ -302,12 +302,12 @@ class GuidanceCore:
                 return self.hold(f"actual {key[i]} moved {abs(q_a[i] - previous[2][i]):.6g} in {t - previous[1]:.6g} s "
                                  f"({speed[i]:.6g}/s, above max_rate {self.max_rate:g}/s): refused as a measurement "
                                  "fault", FLAG_INVALID_INPUT)
-        outside = (q_a < lower - LIMIT_TOLERANCE) | (q_a > upper + LIMIT_TOLERANCE)
+        outside = (q_a < refused_below) | (q_a > refused_above)
         if outside.any():
             i = int(np.flatnonzero(outside)[0])
             return self.hold(f"actual {key[i]} = {q_a[i]:.6g} is beyond its limits [{lower[i]:.6g}, {upper[i]:.6g}] "
                              f"by more than {LIMIT_TOLERANCE:g}: refused as a measurement fault", FLAG_INVALID_INPUT)
-        saved = self.scene.positions.copy()
+        saved = self.scene.positions  # a copy
         start = time.perf_counter()
         if self.config.blend is not None:
             self._integrator.solver.set_weights({self._scene_name[n]: w for n, w in self.config.blend.at(t).items()})
