@@ -121,8 +121,12 @@ def run_nodes(
     configuration_errors: tuple[type[Exception], ...],
     args: list[str] | None = None,
     stop: StopRequest | None = None,
+    connect: Callable[[list[Node]], None] | None = None,
 ) -> None:
     """Build the nodes in order and spin them on one executor in this process (:func:`run_node`'s loop).
+
+    ``connect``, when given, is called with the built nodes before they spin
+    (a configuration error it raises ends the process like a bad parameter).
 
     The nodes' ``executor`` parameters must agree. The process ends on a signal
     (:class:`StopRequest`), when a node shuts the context down, or when a node
@@ -143,6 +147,8 @@ def run_nodes(
             raise NodeConfigurationError(f"executor must be one of {sorted(EXECUTORS)}, got {unknown}")
         if len(set(names.values())) > 1:
             raise NodeConfigurationError(f"nodes of one process share one executor, got {names}")
+        if connect is not None:
+            connect(nodes)
     except (*configuration_errors, NodeConfigurationError, ParameterException) as error:
         for node in nodes:
             node.destroy_node()
@@ -153,13 +159,12 @@ def run_nodes(
     for node in nodes:
         executor.add_node(node)
     context = nodes[0].context
-    ending = [node for node in nodes if hasattr(node, "exit_code")]  # nodes that may end the run
 
     def running() -> bool:
         """False once the nodes should stop spinning (checked after every callback, so kept cheap)."""
         if stop.requested is not None and all(stop.done(node) for node in nodes):
             return False
-        return context.ok() and all(node.exit_code is None for node in ending)
+        return context.ok() and all(getattr(node, "exit_code", None) is None for node in nodes)
 
     try:
         # spin_once in a loop rather than spin(): EventsExecutor.spin() never returns after shutdown here.

@@ -38,8 +38,10 @@ from __future__ import annotations
 import math
 import time
 
+from rclpy.clock import ROSClock
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -115,6 +117,9 @@ class SimNode(CountingNode):
         self._sent: tuple[JointState, Clock] | None = None  # q_a(t_k) and /clock of the tick last published
         self._resent_stamp: int | None = None
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, topics.stream_qos())
+        self._followers = TimeSource()  # no node, so no /clock subscription: fed by _publish_tick
+        self._followers.ros_time_is_active = True
+        self._follower_count = 0
         self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
         self._reference_sub = self.create_subscription(
             JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.stream_qos())
@@ -127,6 +132,19 @@ class SimNode(CountingNode):
             self._watchdog = self.create_timer(self._step, self._realtime_tick)
         self.get_logger().info(f"scenario {spec.name!r}: {self._ticks} steps of {self._step} s, mode {self._mode}, "
                                f"{model} plant, joints {hardware}")
+
+    def follow_clock(self, clock: ROSClock) -> None:
+        """Make ``clock``, a node's of this process, run on the sim's time directly.
+
+        The sim sets it to ``t_k`` as it publishes ``/clock = t_k``, so a node
+        hosted beside the sim (:mod:`uvms_sim.suite_container`) needs no
+        ``/clock`` subscription: it skips a delivery and a deserialisation per
+        tick, and its clock reads ``t_k`` from the moment ``q_a(t_k)`` is out.
+        Each followed clock counts as one ``/clock`` subscriber for the
+        lockstep start (``expected_subscribers``).
+        """
+        self._followers.attach_clock(clock)
+        self._follower_count += 1
 
     # ------------------------------------------------------------------ ticks
     def _publish_tick(self) -> None:
@@ -150,6 +168,8 @@ class SimNode(CountingNode):
         self._sent = (state, clock)
         self._state_pub.publish(state)
         self._clock_pub.publish(clock)
+        if self._follower_count:
+            self._followers.clock_callback(clock)
         if self._k >= self._ticks:
             self._finish()
         elif self._mode == "lockstep":
@@ -199,7 +219,7 @@ class SimNode(CountingNode):
         now = time.monotonic()
         if self._started is None:
             ready = (self._state_pub.get_subscription_count() >= self._expected_subscribers
-                     and self._clock_pub.get_subscription_count() >= self._expected_subscribers
+                     and self._clock_pub.get_subscription_count() + self._follower_count >= self._expected_subscribers
                      and self._reference_sub.get_publisher_count() >= 1)
             if ready and self._ready_since is None:
                 self._ready_since = now

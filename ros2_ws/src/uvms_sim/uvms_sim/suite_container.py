@@ -13,6 +13,10 @@ guidance → sim, three such hops in series, and on a 2-core machine the
 wake-ups of the three-process ring cost more than the planning itself
 (``scripts/bench_dds_ring.py``, ``scripts/bench_suite.py --compose``).
 
+The sim is the clock of the process: mission and guidance, on sim time as
+in separate processes, follow it directly (:meth:`SimNode.follow_clock`)
+instead of each taking every ``/clock`` message through a subscription.
+
 The recorder stays a process of its own, so a crash here does not take the
 record down with it. The process ends with the sim: exit 0 after the last
 step, the sim's exit code on a timeout; a mission or guidance that stops
@@ -28,6 +32,7 @@ from functools import partial
 from typing import Callable, Sequence
 
 from rclpy.node import Node
+from rclpy.time_source import CLOCK_TOPIC
 from rclpy.utilities import remove_ros_args
 
 from uvms_guidance.guidance_node import GuidanceNode
@@ -56,6 +61,20 @@ def node_makers(scenario: str, executor: str | None = None, switching: str | Non
     return [partial(NODE_CLASSES[node.name], cli_args=node_arguments(node)) for node in nodes]
 
 
+def share_sim_clock(nodes: Sequence[Node]) -> None:
+    """Let the sim among ``nodes`` drive the clocks of the others on sim time (``use_sim_time``):
+    their own ``/clock`` subscriptions are destroyed and their clocks follow the sim's ticks."""
+    sims = [node for node in nodes if isinstance(node, SimNode)]
+    if len(sims) != 1:
+        raise NodeConfigurationError(f"a process shares one sim's clock, found {len(sims)} sims")
+    for node in nodes:
+        if node is sims[0] or not node.get_parameter("use_sim_time").value:
+            continue
+        for subscription in [s for s in node.subscriptions if s.topic_name == CLOCK_TOPIC]:
+            node.destroy_subscription(subscription)
+        sims[0].follow_clock(node.get_clock())
+
+
 def main(args: Sequence[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_sim suite_container``."""
     argv = list(sys.argv if args is None else args)
@@ -68,4 +87,4 @@ def main(args: Sequence[str] | None = None) -> None:
     options = parser.parse_args(remove_ros_args(argv)[1:])
     makers = node_makers(options.scenario, options.executor, options.switching, options.plant)
     run_nodes(makers, "uvms_suite_container",
-              (PlantInputError, ScenarioError, LockstepError, NodeConfigurationError), argv)
+              (PlantInputError, ScenarioError, LockstepError, NodeConfigurationError), argv, connect=share_sim_clock)
