@@ -7,7 +7,10 @@ uvms_sim:
     scenario: package://uvms_guidance/scenarios/7.1.1.yaml
     mode: lockstep            # lockstep: step when the reference of the tick arrived | realtime: wall-clock rate
     expected_subscribers: 2   # lockstep starts once /uvms/joint_states has this many subscriptions (mission, guidance)
-    start_delay: 0.3          # s of wall time between peers matched and the first tick
+    # s of wall time between peers matched and the first tick. Matched means matched on the
+    # sim's side; a volatile reader (the recorder's) that matches the sim's writers later on
+    # its own side misses what was sent before (Fast DDS), so this is its slack under load.
+    start_delay: 1.0
     start_timeout: 30.0       # s of wall time to wait for the peers before giving up (exit 4)
     reference_timeout: 5.0    # s of wall time a tick may wait for its reference before the run ends (exit 3)
     resend_period: 0.5        # s of wall time after which a waiting tick is sent again (a restarted node resumes); 0: never

@@ -82,7 +82,7 @@ class SimNode(CountingNode):
         if self._mode not in ("lockstep", "realtime"):
             raise NodeConfigurationError(f"mode must be 'lockstep' or 'realtime', got {self._mode!r}")
         self._expected_subscribers = int(self.declare_parameter("expected_subscribers", 2).value)
-        self._start_delay = float(self.declare_parameter("start_delay", 0.3).value)
+        self._start_delay = float(self.declare_parameter("start_delay", 1.0).value)
         self._start_timeout = float(self.declare_parameter("start_timeout", 30.0).value)
         resend_period = float(self.declare_parameter("resend_period", 0.5).value)
         if not (math.isfinite(resend_period) and resend_period >= 0.0):
