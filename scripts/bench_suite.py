@@ -78,8 +78,8 @@ def main() -> int:
             for checkout in checkouts]
     results: dict[tuple[Path, str, str], list[dict | str]] = {row: [] for row in rows}
     for _ in range(args.repeat):
-        for row in rows:
-            results[row].append(one_run(*row[:1], args.scenario, *row[1:], args.timeout))
+        for checkout, executor, layout in rows:
+            results[checkout, executor, layout].append(one_run(checkout, args.scenario, executor, layout, args.timeout))
     label = {checkout: "baseline" if checkout != REPO else "this" for checkout in checkouts}
     print(f"{'checkout':9} {'executor':16} {'layout':9} {'runs':>4} {'wall (s)':>9} {'RTF':>6} {'round trip (ms)':>16} "
           f"{'RTF ratio':>9}")
@@ -96,8 +96,10 @@ def main() -> int:
         first_rtf = first_rtf or rtf
         if checkout != REPO:
             twin_rtf[executor, layout] = rtf
-        reference = twin_rtf.get((executor, layout), first_rtf) if args.baseline is not None else first_rtf
-        print(f"{head} {len(good):>4} {wall:9.3f} {rtf:6.2f} {trip:16.3f} {rtf / reference:9.2f}")
+        # With a baseline, a row whose twin failed has no ratio (not one against an unrelated row).
+        reference = twin_rtf.get((executor, layout)) if args.baseline is not None else first_rtf
+        ratio = f"{rtf / reference:9.2f}" if reference else f"{'–':>9}"
+        print(f"{head} {len(good):>4} {wall:9.3f} {rtf:6.2f} {trip:16.3f} {ratio}")
     return 0
 
 
