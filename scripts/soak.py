@@ -123,8 +123,8 @@ class Probe:
         self.held = 0
         self.errors: list[str] = []
         self.last_status = time.monotonic()
-        self.node.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, self._on_status, topics.stream_qos())
-        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, topics.stream_qos())
+        self.node.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, self._on_status, topics.live_stream_qos())
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, topics.live_stream_qos())
         self._executor = SingleThreadedExecutor()
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)

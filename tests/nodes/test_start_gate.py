@@ -43,13 +43,13 @@ def test_messages_wait_for_the_expected_subscriptions_and_arrive_in_order(contex
     received: dict[str, list[int]] = {"first": [], "second": []}
     for value in range(5):
         gate.publish(publisher, Int32(data=value))
-    listening.create_subscription(Int32, TOPIC, lambda m: received["first"].append(m.data), topics.stream_qos())
+    listening.create_subscription(Int32, TOPIC, lambda m: received["first"].append(m.data), topics.live_stream_qos())
     # One of two subscriptions matched: the gate stays closed and nothing is sent.
     assert _spin_until(executor, lambda: publisher.get_subscription_count() == 1)
     _spin_until(executor, lambda: bool(received["first"]), timeout=0.5)
     assert not gate.is_open and received["first"] == []
     assert gate.missing() == [f"{TOPIC}: 1/2"]
-    listening.create_subscription(Int32, TOPIC, lambda m: received["second"].append(m.data), topics.stream_qos())
+    listening.create_subscription(Int32, TOPIC, lambda m: received["second"].append(m.data), topics.live_stream_qos())
     assert _spin_until(executor, lambda: len(received["first"]) == 5 and len(received["second"]) == 5)
     assert gate.is_open and received == {"first": [0, 1, 2, 3, 4], "second": [0, 1, 2, 3, 4]}
     # Open for good: a new message goes out at once, whatever the subscriptions do afterwards.

@@ -11,11 +11,14 @@ import pytest
 import rclpy
 import yaml
 from mcap.reader import make_reader
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
 
 from support.message_samples import message_class, sample
 from support.ros_env import INSTALL, REPO, python_command, require_built_workspace, start, wait_until
+from uvms_guidance import topics
 from uvms_mission import bag
 
 RECORDER = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "recorder_node"
@@ -86,11 +89,6 @@ def test_sigint_leaves_a_complete_bag(tmp_path: Path) -> None:
 @pytest.mark.dds
 def test_sigint_takes_what_is_still_on_its_way(tmp_path: Path) -> None:
     """A burst published just before Ctrl-C is recorded whole: the recorder drains before it closes."""
-    from rclpy.duration import Duration
-    from sensor_msgs.msg import JointState
-
-    from uvms_guidance import topics
-
     require_built_workspace()
     folder, count = tmp_path / "burst", 800
     recorder = start_recorder(folder)  # the suite's topics, /uvms/joint_states among them
@@ -113,6 +111,71 @@ def test_sigint_takes_what_is_still_on_its_way(tmp_path: Path) -> None:
     assert recorder.returncode == 0, output
     recorded = [m for m in bag.read_messages(folder) if m.topic == topics.JOINT_STATES]
     assert [int(m.position[0]) for m in samples(recorded)] == list(range(count))
+
+
+def publish_joint_states(publisher, first: int, count: int) -> None:
+    """JointState messages numbered ``first``, ``first + 1``, ... in ``position[0]``."""
+    for k in range(first, first + count):
+        publisher.publish(JointState(name=["q"], position=[float(k)]))
+
+
+def recorded_numbers(folder: Path, topic: str) -> list[int]:
+    return [int(m.position[0]) for m in samples([m for m in bag.read_messages(folder) if m.topic == topic])]
+
+
+@pytest.mark.dds
+def test_a_stream_written_before_the_recorder_matched_is_recorded_whole(tmp_path: Path) -> None:
+    """The suite writes streams transient_local and the recorder reads them so: what a writer sent
+    before the recorder's reader matched it (the start race of volatile readers) is fetched from
+    the writer's history."""
+    require_built_workspace()
+    folder, early, late = tmp_path / "late", 50, 10
+    rclpy.init()
+    node = rclpy.create_node("early_publisher")
+    try:
+        publisher = node.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
+        publish_joint_states(publisher, 0, early)  # no reader anywhere yet
+        recorder = start_recorder(folder, f"topics:=[{topics.JOINT_STATES}]")
+        try:
+            assert wait_until(lambda: recorded_count(folder) >= early, 30.0, poll=0.1), "the kept samples never came"
+            publish_joint_states(publisher, early, late)
+            publisher.wait_for_all_acked(Duration(seconds=10.0))
+        finally:
+            output = stop(recorder)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert recorder.returncode == 0, output
+    assert recorded_numbers(folder, topics.JOINT_STATES) == list(range(early + late))
+    [offered] = yaml.safe_load(bag.bag_info(folder).topics[0].offered_qos_profiles)
+    assert (offered["reliability"], offered["durability"]) == ("reliable", "transient_local")
+
+
+@pytest.mark.dds
+def test_a_volatile_publisher_on_a_suite_stream_is_recorded_after_a_warned_switch(tmp_path: Path) -> None:
+    """A volatile writer cannot serve the recorder's transient_local reader: the recorder
+    re-subscribes volatile, says so, and records that writer from then on."""
+    require_built_workspace()
+    folder, count = tmp_path / "switch", 20
+    rclpy.init()
+    node = rclpy.create_node("volatile_publisher")
+    try:
+        recorder = start_recorder(folder, f"topics:=[{topics.JOINT_STATES}]")
+        try:
+            publisher = node.create_publisher(JointState, topics.JOINT_STATES, topics.live_stream_qos())
+            assert wait_until(lambda: publisher.get_subscription_count() > 0, 30.0), "the recorder never matched"
+            time.sleep(0.5)
+            publish_joint_states(publisher, 0, count)
+            publisher.wait_for_all_acked(Duration(seconds=10.0))
+        finally:
+            output = stop(recorder)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert recorder.returncode == 0, output
+    assert ("does not match the offer of /volatile_publisher (reliable, volatile); "
+            "re-subscribing reliable, volatile") in output, output
+    assert recorded_numbers(folder, topics.JOINT_STATES) == list(range(count))
 
 
 @pytest.mark.dds

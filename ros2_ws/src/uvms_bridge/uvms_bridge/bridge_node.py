@@ -195,9 +195,9 @@ class BridgeNode(Node):
         self._newest_sample_ns = -1
         if guidance_topic:
             self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
-                                     topics.stream_qos())
+                                     topics.live_stream_qos())
         self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
-                                 topics.stream_qos())
+                                 topics.live_stream_qos())
         qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
         self._pose_pubs: dict[str, Any] = {}
         self._twist_pubs: dict[str, Any] = {}

@@ -190,13 +190,13 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                                      list(msg.velocity)))
         return on_joint_state
 
-    probe.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, on_status, topics.stream_qos())
-    probe.create_subscription(JointState, topics.JOINT_STATES, joint_recorder(record.actual), topics.stream_qos())
+    probe.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, on_status, topics.live_stream_qos())
+    probe.create_subscription(JointState, topics.JOINT_STATES, joint_recorder(record.actual), topics.live_stream_qos())
     probe.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, joint_recorder(record.references),
-                              topics.stream_qos())
+                              topics.live_stream_qos())
     if sequenced:
         probe.create_subscription(JointState, SEQUENCED_TOPIC, joint_recorder(record.guidance_input),
-                                  topics.stream_qos())
+                                  topics.live_stream_qos())
     stop_pub = probe.create_publisher(String, "/fake_controller/stop", 10)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()

@@ -91,7 +91,7 @@ class MissionNode(CountingNode):
         self._last_tick = -1
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.stream_qos())
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
         self._publish_model(0)
         self.get_logger().info(f"scenario {spec.name!r}: primary {list(self._mission.primary)}, switching {switching}")

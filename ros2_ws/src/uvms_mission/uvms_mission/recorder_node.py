@@ -4,13 +4,19 @@ Subscribes raw (serialised CDR, never deserialised) to every topic of the
 ``topics`` parameter and appends each message, stamped with the node's clock
 at reception (sim time under ``use_sim_time``), to the bag folder ``output``
 (see :mod:`uvms_mission.bag`). Topics whose type the suite fixes are
-subscribed at start with the suite's QoS; any other topic (or one mapped
-with the ``topic_types`` parameter) is subscribed once the graph shows a
-publisher, with a QoS adapted to the publishers' offers as rosbag2 does.
-Each channel records the QoS its publishers offer. At Ctrl-C (SIGINT or
-SIGTERM) the recorder first takes what is still on its way, until no message
-came for 0.5 s (at most 10 s; a second Ctrl-C stops at once), then closes the
-bag cleanly; a killed recorder leaves every flushed chunk readable.
+subscribed at start with the suite's QoS: streams transient_local, so that
+samples written before this reader matched on its side are fetched from the
+writers' history instead of being missed (:mod:`uvms_guidance.topics`). Any
+other topic (or one mapped with the ``topic_types`` parameter) is subscribed
+once the graph shows a publisher, with a QoS adapted to the publishers'
+offers as rosbag2 does. A publisher that appears later with an offer the
+subscription cannot match (a volatile or best-effort writer on a suite
+stream) makes the recorder re-subscribe with the adapted QoS and warn that
+messages written during the switch may be missing. Each channel records the
+QoS its publishers offer. At Ctrl-C (SIGINT or SIGTERM) the recorder first
+takes what is still on its way, until no message came for 0.5 s (at most
+10 s; a second Ctrl-C stops at once), then closes the bag cleanly; a killed
+recorder leaves every flushed chunk readable.
 """
 
 from __future__ import annotations
@@ -24,7 +30,15 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSCompatibility,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_check_compatible,
+)
+from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 from uvms_guidance import topics
@@ -67,7 +81,7 @@ LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.
 # (KEEP_ALL), so a recorder that falls behind under load loses nothing while the
 # publishers' own history still holds the sample.
 RECORD_HISTORY = HistoryPolicy.KEEP_ALL
-GRAPH_POLL_PERIOD = 0.5  # s (wall time) between graph look-ups (waiting topics, offers on silent topics)
+GRAPH_POLL_PERIOD = 0.5  # s (wall time) between graph look-ups (waiting topics, offers, incompatible publishers)
 
 
 class RecorderConfigurationError(ValueError):
@@ -158,6 +172,7 @@ class RecorderNode(Node):
         self._bag = create_bag(output, chunk_size, compression)
         self._last_message = time.monotonic()
         self._types: dict[str, str] = {}
+        self._recorded: dict[str, tuple[Subscription, QoSProfile]] = {}
         self._offered: dict[str, list[QosProfileRecord]] = {}
         self._waiting = [topic for topic in resolved if topic not in subscribe_now]
         for topic, type_name in subscribe_now.items():
@@ -178,16 +193,41 @@ class RecorderNode(Node):
             raise RecorderConfigurationError(f"invalid topic name '{topic}': {error}") from None
 
     def _subscribe(self, topic: str, type_name: str, qos: QoSProfile) -> None:
-        self.create_subscription(
+        subscription = self.create_subscription(
             message_class(type_name), topic, lambda data: self._on_message(topic, data), qos, raw=True
         )
+        self._recorded[topic] = (subscription, qos)
         self._types[topic] = type_name
 
+    def _adapt(self, topic: str, publishers: list[TopicEndpointInfo]) -> None:
+        """Re-subscribe ``topic`` with :func:`adapted_qos` if a publisher's offer cannot serve the subscription.
+
+        The old subscription goes before the new one comes, so nothing is recorded
+        twice; what is written in between may be missing, and the warning says so.
+        """
+        subscription, requested = self._recorded[topic]
+        refused = [endpoint for endpoint in publishers
+                   if qos_check_compatible(endpoint.qos_profile, requested)[0] == QoSCompatibility.ERROR]
+        if not refused:
+            return
+        adapted = adapted_qos(publishers)
+        offers = ", ".join(f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name} "
+                           f"({endpoint.qos_profile.reliability.name.lower()}, "
+                           f"{endpoint.qos_profile.durability.name.lower()})" for endpoint in refused)
+        self.get_logger().warning(
+            f"{topic}: the subscription ({requested.reliability.name.lower()}, {requested.durability.name.lower()}) "
+            f"does not match the offer of {offers}; re-subscribing {adapted.reliability.name.lower()}, "
+            f"{adapted.durability.name.lower()}: messages written during the switch may be missing from the bag")
+        self.destroy_subscription(subscription)
+        self._subscribe(topic, self._types[topic], adapted)
+
     def _poll_graph(self) -> None:
-        """Subscribe to waiting topics that now have a publisher; note the offers on silent ones."""
-        for topic in self._types:
+        """Adapt subscriptions to new offers, note the offers on silent topics, subscribe to waiting topics."""
+        for topic in list(self._recorded):
+            publishers = self.get_publishers_info_by_topic(topic)
             if not self._bag.has_topic(topic):
-                self._offered[topic] = self._offered_qos(topic)
+                self._offered[topic] = [qos_record(endpoint) for endpoint in publishers]
+            self._adapt(topic, publishers)
         if not self._waiting:
             return
         graph = dict(self.get_topic_names_and_types())

@@ -8,8 +8,9 @@ uvms_sim:
     mode: lockstep            # lockstep: step when the reference of the tick arrived | realtime: wall-clock rate
     expected_subscribers: 2   # lockstep starts once /uvms/joint_states has this many subscriptions (mission, guidance)
     # s of wall time between peers matched and the first tick. Matched means matched on the
-    # sim's side; a volatile reader (the recorder's) that matches the sim's writers later on
-    # its own side misses what was sent before (Fast DDS), so this is its slack under load.
+    # sim's side; a volatile reader (mission's, guidance's) that matches the sim's writers later
+    # on its own side misses what was sent before (Fast DDS), and tick 0 is never sent again,
+    # so this is their slack under load. The recorder reads transient_local and needs none.
     start_delay: 1.0
     start_timeout: 30.0       # s of wall time to wait for the peers before giving up (exit 4)
     reference_timeout: 5.0    # s of wall time a tick may wait for its reference before the run ends (exit 3)

@@ -122,7 +122,7 @@ class SimNode(CountingNode):
         self._follower_count = 0
         self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
         self._reference_sub = self.create_subscription(
-            JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.stream_qos())
+            JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.live_stream_qos())
         self._created = time.monotonic()
         self._ready_since: float | None = None
         self._started: float | None = None
