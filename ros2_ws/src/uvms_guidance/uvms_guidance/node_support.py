@@ -19,11 +19,14 @@ stream messages until their subscribers are matched.
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import time
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import rclpy
+from ament_index_python.packages import get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
@@ -48,10 +51,25 @@ EXECUTORS: dict[str, Callable[[], Executor]] = {"events": EventsExecutor, "singl
 
 
 STOP_LIMIT = 5.0  # s a node may take to tear down once it stops spinning
-# s a stopping process keeps its publishers alive for its last messages (the counts) to be taken: a
-# subscriber reads a shared-memory sample from the writer's segment, which dies with the process. The
-# acknowledgement usually comes later (Fast DDS acknowledges on a 3-s heartbeat), so this is mostly a linger.
-LAST_WORDS_WAIT = 0.5
+# s a stopping process waits at most for every reliable reader to acknowledge what its publishers
+# wrote (the counts last): a sample a reader lost is sent again only while its writer lives. With
+# the suite's DDS profile readers acknowledge within one 50-ms heartbeat; a reader that died is
+# waited for until this runs out.
+ACKNOWLEDGEMENT_WAIT = 1.5
+# Fast DDS reads its XML profiles from the file this variable names (rmw_fastrtps; Fast DDS 2.x).
+DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def use_suite_dds_profile() -> None:
+    """Point Fast DDS at the suite's profile (``share/uvms_guidance/config/fastdds.xml``), unless set.
+
+    Must run before ``rclpy.init``. The profile shortens a reliable writer's
+    heartbeat period from 3 s to 50 ms (the file says why); a profile file the
+    environment already names is left as it is.
+    """
+    if DDS_PROFILE_VARIABLE not in os.environ:
+        os.environ[DDS_PROFILE_VARIABLE] = str(
+            Path(get_package_share_directory("uvms_guidance")) / "config" / "fastdds.xml")
 
 
 class StopRequest:
@@ -136,6 +154,7 @@ def run_nodes(
     """
     stop = stop or StopRequest()
     stop.install()
+    use_suite_dds_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
     try:
@@ -179,9 +198,9 @@ def run_nodes(
             counting = [node for node in nodes if isinstance(node, CountingNode)]
             for node in counting:
                 node.report_published()
-            deadline = time.monotonic() + LAST_WORDS_WAIT
+            deadline = time.monotonic() + ACKNOWLEDGEMENT_WAIT
             for node in counting:
-                node.diagnostics.wait_for_acknowledgement(max(0.0, deadline - time.monotonic()))
+                node.wait_for_acknowledgement(deadline)
         exit_code = next((code for code in (getattr(node, "exit_code", None) for node in nodes) if code), 0)
         executor.shutdown()
         for node in nodes:
@@ -205,10 +224,6 @@ class DiagnosticsReporter:
         self.publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.stream_qos())
         self.topic = self.publisher.topic_name
         self.gate: StartGate | None = None  # when set, statuses wait with the node's other first messages
-
-    def wait_for_acknowledgement(self, timeout: float) -> bool:
-        """Block until every reliable subscriber acknowledged the diagnostics published so far (or ``timeout`` s)."""
-        return self.publisher.wait_for_all_acked(Duration(seconds=timeout))
 
     def report(self, level: bytes, message: str, values: dict[str, str] | None = None) -> None:
         """Publish one status (with ``values`` as key-value pairs); WARN and ERROR are also logged."""
@@ -249,6 +264,7 @@ class CountingNode(Node):
     def __init__(self, node_name: str, component: str, **node_options: Any) -> None:
         super().__init__(node_name, **node_options)
         self.published = {}
+        self._counted: list[Publisher] = []
         self.exit_code: int | None = None
         self.diagnostics = DiagnosticsReporter(self, component)
 
@@ -265,13 +281,20 @@ class CountingNode(Node):
             published[name] += 1
 
         publisher.publish = counted_publish
+        self._counted.append(publisher)
         return publisher
+
+    def wait_for_acknowledgement(self, deadline: float) -> bool:
+        """Block until every reliable reader acknowledged all this node's publishers wrote, or until
+        ``deadline`` (``time.monotonic()`` s); True when all were acknowledged."""
+        return all([publisher.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
+                    for publisher in self._counted])
 
     def report_published(self) -> None:
         """Publish the counts (this status included) on ``/diagnostics``.
 
-        :func:`run_nodes` then keeps the publisher alive up to
-        :data:`LAST_WORDS_WAIT` s for the recorder to take it.
+        :func:`run_nodes` then waits up to :data:`ACKNOWLEDGEMENT_WAIT` s for
+        every reader to acknowledge them (:meth:`wait_for_acknowledgement`).
         """
         counts = dict(self.published)
         counts[self.diagnostics.topic] = counts.get(self.diagnostics.topic, 0) + 1
@@ -281,10 +304,11 @@ class CountingNode(Node):
 class StartGate:
     """Hold a node's stream messages until every publisher has matched the subscriptions it expects.
 
-    The suite's streams are reliable and volatile: a message reaches only the
-    subscriptions matched when it is written. At the start of a run, discovery
-    may match a late subscriber (typically the recorder) a second after the
-    first ticks went out; it would never receive them. The gate queues the
+    Live readers of the suite's streams are volatile: a message reaches only
+    the subscriptions matched when it is written. At the start of a run,
+    discovery may match a late subscriber a second after the first ticks went
+    out; a volatile one would never receive them (the recorder, transient_local,
+    would fetch them from the writer's history). The gate queues the
     messages given to :meth:`publish`, in order, until each publisher of
     ``expected`` has matched at least its count of subscriptions, then sends
     them and stays open for the rest of the run (a subscriber leaving later
