@@ -22,12 +22,16 @@ def test_run_suite_refuses_to_overwrite_a_bag(tmp_path: Path) -> None:
     assert (tmp_path / "bag" / "metadata.yaml").read_text() == "old run\n"
 
 
-def test_run_suite_rejects_a_non_positive_timeout() -> None:
+@pytest.mark.parametrize("options, reason", [
+    (["--timeout", "0"], "--timeout must be positive"),
+    (["--compose", "--restart"], "--restart cannot be combined with --compose"),
+], ids=["non-positive timeout", "restart of a composed layout"])
+def test_run_suite_rejects_bad_options(options: list[str], reason: str) -> None:
     require_built_workspace()
     executable = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
-    result = subprocess.run([str(executable), "--timeout", "0"], capture_output=True, text=True, timeout=60)
+    result = subprocess.run([str(executable), *options], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
-    assert "--timeout must be positive" in result.stderr
+    assert reason in result.stderr
     assert "Traceback" not in result.stderr
 
 

@@ -24,6 +24,7 @@ With ``--restart`` a mission or guidance that dies mid-run is started again
 (the sim sends the waiting tick again until it answers) and the summary lists
 each restart; the sim and the recorder are not restarted (the plant's state
 and the open bag die with them), so their death still ends the run.
+``--restart`` with ``--compose`` is refused: the container is one process.
 """
 from __future__ import annotations
 
@@ -231,12 +232,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                              "lockstep); the recorder stays a process of its own")
     parser.add_argument("--restart", action="store_true",
                         help="restart mission or guidance when it dies mid-run (at most 3 times each); "
-                             "the run resumes at the tick it was on")
+                             "the run resumes at the tick it was on (separate processes only: not with --compose)")
     parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
     parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
     if not args.timeout > 0:
         parser.error(f"--timeout must be positive, got {args.timeout}")
+    if args.compose and args.restart:
+        parser.error("--restart cannot be combined with --compose: mission and guidance then share the "
+                     "container's process, whose death ends the run; there is no process of theirs to restart")
     started = time.monotonic()
     try:
         scenario = resolve_scenario(args.scenario)
