@@ -5,13 +5,16 @@ from __future__ import annotations
 import signal
 import subprocess
 import time
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 import rclpy
 import yaml
 from mcap.reader import make_reader
 from rclpy.duration import Duration
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
@@ -54,6 +57,18 @@ def recorded_count(folder: Path) -> int:
     return metadata["rosbag2_bagfile_information"]["message_count"]
 
 
+@contextmanager
+def rclpy_node(name: str) -> Iterator[Node]:
+    """A node of this test process, with rclpy initialised around it."""
+    rclpy.init()
+    node = rclpy.create_node(name)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
 def samples(messages: list[bag.BagMessage]) -> list:
     return [deserialize_message(message.data, message_class(message.type_name)) for message in messages]
 
@@ -92,9 +107,7 @@ def test_sigint_takes_what_is_still_on_its_way(tmp_path: Path) -> None:
     require_built_workspace()
     folder, count = tmp_path / "burst", 800
     recorder = start_recorder(folder)  # the suite's topics, /uvms/joint_states among them
-    rclpy.init()
-    node = rclpy.create_node("burst_publisher")
-    try:
+    with rclpy_node("burst_publisher") as node:
         publisher = node.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
         assert wait_until(lambda: publisher.get_subscription_count() > 0, 20.0), "the recorder never subscribed"
         time.sleep(0.5)
@@ -105,9 +118,6 @@ def test_sigint_takes_what_is_still_on_its_way(tmp_path: Path) -> None:
         recorder.send_signal(signal.SIGINT)  # while the burst is still on its way
         publisher.wait_for_all_acked(Duration(seconds=10.0))
         output = stop(recorder)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     assert recorder.returncode == 0, output
     recorded = [m for m in bag.read_messages(folder) if m.topic == topics.JOINT_STATES]
     assert [int(m.position[0]) for m in samples(recorded)] == list(range(count))
@@ -130,9 +140,7 @@ def test_a_stream_written_before_the_recorder_matched_is_recorded_whole(tmp_path
     the writer's history."""
     require_built_workspace()
     folder, early, late = tmp_path / "late", 50, 10
-    rclpy.init()
-    node = rclpy.create_node("early_publisher")
-    try:
+    with rclpy_node("early_publisher") as node:
         publisher = node.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
         publish_joint_states(publisher, 0, early)  # no reader anywhere yet
         recorder = start_recorder(folder, f"topics:=[{topics.JOINT_STATES}]")
@@ -142,9 +150,6 @@ def test_a_stream_written_before_the_recorder_matched_is_recorded_whole(tmp_path
             publisher.wait_for_all_acked(Duration(seconds=10.0))
         finally:
             output = stop(recorder)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     assert recorder.returncode == 0, output
     assert recorded_numbers(folder, topics.JOINT_STATES) == list(range(early + late))
     [offered] = yaml.safe_load(bag.bag_info(folder).topics[0].offered_qos_profiles)
@@ -157,9 +162,7 @@ def test_a_volatile_publisher_on_a_suite_stream_is_recorded_after_a_warned_switc
     re-subscribes volatile, says so, and records that writer from then on."""
     require_built_workspace()
     folder, count = tmp_path / "switch", 20
-    rclpy.init()
-    node = rclpy.create_node("volatile_publisher")
-    try:
+    with rclpy_node("volatile_publisher") as node:
         recorder = start_recorder(folder, f"topics:=[{topics.JOINT_STATES}]")
         try:
             publisher = node.create_publisher(JointState, topics.JOINT_STATES, topics.live_stream_qos())
@@ -169,9 +172,6 @@ def test_a_volatile_publisher_on_a_suite_stream_is_recorded_after_a_warned_switc
             publisher.wait_for_all_acked(Duration(seconds=10.0))
         finally:
             output = stop(recorder)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     assert recorder.returncode == 0, output
     assert ("does not match the offer of /volatile_publisher (reliable, volatile); "
             "re-subscribing reliable, volatile") in output, output
@@ -183,9 +183,7 @@ def test_latched_topic_published_before_the_recorder_starts(tmp_path: Path) -> N
     require_built_workspace()
     folder = tmp_path / "latched"
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    rclpy.init()
-    node = rclpy.create_node("latched_publisher")
-    try:
+    with rclpy_node("latched_publisher") as node:
         publisher = node.create_publisher(message_class(TYPE_NAME), "/uvms/active_chain", latched)
         publisher.publish(sample(message_class(TYPE_NAME), 7))
         recorder = start_recorder(folder, "topics:=[/uvms/active_chain, /uvms/environment]")
@@ -194,9 +192,6 @@ def test_latched_topic_published_before_the_recorder_starts(tmp_path: Path) -> N
             time.sleep(1.0)
         finally:
             output = stop(recorder)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     assert recorder.returncode == 0, output
     assert samples(list(bag.read_messages(folder))) == [sample(message_class(TYPE_NAME), 7)]
     [offered] = yaml.safe_load(bag.bag_info(folder).topics[0].offered_qos_profiles)
