@@ -3,9 +3,11 @@
 Parameter ``scenario``: the scene is built from the same file the mission
 loads (the sub-chain geometry); the latched ``/uvms/active_chain`` says which
 partition and revision apply. A chain whose variable names differ from the
-scenario's is refused: diagnostic on ``/diagnostics`` and hold. A new revision
-is adopted at the tick boundary whose samples name it (lockstep), or at the
-next tick (realtime).
+scenario's is refused: diagnostic on ``/diagnostics`` and hold. The first
+chain is adopted as it arrives (there is nothing to switch from, and its
+configuration, tens of ms, is then not paid inside the first tick); a new
+revision is adopted at the tick boundary whose samples name it (lockstep), or
+at the next tick (realtime).
 
 Per tick (:mod:`uvms_guidance.lockstep`, :class:`~uvms_guidance.guidance_core.GuidanceCore`)
 it takes ``q_a(t_k)`` from ``/uvms/joint_states`` and the q_d samples of step
@@ -108,6 +110,8 @@ class GuidanceNode(CountingNode):
     # ------------------------------------------------------------------ inputs
     def _on_chain(self, msg: ActiveChain) -> None:
         self._pending_chain, self._chain_received = msg, True
+        if self._adopted_revision == 0:
+            self._adopt_chain()
         if self._mode == "lockstep":
             self._lockstep_tick()
 
