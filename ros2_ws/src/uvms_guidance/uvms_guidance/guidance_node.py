@@ -5,7 +5,8 @@ loads (the sub-chain geometry); the latched ``/uvms/active_chain`` says which
 partition and revision apply. A chain whose variable names differ from the
 scenario's is refused: diagnostic on ``/diagnostics`` and hold. The first
 chain is adopted as it arrives (there is nothing to switch from, and its
-configuration, tens of ms, is then not paid inside the first tick); a new
+configuration, numpy's first lazy imports among it, is then not paid inside
+the first tick); a new
 revision is adopted at the tick boundary whose samples name it (lockstep), or
 at the next tick (realtime).
 
