@@ -179,6 +179,29 @@ class ChainConfig:
                    {n: float(v) for n, v in zip(names, k) if v != 0.0}, blend)
 
 
+@dataclass(frozen=True)
+class MeasuredLayout:
+    """Where the variables of one measured name list sit in the scene, and their joint limits.
+
+    ``columns``: scene column of each name; ``lower``/``upper``: its position
+    limits (m or rad), as the scene's variable info gives them;
+    ``refused_below``/``refused_above``: the limits widened by
+    :data:`LIMIT_TOLERANCE`, beyond which a measurement is refused (computed
+    once per name list, not per tick).
+    """
+
+    names: tuple[str, ...]
+    columns: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    refused_below: np.ndarray = field(init=False)
+    refused_above: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "refused_below", self.lower - LIMIT_TOLERANCE)
+        object.__setattr__(self, "refused_above", self.upper + LIMIT_TOLERANCE)
+
+
 @dataclass
 class TickOutcome:
     """What guidance publishes for one tick: ``q_r`` (scenario names) and the status fields."""
@@ -228,8 +251,7 @@ class GuidanceCore:
         self.variables = scenario_variables(self.scene, self._scene_name)
         self._columns = {name: i for i, name in enumerate(self.variables)}
         self._published = np.array([self._columns[v] for v in self.scenario_variables], dtype=int)
-        # last measured names → (columns, lower limits, upper limits, and both widened by LIMIT_TOLERANCE)
-        self._measured: tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._measured: MeasuredLayout | None = None  # of the last measured name list
 
     def _reconfigure(self, chains: Sequence[RuntimeChain]) -> None:
         """Make the scene's run-time chains those of ``chains`` (removing, then adding, in order)."""
@@ -285,15 +307,15 @@ class GuidanceCore:
         if len(measured_names) != len(measured):
             return self.hold("actual joint states: names and positions differ in length")
         key = tuple(measured_names)
-        if self._measured is None or self._measured[0] != key:  # checked once per name list and model
+        if self._measured is None or self._measured.names != key:  # checked once per name list and model
             unknown = [n for n in key if n not in self._columns]
             if unknown:
                 return self.hold(f"actual joint states name variables unknown to the scenario: {unknown}")
             columns = np.array([self._columns[n] for n in key], dtype=int)
             infos = self.scene.variable_info
-            lower, upper = np.array([infos[c].lower for c in columns]), np.array([infos[c].upper for c in columns])
-            self._measured = (key, columns, lower, upper, lower - LIMIT_TOLERANCE, upper + LIMIT_TOLERANCE)
-        _, measured_columns, lower, upper, refused_below, refused_above = self._measured
+            self._measured = MeasuredLayout(key, columns, np.array([infos[c].lower for c in columns]),
+                                            np.array([infos[c].upper for c in columns]))
+        layout = self._measured
         previous, self._previous = self._previous, (key, t, q_a)
         if previous is not None and previous[0] == key and t > previous[1]:
             speed = np.abs(q_a - previous[2]) / (t - previous[1])
@@ -302,11 +324,12 @@ class GuidanceCore:
                 return self.hold(f"actual {key[i]} moved {abs(q_a[i] - previous[2][i]):.6g} in {t - previous[1]:.6g} s "
                                  f"({speed[i]:.6g}/s, above max_rate {self.max_rate:g}/s): refused as a measurement "
                                  "fault", FLAG_INVALID_INPUT)
-        outside = (q_a < refused_below) | (q_a > refused_above)
+        outside = (q_a < layout.refused_below) | (q_a > layout.refused_above)
         if outside.any():
             i = int(np.flatnonzero(outside)[0])
-            return self.hold(f"actual {key[i]} = {q_a[i]:.6g} is beyond its limits [{lower[i]:.6g}, {upper[i]:.6g}] "
-                             f"by more than {LIMIT_TOLERANCE:g}: refused as a measurement fault", FLAG_INVALID_INPUT)
+            return self.hold(f"actual {key[i]} = {q_a[i]:.6g} is beyond its limits "
+                             f"[{layout.lower[i]:.6g}, {layout.upper[i]:.6g}] by more than {LIMIT_TOLERANCE:g}: "
+                             "refused as a measurement fault", FLAG_INVALID_INPUT)
         saved = self.scene.positions  # a copy
         start = time.perf_counter()
         if self.config.blend is not None:
@@ -314,7 +337,7 @@ class GuidanceCore:
         if self.method == "euler":
             reference = euler_secant(reference, t, dt)
         try:
-            self.scene.set_position_values(measured_columns, q_a)
+            self.scene.set_position_values(layout.columns, q_a)
             step = self._integrator.step(t, dt, reference)
             if self._monitors:  # measured, not integrated: the values that close their circuits
                 self.scene.close_virtual_chains(self._monitors)
