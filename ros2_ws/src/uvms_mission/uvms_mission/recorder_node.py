@@ -129,6 +129,11 @@ def adapted_qos(publishers: list[TopicEndpointInfo]) -> QoSProfile:
     )
 
 
+def describe_qos(profile: QoSProfile) -> str:
+    """``reliable, volatile``: the two policies that decide whether a publisher and a subscription match."""
+    return f"{profile.reliability.name.lower()}, {profile.durability.name.lower()}"
+
+
 def suite_qos(topic: str) -> QoSProfile:
     """The QoS the suite publishes ``topic`` with, with the recorder's :data:`RECORD_HISTORY`."""
     profile = topics.latched_qos() if topic in LATCHED_TOPICS else topics.stream_qos()
@@ -212,12 +217,10 @@ class RecorderNode(Node):
             return
         adapted = adapted_qos(publishers)
         offers = ", ".join(f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name} "
-                           f"({endpoint.qos_profile.reliability.name.lower()}, "
-                           f"{endpoint.qos_profile.durability.name.lower()})" for endpoint in refused)
+                           f"({describe_qos(endpoint.qos_profile)})" for endpoint in refused)
         self.get_logger().warning(
-            f"{topic}: the subscription ({requested.reliability.name.lower()}, {requested.durability.name.lower()}) "
-            f"does not match the offer of {offers}; re-subscribing {adapted.reliability.name.lower()}, "
-            f"{adapted.durability.name.lower()}: messages written during the switch may be missing from the bag")
+            f"{topic}: the subscription ({describe_qos(requested)}) does not match the offer of {offers}; "
+            f"re-subscribing {describe_qos(adapted)}: messages written during the switch may be missing from the bag")
         self.destroy_subscription(subscription)
         self._subscribe(topic, self._types[topic], adapted)
 
