@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_mission.bag import decode_messages
+from uvms_mission.bag import decode_messages, read_messages
 from uvms_mission.mission_run import MissionHistory, run_mission
 from uvms_mission.review import review
 from uvms_guidance.scenario import load_scenario
@@ -185,3 +185,22 @@ def test_abrupt_switching_over_dds_is_the_library_abrupt_run(tmp_path: Path) -> 
                 for k in range(len(abrupt.t)) for joint, value in joints[k * 10_000_000].items())
     assert worst <= 1e-9, worst
     assert abrupt.max_velocity_jump > 10 * smooth.max_velocity_jump
+
+
+def _stream(bag: Path, topic: str) -> list[bytes]:
+    return [message.data for message in read_messages(bag) if message.topic == topic]
+
+
+def test_a_composed_hybrid_run_records_the_streams_of_separate_processes(runs: dict[str, Path],
+                                                                        tmp_path: Path) -> None:
+    """7.1.2b-hybrid with --compose (its lockstep streams in-process): the model changes mid-run (new chain
+    revisions, step k's samples sent again) give the recorded messages of separate processes, bit for bit."""
+    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    result = subprocess.run([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(tmp_path), "--no-review",
+                             "--compose"], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    for topic in ("/uvms/joint_states", "/uvms/task_reference", "/uvms/reference_joint_states",
+                  "/uvms/active_chain", "/uvms/operating_state"):
+        composed, separate = _stream(tmp_path / "bag", topic), _stream(runs["7.1.2b-hybrid"] / "bag", topic)
+        assert composed == separate, f"{topic}: {len(composed)} composed against {len(separate)} separate"
+    assert len(_read(tmp_path / "bag").revisions) == 3  # the chain did change during the run

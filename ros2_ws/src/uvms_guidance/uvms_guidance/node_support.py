@@ -6,7 +6,8 @@ executor its ``executor`` parameter names (``events``, the default:
 in ``scripts/bench_suite.py``; ``single_threaded``: rclpy's default executor)
 until Ctrl-C or shutdown, and turns configuration errors into a one-line
 fatal log and exit code 2 instead of a traceback (:func:`run_nodes`: several
-nodes on one executor in one process). A node ends its own run by setting
+nodes on one executor in one process, optionally with an
+:class:`~uvms_guidance.intra_process.IntraProcessBus` between them). A node ends its own run by setting
 ``exit_code``; that code becomes the process's. A :class:`CountingNode`
 counts what it publishes and reports the counts on ``/diagnostics`` when it
 stops. Signals are handled on the node's thread (:class:`StopRequest`);
