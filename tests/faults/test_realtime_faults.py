@@ -35,7 +35,10 @@ pytestmark = pytest.mark.dds
 
 INJECTOR = REPO / "tests" / "support" / "fault_injector.py"
 RATE = 200.0
-STALE_TIMEOUT = 1.5 / RATE
+# s: guidance's stale_timeout. Four timer periods, not the 1.5 of tests/bridge: the injector is one more
+# process on the q_a path, and with one core busy elsewhere it delivered q_a 8-12 ms late, so a 7.5-ms
+# timeout turned most ticks after the fault into staleness holds. Staleness is tested in tests/bridge.
+STALE_TIMEOUT = 4.0 / RATE
 DURATION = 3.0   # s after the first tick
 # The message of guidance's input that is corrupted: early, since on a loaded machine the mission may
 # release only about 90 ticks in the run's 3 s (it released 490 on a quiet one).
