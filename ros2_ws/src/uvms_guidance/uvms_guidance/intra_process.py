@@ -2,11 +2,12 @@
 
 rclpy has no counterpart of rclcpp's intra-process communication: two nodes of
 one process talk through the middleware, so every message from one to the
-other is converted to C, serialised, copied into the reader's history, taken,
-deserialised and converted back to Python, and its callback is an executor
-event of its own. In the suite container (:mod:`uvms_sim.suite_container`) a
-lockstep tick makes three such hops in series (sim → mission → guidance →
-sim), and the process spends more of the tick on them than on the planning.
+other is copied into the reader's history, taken, deserialised and converted
+back to Python, and its callback is an executor event of its own. In the
+suite container (:mod:`uvms_sim.suite_container`) a lockstep tick makes three
+such hops in series (sim → mission → guidance → sim); handing the message
+objects over instead made §7.1.1 in that container 1.08–1.10 times as fast
+(``scripts/bench_suite.py --layouts composed --baseline``, README).
 
 An :class:`IntraProcessBus` routes chosen topics (the lockstep streams) among
 the :class:`~uvms_guidance.node_support.CountingNode` objects built with it,

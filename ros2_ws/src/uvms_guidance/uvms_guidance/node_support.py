@@ -7,10 +7,10 @@ in ``scripts/bench_suite.py``; ``single_threaded``: rclpy's default executor)
 until Ctrl-C or shutdown, and turns configuration errors into a one-line
 fatal log and exit code 2 instead of a traceback (:func:`run_nodes`: several
 nodes on one executor in one process, optionally with an
-:class:`~uvms_guidance.intra_process.IntraProcessBus` between them). A node ends its own run by setting
-``exit_code``; that code becomes the process's. A :class:`CountingNode`
-counts what it publishes and reports the counts on ``/diagnostics`` when it
-stops. Signals are handled on the node's thread (:class:`StopRequest`);
+:class:`~uvms_guidance.intra_process.IntraProcessBus` between them). A node
+ends its own run by setting ``exit_code``; that code becomes the process's.
+A :class:`CountingNode` counts what it publishes and reports the counts on
+``/diagnostics`` when it stops. Signals are handled on the node's thread (:class:`StopRequest`);
 a node that must not lose what is still on its way at Ctrl-C (the recorder)
 keeps spinning until it has been idle for a while. :class:`DiagnosticsReporter`
 logs a problem and publishes it on ``/diagnostics``; :class:`StartGate` holds a node's first
