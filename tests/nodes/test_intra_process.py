@@ -4,37 +4,19 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
-from typing import Callable
 
 import pytest
-import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from support.ros_env import require_built_workspace
+from support.ros_env import require_built_workspace, spin_until
 from uvms_guidance import topics
 from uvms_guidance.intra_process import IntraProcessBus, IntraProcessError
 from uvms_guidance.node_support import CountingNode
 
 MESSAGES = 20
-
-
-@pytest.fixture
-def ros() -> None:
-    """rclpy's default context for one test."""
-    require_built_workspace()
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
-
-
-def _spin_until(executor: EventsExecutor, done: Callable[[], bool], limit: float = 30.0) -> None:
-    deadline = time.monotonic() + limit
-    while not done() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
 
 
 def _state(k: int) -> JointState:
@@ -58,7 +40,7 @@ def test_routed_messages_reach_the_process_as_objects_and_other_processes_over_d
         executor.add_node(node)
     bus.start(executor)
     try:
-        _spin_until(executor, lambda: publisher.get_subscription_count() == 2)
+        spin_until(executor, lambda: publisher.get_subscription_count() == 2, 30.0)
         # One DDS reader (the outsider's) and one in-process subscription; the graph knows only the first.
         assert publisher.get_subscription_count() == 2
         assert sim.count_subscribers(topics.JOINT_STATES) == 1
@@ -67,7 +49,7 @@ def test_routed_messages_reach_the_process_as_objects_and_other_processes_over_d
         for message in sent:
             publisher.publish(message)
         assert in_process == []  # delivered by the executor after the publishing callback, never inside publish
-        _spin_until(executor, lambda: len(in_process) == len(over_dds) == MESSAGES)
+        spin_until(executor, lambda: len(in_process) == len(over_dds) == MESSAGES, 30.0)
         assert all(got is message for got, message in zip(in_process, sent, strict=True))  # in order, no copy
         assert [m.header.stamp.sec for m in over_dds] == list(range(MESSAGES))
         assert sim.published[topics.JOINT_STATES] == MESSAGES  # counted once per publish, as before

@@ -5,27 +5,17 @@ from __future__ import annotations
 import time
 
 import pytest
-import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.time_source import CLOCK_TOPIC
 
-from support.ros_env import REPO, require_built_workspace
+from support.ros_env import REPO
 from uvms_guidance.node_support import NodeConfigurationError
 from uvms_mission.recorder_node import SUITE_TOPIC_TYPES, message_class, suite_qos
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
 STEP_NS = 10_000_000
 TICKS_SEEN = 5
-
-
-@pytest.fixture
-def ros() -> None:
-    """rclpy's default context, which the suite's nodes are built in, for one test."""
-    require_built_workspace()
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
 
 
 def _clock_subscriptions(node: Node) -> int:

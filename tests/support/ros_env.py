@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any, Callable
 
 import pytest
 
@@ -32,6 +33,14 @@ def require_built_workspace() -> None:
         pytest.fail("ros2_ws is not built: run the tests with './uvms test'")
     if "uvms_msgs" not in os.environ.get("AMENT_PREFIX_PATH", ""):
         pytest.fail("the workspace environment is not sourced: run the tests with './uvms test'")
+
+
+def spin_until(executor: Any, condition: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Spin ``executor`` until ``condition()`` holds or ``timeout`` s of wall time passed; its last value."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not condition():
+        executor.spin_once(timeout_sec=0.02)
+    return condition()
 
 
 def installed_node_command(package: str, executable: str, params_file: str, *overrides: str) -> list[str]:
