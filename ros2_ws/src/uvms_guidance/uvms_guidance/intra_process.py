@@ -5,9 +5,12 @@ one process talk through the middleware, so every message from one to the
 other is copied into the reader's history, taken, deserialised and converted
 back to Python, and its callback is an executor event of its own. In the
 suite container (:mod:`uvms_sim.suite_container`) a lockstep tick makes three
-such hops in series (sim → mission → guidance → sim); handing the message
-objects over instead made §7.1.1 in that container 1.08–1.10 times as fast
-(``scripts/bench_suite.py --layouts composed --baseline``, README).
+such hops in series (sim → mission → guidance → sim). Handing the message
+objects over instead made §7.1.1 in that container 0.98–1.10 times as fast
+in four runs of ``scripts/bench_suite.py --layouts composed --baseline``
+(README): little, since the hop was not the bound. It also frees the hosted
+nodes from DDS discovery among themselves: no message between them is lost
+to a late match.
 
 An :class:`IntraProcessBus` routes chosen topics (the lockstep streams) among
 the :class:`~uvms_guidance.node_support.CountingNode` objects built with it,
