@@ -15,6 +15,7 @@ from uvms_guidance import guidance_core
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
 from uvms_guidance.lockstep import ReferenceBuffer
 from uvms_mission.mission_core import MissionSupervisor, tick_sample_stamps
+from uvms_mission.trajectories import Sample
 from uvms_guidance.scene_builder import load_and_build
 
 SCENARIO = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
@@ -201,11 +202,28 @@ def test_a_mission_joining_mid_run_numbers_its_models_above_its_predecessors() -
 
     built = load_and_build(SCENARIO)
     plan = MissionSupervisor(built.scenario, built=built)
-    plan.join_at(40)
+    plan.join_at(40, {})
     # A predecessor that ran ticks 0..40 changed the model at most 41 times: revision 42 at most.
     assert plan.revision == 43 and plan.active_chain().revision == 43
     assert {s.revision for s in plan.samples([41 * STEP])} == {43}
     changed = MissionSupervisor(built.scenario, built=load_and_build(SCENARIO))
     changed.update = dataclasses.replace(changed.update, revision=1)  # as after one change of model
     with pytest.raises(MissionError, match="only a fresh mission joins"):
-        changed.join_at(50)
+        changed.join_at(50, {})
+
+
+def test_a_mission_joining_mid_run_holds_the_vehicle_where_it_is_measured() -> None:
+    """A predecessor left the vehicle stationary 0.4 m from where the scenario starts it (after a mobile
+    episode of 7.1.2b-hybrid): the joining mission holds it there, it does not send it back."""
+    built = load_and_build(str(REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"))
+    plan = MissionSupervisor(built.scenario, built=built)
+    assert "q_v1" in plan.primary  # stationary: the vehicle is imposed
+    start = dict(zip(plan.variables, plan.scene.positions.tolist()))
+    k = 1166
+    measured = {name: Sample(start[name] + (0.4 if name == "q_v1" else 0.0)) for name in ("q_v1", "q_v2", "q_v3")}
+    plan.join_at(k, measured)
+    for tick in (k, k + 1, k + 500):
+        (sample,) = plan.samples([tick * STEP])
+        imposed = dict(zip(sample.names, sample.positions))
+        assert imposed["q_v1"] == pytest.approx(start["q_v1"] + 0.4, abs=1e-12)
+        assert imposed["q_v2"] == pytest.approx(start["q_v2"], abs=1e-12)

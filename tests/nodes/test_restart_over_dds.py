@@ -17,15 +17,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from support.ros_env import REPO
 from support.suite_runs import TICKS, joint_states, library_only, node_pid, start_main_job, wait_for_recorded
+from uvms_guidance.scenario import load_scenario
 from uvms_mission.bag import bag_info, decode_messages
+from uvms_mission.mission_run import run_mission
 
 pytestmark = pytest.mark.dds
+STEP_NS = 10_000_000  # the scenarios' time step
 
 
-def _kill_mid_run(folder: Path, package: str, executable: str) -> subprocess.Popen[str]:
-    """Start the main job with ``--restart``, kill ``executable`` a third into the run, return the job."""
-    job = start_main_job(folder, "--restart", "--no-review")
+def _kill_mid_run(folder: Path, package: str, executable: str, *options: str) -> subprocess.Popen[str]:
+    """Start the main job with ``--restart`` (and ``options``), kill ``executable`` a third into the run,
+    return the job."""
+    job = start_main_job(folder, "--restart", "--no-review", *options)
     deadline = time.monotonic() + 90
     victim = node_pid(job, package, executable, deadline)
     assert victim is not None, f"{executable} never started"
@@ -87,3 +92,26 @@ def test_the_sim_or_the_recorder_dying_still_ends_the_run(tmp_path: Path, packag
     assert "restart:" not in stdout
     info = bag_info(tmp_path / "bag")
     assert 0 < {t.name: t.message_count for t in info.topics}["/uvms/joint_states"] < TICKS + 1
+
+
+def test_a_mission_restarted_after_a_model_change_holds_the_vehicle_where_it_is(tmp_path: Path) -> None:
+    """7.1.2b-hybrid, its mission killed a third into the run, after the mobile episode (7.0-7.76 s) that
+    moved the vehicle: the new mission starts stationary, as the scenario does, but holds the vehicle where
+    it is measured, so the run is still the library run (a hold at the scenario's start sent it 0.4 m
+    back in one tick)."""
+    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    stdout, stderr = _finish(_kill_mid_run(tmp_path, "uvms_mission", "mission_node", "--scenario", str(scenario)))
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
+    assert summary["held_ticks"] == 0 and summary["messages_lost"] == {}
+    library = run_mission(load_scenario(scenario))
+    recorded = {(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) // STEP_NS: dict(zip(m.name, m.position))
+                for message, m in decode_messages(tmp_path / "bag") if message.topic == "/uvms/joint_states"}
+    assert sorted(recorded) == list(range(len(library.t)))
+    worst = max(abs(value - library.q[k, library.variables.index(name)])
+                for k, joints in recorded.items() for name, value in joints.items())
+    assert worst <= 1e-9, worst
+    changes = summary["operating_state_changes"]
+    assert changes[:3] == ["revision 1: uvms1: stationary", "revision 2: uvms1: mobile",
+                           "revision 3: uvms1: stationary"], changes
+    assert changes[-1].endswith(": uvms1: stationary") and "mobile" not in " ".join(changes[3:]), changes

@@ -173,19 +173,25 @@ class MissionSupervisor:
         predecessor after :meth:`join_at`."""
         return self.update.revision + 1 + self._revision_offset
 
-    def join_at(self, k: int) -> None:
-        """Number the models of a mission that joins a run at tick ``k`` above its predecessor's.
+    def join_at(self, k: int, measured: Mapping[str, Sample]) -> None:
+        """Join a run in progress at tick ``k``, whose measured variables are in ``measured`` (scenario names).
 
         A mission restarted mid-run cannot read the model its predecessor was in
         (a latched sample dies with its writer), so it starts again from the
-        scenario's initial states; its first revision is ``k + 3``. The state
-        machine changes the model at most once per tick boundary, so a
-        predecessor that ran ticks 0..k reached at most revision ``k + 2``, and
-        guidance sees a new revision, never an old number with a new meaning.
+        scenario's initial states. Its task is entered again at ``t_k`` from the
+        measured state (:meth:`Task.rejoin`): a vehicle its predecessor left
+        stationary elsewhere than where the scenario started it is held where it
+        is, not sent back. Its first revision is ``k + 3``: the state machine
+        changes the model at most once per tick boundary, so a predecessor that
+        ran ticks 0..k reached at most revision ``k + 2``, and guidance sees a
+        new revision, never an old number with a new meaning.
         """
         if self.update.revision:
             raise MissionError(f"join_at({k}) after {self.update.revision} model changes: only a fresh mission joins")
         self._revision_offset = k + 2
+        t = k * self.step
+        self.task.rejoin(t, measured)
+        self._tabulate(t)
 
     def _full_weights(self, weights: Mapping[str, float]) -> dict[str, float]:
         """Weights of every scenario variable (default 1; run-time chains keep the solver's default)."""

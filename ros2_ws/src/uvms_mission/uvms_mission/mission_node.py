@@ -52,6 +52,7 @@ from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_
 from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
+from uvms_mission.trajectories import Sample
 from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_guidance.scene_builder import load_and_build
 
@@ -145,7 +146,7 @@ class MissionNode(CountingNode):
             self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, True))
             return
         if self._last_tick < 0 < k:
-            self._join(k)
+            self._join(k, msg)
         skipped = k != self._last_tick + 1  # a realtime source skipped ticks: t_k was never sent
         self._last_tick = k
         try:
@@ -172,14 +173,18 @@ class MissionNode(CountingNode):
             reference.header.stamp = _time(sample.stamp_ns)
             self._gate.publish(self._reference_pub, reference)
 
-    def _join(self, k: int) -> None:
-        """The first joint states are of tick k > 0: this mission joins a run in progress (restarted).
+    def _join(self, k: int, msg: JointState) -> None:
+        """The first joint states, ``msg``, are of tick k > 0: this mission joins a run in progress (restarted).
 
         It starts from the scenario's initial states under a revision above any
-        of its predecessor's (:meth:`MissionSupervisor.join_at`), published now;
-        the guards then run on the measured joints as at every tick.
+        of its predecessor's, its task entered again from the measured joints
+        (:meth:`MissionSupervisor.join_at`; a joint without a velocity counts as
+        at rest), published now; the guards then run on the measured joints as
+        at every tick.
         """
-        self._mission.join_at(k)
+        velocities = dict(zip(msg.name, msg.velocity))
+        self._mission.join_at(k, {name: Sample(position, velocities.get(name, 0.0))
+                                  for name, position in zip(msg.name, msg.position)})
         self._publish_model(k * self._step_ns)
         self.diagnostics.report(
             DiagnosticsReporter.WARN, f"joined the run at t = {k * self._step_ns / NANOSECONDS_PER_SECOND:.9g} s "
