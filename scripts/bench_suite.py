@@ -7,9 +7,8 @@ default; ``composed``: mission, guidance and sim in one process,
 ``run_suite --compose``), the runs of all rows interleaved so that a busy
 spell of the shared machine does not fall on one row only, and prints the
 median stepping wall time, the real-time factor (simulated time / stepping
-wall time) and the tick round trip (stepping wall time / ticks: sim →
-mission → guidance → sim, every node's callbacks included; over DDS between
-separate processes, in-process between the composed nodes), with each row's
+wall time) and the DDS tick round trip (stepping wall time / ticks: sim →
+mission → guidance → sim, every node's callbacks included), with each row's
 real-time factor as a ratio to the first row's. A row whose runs all fail or
 exceed ``--timeout`` is reported as such. With ``--baseline DIR`` (another
 checkout of the repo, set up with ``./uvms setup``, e.g. the previous commit)

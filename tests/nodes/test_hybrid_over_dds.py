@@ -193,8 +193,9 @@ def _stream(bag: Path, topic: str) -> list[bytes]:
 
 def test_a_composed_hybrid_run_records_the_streams_of_separate_processes(runs: dict[str, Path],
                                                                         tmp_path: Path) -> None:
-    """7.1.2b-hybrid with --compose (its lockstep streams in-process): the model changes mid-run (new chain
-    revisions, step k's samples sent again) give the recorded messages of separate processes, bit for bit."""
+    """7.1.2b-hybrid with --compose (mission, guidance and sim on one executor): the model changes mid-run
+    (new chain revisions, step k's samples sent again) give the recorded messages of separate processes,
+    bit for bit."""
     scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
     result = subprocess.run([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(tmp_path), "--no-review",
                              "--compose"], capture_output=True, text=True, timeout=300)

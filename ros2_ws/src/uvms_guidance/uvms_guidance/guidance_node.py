@@ -39,7 +39,6 @@ from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
 
 from uvms_guidance import guidance_core, topics
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
-from uvms_guidance.intra_process import IntraProcessBus
 from uvms_guidance.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
                                     step_nanoseconds, tick_count)
 from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
@@ -56,10 +55,9 @@ def _stamp_ns(msg: JointState) -> int:
 class GuidanceNode(CountingNode):
     """Per-tick screw-theory guidance over DDS; holds safely on bad, stale or missing input."""
 
-    def __init__(self, cli_args: list[str] | None = None, intra_process: IntraProcessBus | None = None) -> None:
-        """``cli_args``: this node's own ROS arguments; ``intra_process``: the bus of a process hosting
-        several nodes (:class:`~uvms_guidance.node_support.CountingNode`)."""
-        super().__init__("uvms_guidance", "solver", intra_process, cli_args=cli_args)
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        """``cli_args``: this node's own ROS arguments (:class:`~uvms_guidance.node_support.CountingNode`)."""
+        super().__init__("uvms_guidance", "solver", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         spec = built.scenario.spec
         self._mode = self.declare_parameter("mode", "lockstep").value

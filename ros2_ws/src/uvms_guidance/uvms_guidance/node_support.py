@@ -6,11 +6,10 @@ executor its ``executor`` parameter names (``events``, the default:
 in ``scripts/bench_suite.py``; ``single_threaded``: rclpy's default executor)
 until Ctrl-C or shutdown, and turns configuration errors into a one-line
 fatal log and exit code 2 instead of a traceback (:func:`run_nodes`: several
-nodes on one executor in one process, optionally with an
-:class:`~uvms_guidance.intra_process.IntraProcessBus` between them). A node
-ends its own run by setting ``exit_code``; that code becomes the process's.
-A :class:`CountingNode` counts what it publishes and reports the counts on
-``/diagnostics`` when it stops. Signals are handled on the node's thread (:class:`StopRequest`);
+nodes on one executor in one process). A node ends its own run by setting
+``exit_code``; that code becomes the process's. A :class:`CountingNode`
+counts what it publishes and reports the counts on ``/diagnostics`` when it
+stops. Signals are handled on the node's thread (:class:`StopRequest`);
 a node that must not lose what is still on its way at Ctrl-C (the recorder)
 keeps spinning until it has been idle for a while. :class:`DiagnosticsReporter`
 logs a problem and publishes it on ``/diagnostics``; :class:`StartGate` holds a node's first
@@ -39,7 +38,6 @@ from rclpy.publisher import Publisher
 from rclpy.signals import SignalHandlerOptions
 
 from uvms_guidance import topics
-from uvms_guidance.intra_process import IntraProcessBus, IntraProcessError
 
 EXIT_BAD_CONFIGURATION = 2
 SPIN_TIMEOUT = 0.1  # s an idle spin waits before checking for shutdown
@@ -142,15 +140,11 @@ def run_nodes(
     args: list[str] | None = None,
     stop: StopRequest | None = None,
     connect: Callable[[list[Node]], None] | None = None,
-    intra_process: IntraProcessBus | None = None,
 ) -> None:
     """Build the nodes in order and spin them on one executor in this process (:func:`run_node`'s loop).
 
     ``connect``, when given, is called with the built nodes before they spin
     (a configuration error it raises ends the process like a bad parameter).
-    ``intra_process``, the bus the nodes were built with, delivers on the
-    process's executor; an exception a callback it delivered to raised ends
-    the process as one from a subscription callback does.
 
     The nodes' ``executor`` parameters must agree. The process ends on a signal
     (:class:`StopRequest`), when a node shuts the context down, or when a node
@@ -174,7 +168,7 @@ def run_nodes(
             raise NodeConfigurationError(f"nodes of one process share one executor, got {names}")
         if connect is not None:
             connect(nodes)
-    except (*configuration_errors, NodeConfigurationError, IntraProcessError, ParameterException) as error:
+    except (*configuration_errors, NodeConfigurationError, ParameterException) as error:
         for node in nodes:
             node.destroy_node()
         rclpy.logging.get_logger(logger_name).fatal(f"bad parameters: {error}")
@@ -183,8 +177,6 @@ def run_nodes(
     executor = EXECUTORS[names[nodes[0].get_name()]]()
     for node in nodes:
         executor.add_node(node)
-    if intra_process is not None:
-        intra_process.start(executor)
     context = nodes[0].context
 
     def running() -> bool:
@@ -197,8 +189,6 @@ def run_nodes(
         # spin_once in a loop rather than spin(): EventsExecutor.spin() never returns after shutdown here.
         while running():
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
-            if intra_process is not None:
-                intra_process.raise_failure()
     except ExternalShutdownException:
         pass
     finally:
@@ -266,16 +256,12 @@ class CountingNode(Node):
     ``node_options`` go to rclpy's ``Node``; the suite's nodes pass ``cli_args``,
     the ROS arguments of this node only (``--ros-args --params-file ...``), as a
     process hosting several nodes gives them (:mod:`uvms_sim.suite_container`).
-    With ``intra_process``, the node's publishers and subscriptions of the
-    topics that bus routes deliver in-process (:mod:`uvms_guidance.intra_process`).
     """
 
     PUBLISHED = "published counts"  # the message of the status carrying the counts
     published: dict[str, int] | None = None  # None while rclpy's Node sets up its own (parameter events)
 
-    def __init__(self, node_name: str, component: str, intra_process: IntraProcessBus | None = None,
-                 **node_options: Any) -> None:
-        self.intra_process = intra_process  # before rclpy's Node, which subscribes (/clock) as it sets up
+    def __init__(self, node_name: str, component: str, **node_options: Any) -> None:
         super().__init__(node_name, **node_options)
         self.published = {}
         self._counted: list[Publisher] = []
@@ -296,16 +282,7 @@ class CountingNode(Node):
 
         publisher.publish = counted_publish
         self._counted.append(publisher)
-        if self.intra_process is not None and self.intra_process.routes(topic):
-            self.intra_process.add_publisher(self, publisher)
         return publisher
-
-    def create_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos_profile: Any,
-                            **options: Any) -> Any:
-        """``Node.create_subscription``, or an in-process one when the node's bus routes ``topic``."""
-        if self.intra_process is not None and self.intra_process.routes(topic):
-            return self.intra_process.subscribe(self, msg_type, topic, callback, **options)
-        return super().create_subscription(msg_type, topic, callback, qos_profile, **options)
 
     def wait_for_acknowledgement(self, deadline: float) -> bool:
         """Block until every reliable reader acknowledged all this node's publishers wrote, or until

@@ -47,7 +47,6 @@ from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
 from uvms_guidance import topics
-from uvms_guidance.intra_process import IntraProcessBus
 from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
 from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
@@ -65,10 +64,9 @@ def _time(stamp_ns: int) -> Time:
 class MissionNode(CountingNode):
     """Operating state, latched model topics and the per-tick task reference of one scenario."""
 
-    def __init__(self, cli_args: list[str] | None = None, intra_process: IntraProcessBus | None = None) -> None:
-        """``cli_args``: this node's own ROS arguments; ``intra_process``: the bus of a process hosting
-        several nodes (:class:`~uvms_guidance.node_support.CountingNode`)."""
-        super().__init__("uvms_mission", "task", intra_process, cli_args=cli_args)
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        """``cli_args``: this node's own ROS arguments (:class:`~uvms_guidance.node_support.CountingNode`)."""
+        super().__init__("uvms_mission", "task", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         switching = self.declare_parameter("switching", "smooth").value
         recorders = int(self.declare_parameter("recorders", 0).value)

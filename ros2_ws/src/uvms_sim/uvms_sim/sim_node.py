@@ -46,7 +46,6 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from uvms_guidance import topics
-from uvms_guidance.intra_process import IntraProcessBus
 from uvms_guidance.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
 from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, run_node
 from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
@@ -73,10 +72,9 @@ def _pairs(node: Node, names_parameter: str, values_parameter: str) -> dict[str,
 class SimNode(CountingNode):
     """ROS 2 wrapper of :class:`KinematicPlant` with its own simulated clock."""
 
-    def __init__(self, cli_args: list[str] | None = None, intra_process: IntraProcessBus | None = None) -> None:
-        """``cli_args``: this node's own ROS arguments; ``intra_process``: the bus of a process hosting
-        several nodes (:class:`~uvms_guidance.node_support.CountingNode`)."""
-        super().__init__("uvms_sim", "plant", intra_process, cli_args=cli_args)
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        """``cli_args``: this node's own ROS arguments (:class:`~uvms_guidance.node_support.CountingNode`)."""
+        super().__init__("uvms_sim", "plant", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         scenario = built.scenario
         spec = scenario.spec

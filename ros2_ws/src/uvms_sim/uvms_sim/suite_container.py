@@ -4,19 +4,14 @@
 builds the same three nodes, with the same parameter files and overrides, as
 the main job starts in three processes (:func:`uvms_mission.suite.suite_nodes`;
 each node gets its own arguments, as in a ROS 2 component container). They
-still publish everything over DDS, so a recorder, ``ros2 topic echo`` or a
-bridge in another process sees every topic as before. What changes is the hop
-between them. In lockstep a tick crosses sim → mission → guidance → sim,
-three hops in series, and on a 2-core machine the wake-ups of the
-three-process ring cost more than the planning itself
-(``scripts/bench_dds_ring.py``, ``scripts/bench_suite.py --compose``). Here
-the three lockstep streams (:data:`ROUTED_TOPICS`: ``q_a``, ``q_d``, ``q_r``)
-go from node to node as Python objects, on the process's executor
-(:mod:`uvms_guidance.intra_process`, rclcpp's intra-process communication
-for rclpy): no serialisation, DDS history or deserialisation on the hop.
-Their subscriptions here hear the process's publishers only; a node in
-another process publishing on them is not heard. The latched topics
-(active chain, operating state) and ``/uvms/environment`` still come over DDS.
+still talk over DDS, so a recorder, ``ros2 topic echo`` or a bridge in another
+process sees every topic as before. What changes is the hop between them:
+a message from one node to another in the process is handed over by Fast DDS
+in the publishing thread (intra-process delivery), not woken up in another
+process through shared memory. In lockstep a tick crosses sim → mission →
+guidance → sim, three such hops in series, and on a 2-core machine the
+wake-ups of the three-process ring cost more than the planning itself
+(``scripts/bench_dds_ring.py``, ``scripts/bench_suite.py --compose``).
 
 The sim is the clock of the process: mission and guidance, on sim time as
 in separate processes, follow it directly (:meth:`SimNode.follow_clock`)
@@ -40,9 +35,7 @@ from rclpy.node import Node
 from rclpy.time_source import CLOCK_TOPIC
 from rclpy.utilities import remove_ros_args
 
-from uvms_guidance import topics
 from uvms_guidance.guidance_node import GuidanceNode
-from uvms_guidance.intra_process import IntraProcessBus
 from uvms_guidance.lockstep import LockstepError
 from uvms_guidance.node_support import NodeConfigurationError, run_nodes
 from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
@@ -50,9 +43,6 @@ from uvms_mission.mission_node import MissionNode
 from uvms_mission.suite import RECORDER, node_arguments, suite_nodes
 from uvms_sim.plant import PlantInputError
 from uvms_sim.sim_node import SimNode
-
-# The streams of the lockstep ring, delivered in-process between the hosted nodes.
-ROUTED_TOPICS = (topics.JOINT_STATES, topics.TASK_REFERENCE, topics.REFERENCE_JOINT_STATES)
 
 NODE_CLASSES: dict[str, Callable[..., Node]] = {
     "uvms_mission/mission_node": MissionNode,
@@ -62,15 +52,13 @@ NODE_CLASSES: dict[str, Callable[..., Node]] = {
 
 
 def node_makers(scenario: str, executor: str | None = None, switching: str | None = None,
-                plant: str | None = None, intra_process: IntraProcessBus | None = None) -> list[Callable[[], Node]]:
-    """One constructor per lockstep node of the suite table, each with its own ROS arguments (and the
-    process's ``intra_process`` bus, when given)."""
+                plant: str | None = None) -> list[Callable[[], Node]]:
+    """One constructor per lockstep node of the suite table, each with its own ROS arguments."""
     nodes = [node for node in suite_nodes(scenario, "", executor, switching, plant) if node.name != RECORDER]
     missing = [node.name for node in nodes if node.name not in NODE_CLASSES]
     if missing:
         raise NodeConfigurationError(f"the suite table names nodes this container cannot host: {missing}")
-    return [partial(NODE_CLASSES[node.name], cli_args=node_arguments(node), intra_process=intra_process)
-            for node in nodes]
+    return [partial(NODE_CLASSES[node.name], cli_args=node_arguments(node)) for node in nodes]
 
 
 def share_sim_clock(nodes: Sequence[Node]) -> None:
@@ -97,7 +85,6 @@ def main(args: Sequence[str] | None = None) -> None:
     parser.add_argument("--switching", choices=("smooth", "abrupt"), default=None)
     parser.add_argument("--plant", choices=("kinematic", "dynamic"), default=None)
     options = parser.parse_args(remove_ros_args(argv)[1:])
-    bus = IntraProcessBus(ROUTED_TOPICS)
-    makers = node_makers(options.scenario, options.executor, options.switching, options.plant, bus)
-    run_nodes(makers, "uvms_suite_container", (PlantInputError, ScenarioError, LockstepError, NodeConfigurationError),
-              argv, connect=share_sim_clock, intra_process=bus)
+    makers = node_makers(options.scenario, options.executor, options.switching, options.plant)
+    run_nodes(makers, "uvms_suite_container",
+              (PlantInputError, ScenarioError, LockstepError, NodeConfigurationError), argv, connect=share_sim_clock)
