@@ -143,11 +143,12 @@ class MissionNode(CountingNode):
         if k == self._last_tick:  # sent again: a guidance restarted since may lack step k's samples
             self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, True))
             return
-        if self._last_tick < 0 < k:
-            self._join(k, msg)
+        joining = self._last_tick < 0 < k
         skipped = k != self._last_tick + 1  # a realtime source skipped ticks: t_k was never sent
         self._last_tick = k
         try:
+            if joining:
+                self._join(k, msg)
             t_k = stamp_ns / NANOSECONDS_PER_SECOND
             for name, position in self._moved_obstacles.items():
                 self._mission.machine.move_obstacle(name, position)
@@ -177,8 +178,8 @@ class MissionNode(CountingNode):
         It starts from the scenario's initial states under a revision above any
         of its predecessor's, its task entered again from the measured joints
         (:meth:`MissionSupervisor.join_at`; a joint without a velocity counts as
-        at rest), published now; the guards then run on the measured joints as
-        at every tick.
+        at rest, a non-finite value stops the mission as at any tick), published
+        now; the guards then run on the measured joints as at every tick.
         """
         velocities = dict(zip(msg.name, msg.velocity))
         self._mission.join_at(k, {name: Sample(position, velocities.get(name, 0.0))

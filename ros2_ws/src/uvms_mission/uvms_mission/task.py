@@ -118,19 +118,17 @@ class Task:
         self._active = {v: kept[v] for v in primary}
         return new
 
-    def rejoin(self, t: float, measured: Mapping[str, Sample]) -> list[str]:
+    def rejoin(self, t: float, measured: Mapping[str, Sample]) -> None:
         """Enter the generators of the primaries in ``measured`` again at ``t`` (s), from their measured state.
 
         For a task built at the start of a run that joins it at ``t`` (a restarted
         mission): each such variable is entered as one that becomes primary is,
         its scenario generator while that still runs, else a hold where it was
-        measured, not where the scenario started it. Returns those variables.
+        measured, not where the scenario started it.
         """
-        joined = [variable for variable in self._active if variable in measured]
-        for variable in joined:
+        for variable in [v for v in self._active if v in measured]:
             state = measured[variable]
             self._active[variable] = self._enter(state, t, self._resumed(variable, t, state))
-        return joined
 
     def _resumed(self, variable: str, t: float, state: Sample) -> TrajectoryGenerator:
         """Generator of a variable that becomes primary without one given."""
