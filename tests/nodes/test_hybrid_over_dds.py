@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
+from support.suite_runs import deviation_from_library
 from uvms_mission.bag import decode_messages, read_messages
 from uvms_mission.mission_run import MissionHistory, run_mission
 from uvms_mission.review import review
@@ -97,8 +98,7 @@ def test_dds_run_matches_the_library_run(name: str, runs: dict[str, Path], libra
     recorded, history = _read(runs[name] / "bag"), library[name]
     step_ns = round(load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml").spec.time.step * 1e9)
     assert sorted(recorded.joints) == [k * step_ns for k in range(len(history.t))]
-    worst = max(abs(value - history.q[k, history.variables.index(joint)])
-                for k in range(len(history.t)) for joint, value in recorded.joints[k * step_ns].items())
+    worst = deviation_from_library(recorded.joints, history, step_ns)
     assert worst <= 1e-9, worst
 
 
@@ -181,8 +181,7 @@ def test_abrupt_switching_over_dds_is_the_library_abrupt_run(tmp_path: Path) -> 
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     abrupt, smooth = run_mission(load_scenario(scenario), "abrupt"), run_mission(load_scenario(scenario), "smooth")
     joints = _read(tmp_path / "bag").joints
-    worst = max(abs(value - abrupt.q[k, abrupt.variables.index(joint)])
-                for k in range(len(abrupt.t)) for joint, value in joints[k * 10_000_000].items())
+    worst = deviation_from_library(joints, abrupt, 10_000_000)
     assert worst <= 1e-9, worst
     assert abrupt.max_velocity_jump > 10 * smooth.max_velocity_jump
 

@@ -18,13 +18,13 @@ import numpy as np
 import pytest
 
 from support.ros_env import REPO
-from support.suite_runs import TICKS, joint_states, library_only, node_pid, start_main_job, wait_for_recorded
+from support.suite_runs import (STEP_NS, TICKS, deviation_from_library, joint_states, library_only, node_pid,
+                                recorded_joints, start_main_job, wait_for_recorded)
 from uvms_guidance.scenario import load_scenario
 from uvms_mission.bag import bag_info, decode_messages
 from uvms_mission.mission_run import run_mission
 
 pytestmark = pytest.mark.dds
-STEP_NS = 10_000_000  # the scenarios' time step
 
 
 def _kill_mid_run(folder: Path, package: str, executable: str, *options: str) -> subprocess.Popen[str]:
@@ -105,11 +105,9 @@ def test_a_mission_restarted_after_a_model_change_holds_the_vehicle_where_it_is(
     assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
     assert summary["held_ticks"] == 0 and summary["messages_lost"] == {}
     library = run_mission(load_scenario(scenario))
-    recorded = {(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) // STEP_NS: dict(zip(m.name, m.position))
-                for message, m in decode_messages(tmp_path / "bag") if message.topic == "/uvms/joint_states"}
-    assert sorted(recorded) == list(range(len(library.t)))
-    worst = max(abs(value - library.q[k, library.variables.index(name)])
-                for k, joints in recorded.items() for name, value in joints.items())
+    recorded = recorded_joints(tmp_path / "bag")
+    assert sorted(recorded) == [k * STEP_NS for k in range(len(library.t))]
+    worst = deviation_from_library(recorded, library, STEP_NS)
     assert worst <= 1e-9, worst
     changes = summary["operating_state_changes"]
     assert changes[:3] == ["revision 1: uvms1: stationary", "revision 2: uvms1: mobile",

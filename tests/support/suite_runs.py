@@ -12,7 +12,7 @@ import yaml
 from support.ros_env import INSTALL, REPO, require_built_workspace
 from uvms_guidance.scenario import load_scenario
 from uvms_mission.bag import decode_messages
-from uvms_mission.mission_run import MissionStepper
+from uvms_mission.mission_run import MissionHistory, MissionStepper
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
 RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
@@ -68,6 +68,19 @@ def joint_states(bag: Path) -> dict[int, np.ndarray]:
             assert list(decoded.name) == JOINTS
             out[decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec] = np.array(decoded.position)
     return out
+
+
+def recorded_joints(bag: Path) -> dict[int, dict[str, float]]:
+    """Recorded actual joints of any scenario by stamp (ns), by name (a tick sent again appears once)."""
+    return {decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec: dict(zip(decoded.name, decoded.position))
+            for message, decoded in decode_messages(bag) if message.topic == "/uvms/joint_states"}
+
+
+def deviation_from_library(joints: dict[int, dict[str, float]], history: MissionHistory, step_ns: int) -> float:
+    """The largest |recorded − library| (m or rad) over the library run's ticks and the recorded joints
+    (``joints`` by stamp, as :func:`recorded_joints`; a tick missing from it raises KeyError)."""
+    return max(abs(value - history.q[k, history.variables.index(joint)])
+               for k in range(len(history.t)) for joint, value in joints[k * step_ns].items())
 
 
 def library_only() -> dict[int, np.ndarray]:

@@ -6,9 +6,8 @@ partition and revision apply. A chain whose variable names differ from the
 scenario's is refused: diagnostic on ``/diagnostics`` and hold. The first
 chain is adopted as it arrives (there is nothing to switch from, and its
 configuration, numpy's first lazy imports among it, is then not paid inside
-the first tick); a new
-revision is adopted at the tick boundary whose samples name it (lockstep), or
-at the next tick (realtime).
+the first tick); a new revision is adopted at the tick boundary whose samples
+name it (lockstep), or at the next tick (realtime).
 
 Per tick (:mod:`uvms_guidance.lockstep`, :class:`~uvms_guidance.guidance_core.GuidanceCore`)
 it takes ``q_a(t_k)`` from ``/uvms/joint_states`` and the q_d samples of step

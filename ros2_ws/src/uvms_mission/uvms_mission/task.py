@@ -126,9 +126,10 @@ class Task:
         its scenario generator while that still runs, else a hold where it was
         measured, not where the scenario started it.
         """
-        for variable in [v for v in self._active if v in measured]:
-            state = measured[variable]
-            self._active[variable] = self._enter(state, t, self._resumed(variable, t, state))
+        for variable in self._active:
+            if variable in measured:
+                state = measured[variable]
+                self._active[variable] = self._enter(state, t, self._resumed(variable, t, state))
 
     def _resumed(self, variable: str, t: float, state: Sample) -> TrajectoryGenerator:
         """Generator of a variable that becomes primary without one given."""
