@@ -113,3 +113,52 @@ def test_a_mission_restarted_after_a_model_change_holds_the_vehicle_where_it_is(
     assert changes[:3] == ["revision 1: uvms1: stationary", "revision 2: uvms1: mobile",
                            "revision 3: uvms1: stationary"], changes
     assert changes[-1].endswith(": uvms1: stationary") and "mobile" not in " ".join(changes[3:]), changes
+
+
+# 7.1.2b-hybrid whose mobile state, entered at 7.0 s, lasts to the end: a kill a third into the run
+# (about 10.7 s) falls in it whatever the machine's pace.
+MOBILE_TO_THE_END = """
+extends: {base}
+name: "7.1.2b-hybrid, mobile to the end"
+events:
+  - name: q_m2_near_singularity
+    system: uvms1
+    state: mobile
+    enter: {{variable: q_m2, below: 0.1}}
+    leave: {{variable: q_m2, above: 10.0}}
+    ramp: {{variable: q_m2, target: 0.78, duration: 1.0}}
+"""
+
+
+def test_a_mission_killed_in_a_non_initial_state_joins_in_the_initial_one_without_a_jump(tmp_path: Path) -> None:
+    """The new mission cannot know its predecessor was mobile: it joins stationary (the scenario's initial
+    state), a switch back that smooth switching makes without a jump, and the guards then switch as the
+    measured joints call for (q_m2 drifts below the entry threshold again, about 21 s)."""
+    scenario = tmp_path / "mobile-to-the-end.yaml"
+    scenario.write_text(MOBILE_TO_THE_END.format(base=REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"))
+    folder = tmp_path / "run"
+    stdout, stderr = _finish(_kill_mid_run(folder, "uvms_mission", "mission_node", "--scenario", str(scenario)))
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
+    assert summary["held_ticks"] == 0 and summary["messages_lost"] == {}
+    assert summary["max_task_error"] <= 1e-3
+    joined = [m for m in _diagnostics(folder / "bag") if m.startswith("joined the run at t = ")]
+    assert len(joined) == 1, joined
+    revision = int(joined[0].rsplit(" ", 1)[1])
+    k = revision - 3  # the tick it joined at (revision k + 3)
+    library = run_mission(load_scenario(scenario))
+    assert library.states["uvms1"][k] == "mobile"  # the kill fell in the mobile state
+    # First mobile, then the new mission's start and its join stationary, then the guard's switch.
+    assert summary["operating_state_changes"] == [
+        "revision 1: uvms1: stationary", "revision 2: uvms1: mobile", "revision 1: uvms1: stationary",
+        f"revision {revision}: uvms1: stationary", f"revision {revision + 1}: uvms1: mobile"], summary
+    recorded = recorded_joints(folder / "bag")
+    names = sorted(recorded[0])
+    q = np.array([[recorded[s][n] for n in names] for s in sorted(recorded)])
+    expected = library.q[:, [library.variables.index(n) for n in names]]
+    assert float(np.max(np.abs(q[:k + 1] - expected[:k + 1]))) <= 1e-9  # the first mission's part
+    # No jump at the join: per-tick changes there stay within those of the library run at the same ticks.
+    window = slice(k - 1, k + 20)
+    joined_steps = np.abs(np.diff(q, axis=0))[window].max()
+    library_steps = np.abs(np.diff(expected, axis=0))[window].max()
+    assert joined_steps <= 1.5 * library_steps, (joined_steps, library_steps)
