@@ -24,6 +24,7 @@ Not a test: the figures depend on the machine and its load, nothing is asserted.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import tempfile
@@ -60,9 +61,7 @@ def one_run(rate: float, scenario: str, steady: float, sequenced: bool, command_
     actual = [a for a in record.actual if start <= a.arrival <= end]
     inputs = record.guidance_input or record.actual
     last_input = max(a.arrival for a in inputs)
-    solved = [i for i, st in enumerate(record.statuses) if not st.flags & FLAG_HOLD]
-    streak = record.statuses[solved[-1] + 1:] if solved else []    # the holds after the last solved tick
-    hold = streak[0] if streak and streak[0].flags & FLAG_STALE_INPUT else None
+    hold = record.first_hold_after(last_input, FLAG_HOLD | FLAG_STALE_INPUT)
     return {
         "guidance_p50": float(np.percentile(guidance, 50)), "guidance_p99": float(np.percentile(guidance, 99)),
         "bridge_p50": float(np.percentile(bridge, 50)), "bridge_p99": float(np.percentile(bridge, 99)),
@@ -72,6 +71,12 @@ def one_run(rate: float, scenario: str, steady: float, sequenced: bool, command_
         "task_error_mm": 1e3 * max((s.task_error for s in window if not s.flags & FLAG_HOLD), default=float("nan")),
         "hold_ticks": (hold.arrival - last_input) * rate if hold else float("nan"),
     }
+
+
+def median_of_finite(values: list[float]) -> float:
+    """The median of the finite values (NaN when there are none: e.g. no stale hold seen in any run)."""
+    finite = [v for v in values if math.isfinite(v)]
+    return statistics.median(finite) if finite else math.nan
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -95,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
             scenario = scenario_at(rate, Path(folder))
             runs = [one_run(rate, scenario, args.steady, not args.unsequenced, args.command_rate)
                     for _ in range(args.repeat)]
-            m = {key: statistics.median(r[key] for r in runs) for key in runs[0]}
+            m = {key: median_of_finite([r[key] for r in runs]) for key in runs[0]}
             print(f"| {rate:g} | {m['guidance_p50']:.2f} / {m['guidance_p99']:.2f} | {m['bridge_p50']:.2f} / "
                   f"{m['bridge_p99']:.2f} | {m['rate']:.0f} | {100 * m['held']:.1f} % | {m['rtf']:.2f} | "
                   f"{m['task_error_mm']:.2f} | {m['hold_ticks']:.2f} |", flush=True)

@@ -23,6 +23,14 @@ Suite side (topics and QoS of :mod:`uvms_guidance.topics`):
   stops) while any stream is older than its ``feedback_timeout``: guidance
   then holds after its ``stale_timeout`` (FLAG_HOLD | FLAG_STALE_INPUT). After
   the scenario's last step it keeps publishing ``q_a(t_N)``;
+- a bridge restarted mid-run *resumes* task time instead of starting again at
+  t = 0, which the live mission would ignore (it is past that tick): it reads
+  ``/uvms/task_reference`` transient_local, so on matching the mission it
+  gets the samples the mission's writer keeps, and when the newest is
+  ``t_{m+1}`` (the mission's answer to ``q_a(t_m)``) its clock goes on at
+  tick m + 1, with a WARN. A sample later than the next tick, arriving after
+  the clock started, moves the clock forward the same way (the kept samples
+  came after the start);
 - with ``guidance_topic`` set (e.g. ``/uvms/joint_states_sequenced``, and
   guidance started with ``-r /uvms/joint_states:=/uvms/joint_states_sequenced``)
   it also publishes each ``q_a(t_k)`` there, but only once the mission's
@@ -193,9 +201,8 @@ class BridgeNode(Node):
         self._mission_silent = False
         self._pending_needs_ns = 0
         self._newest_sample_ns = -1
-        if guidance_topic:
-            self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
-                                     topics.live_stream_qos())
+        # transient_local: a restarted bridge gets the mission's kept samples and resumes after the newest
+        self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
         self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
                                  topics.live_stream_qos())
         qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
@@ -286,7 +293,8 @@ class BridgeNode(Node):
             self._ready_since = (self._ready_since or now) if ready else None
             if ready and now - self._ready_since >= self._start_delay:
                 self._started = True
-                self.get_logger().info("feedback fresh and suite subscribed: clock started at t = 0")
+                if not self._resume_after_mission():
+                    self.get_logger().info("feedback fresh and suite subscribed: clock started at t = 0")
             else:
                 return
         if stale:
@@ -335,8 +343,31 @@ class BridgeNode(Node):
         """The mission answered a tick: release the pending q_a to guidance once step k's samples are out."""
         self._newest_sample_ns = max(self._newest_sample_ns,
                                      msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec)
+        if self._started and self._resume_after_mission():
+            return
         if self._pending is not None and self._newest_sample_ns >= self._pending_needs_ns:
             self._release()
+
+    def _resume_after_mission(self) -> bool:
+        """Move the clock to the tick after the mission's newest answer when that is ahead of it; True if moved.
+
+        The mission answers ``q_a(t_m)`` with the samples up to ``t_{m+1}``, so
+        while this bridge keeps the run's time the newest sample is at most the
+        next tick's, ``t_k``. A later one was written for a bridge before this
+        one (this bridge restarted): task time goes on at tick
+        ``newest // Δt``, and a ``q_a`` still waiting for an answer (an earlier
+        tick, which the mission ignores) is dropped.
+        """
+        if self._newest_sample_ns <= self._k * self._step_ns:
+            return False
+        previous, self._k = self._k, min(self._newest_sample_ns // self._step_ns, self._ticks)
+        self._pending = None
+        self._diagnostics.report(
+            DiagnosticsReporter.WARN, f"the mission has answered up to t = "
+            f"{self._newest_sample_ns / NANOSECONDS_PER_SECOND:.9g} s: task time resumes at tick {self._k} "
+            f"(t = {self._k * self._step_ns / NANOSECONDS_PER_SECOND:.9g} s), not at tick {previous} "
+            f"(was the bridge restarted?)", {"resumed_tick": str(self._k)})
+        return True
 
     def _release(self) -> None:
         self._guidance_pub.publish(self._pending)

@@ -7,6 +7,7 @@ probe node in this process that records, with their monotonic arrival times,
 ``/uvms/guidance_status``, ``/uvms/joint_states`` and
 ``/uvms/reference_joint_states``; optionally it cuts the fake controller's
 feedback (``fake_controller/stop``) at a given time after the first tick,
+optionally kills the bridge (SIGKILL) at a given time and starts it again,
 optionally routes one input of one process through a relay process (a fault
 injector: :class:`Relay`), and stops everything (SIGINT) at the end. Used by ``tests/bridge`` and
 ``scripts/bench_realtime.py``; needs the environment of ``scripts/env.sh``.
@@ -61,6 +62,7 @@ class RunRecord:
     references: list[Sample] = field(default_factory=list)
     guidance_input: list[Sample] = field(default_factory=list)   # the sequenced q_a guidance reads (if any)
     stop_time: float | None = None       # monotonic s when the feedback was cut
+    restart_time: float | None = None    # monotonic s when the bridge was killed and started again
     outputs: dict[str, str] = field(default_factory=dict)
     return_codes: dict[str, int | None] = field(default_factory=dict)
 
@@ -116,7 +118,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                  stop_feedback_after: float | None = None, fake_parameters: dict[str, object] | None = None,
                  bridge_parameters: dict[str, object] | None = None, startup_timeout: float = 60.0,
                  domain_id: int | None = None, sequenced: bool = True,
-                 relay: Relay | None = None) -> RunRecord:
+                 relay: Relay | None = None, restart_bridge_after: float | None = None) -> RunRecord:
     """Run the chain for ``duration`` s of ticks (after the first q_a) and return what the probe recorded.
 
     ``stop_feedback_after`` (s after the first tick): cut every feedback stream of the fake controller.
@@ -124,8 +126,13 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     ``ROS_DOMAIN_ID`` is restored afterwards. ``sequenced``: guidance reads q_a from the bridge's
     ``guidance_topic`` (released once the mission answered the tick), see ``bridge_node``.
     ``relay``: one input of one process goes through another process (e.g. a fault injector), see
-    :class:`Relay`; its output is ``outputs["relay"]``.
+    :class:`Relay`; its output is ``outputs["relay"]``. ``restart_bridge_after`` (s after the first
+    tick; not with ``stop_feedback_after``): kill the bridge with SIGKILL and start it again at once;
+    the rest of ``duration`` counts from the new bridge's first tick (its start takes seconds), and
+    the killed bridge's output is ``outputs["killed bridge"]``.
     """
+    if restart_bridge_after is not None and stop_feedback_after is not None:
+        raise ValueError("restart_bridge_after and stop_feedback_after cannot be combined")
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -200,32 +207,65 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     stop_pub = probe.create_publisher(String, "/fake_controller/stop", 10)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
-    processes = {name: subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-                 for name, command in commands.items()}
+    drained: dict[str, tuple[threading.Thread, list[str]]] = {}
+
+    def start(name: str) -> subprocess.Popen[str]:
+        """Start ``commands[name]`` with a thread draining its output as it comes: a process whose
+        output pipe is full blocks in its next log line (a chatty node once stalled here that way)."""
+        process = subprocess.Popen(commands[name], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        lines: list[str] = []
+        reader = threading.Thread(target=lambda: lines.extend(process.stdout), daemon=True)
+        reader.start()
+        drained[name] = (reader, lines)
+        return process
+
+    def output_of(name: str) -> str:
+        """All ``name`` printed, once its process has ended."""
+        reader, lines = drained[name]
+        reader.join(timeout=5)
+        return "".join(lines)
+
+    processes = {name: start(name) for name in commands}
     try:
-        deadline = time.monotonic() + startup_timeout
-        while not record.actual and time.monotonic() < deadline:
-            if any(p.poll() is not None for p in processes.values()):
-                break
-            time.sleep(0.02)
-        if record.actual:
-            first = record.actual[0].arrival
+        def first_tick_after(start_time: float) -> float | None:
+            """Arrival (monotonic s) of the first q_a after ``start_time``; None if none within startup_timeout."""
+            deadline = time.monotonic() + startup_timeout
+            while time.monotonic() < deadline and not any(p.poll() is not None for p in processes.values()):
+                with lock:
+                    arrivals = [a.arrival for a in record.actual if a.arrival > start_time]
+                if arrivals:
+                    return arrivals[0]  # samples are appended as they arrive
+                time.sleep(0.02)
+            return None
+
+        first = first_tick_after(-1.0)
+        if first is not None:
+            end = first + duration
+            if restart_bridge_after is not None:
+                time.sleep(max(0.0, first + restart_bridge_after - time.monotonic()))
+                processes["bridge"].kill()
+                processes["bridge"].wait()
+                record.outputs["killed bridge"] = output_of("bridge")
+                record.restart_time = time.monotonic()
+                processes["bridge"] = start("bridge")
+                resumed = first_tick_after(record.restart_time)
+                end = (time.monotonic() if resumed is None else resumed) + duration - restart_bridge_after
             if stop_feedback_after is not None:
                 time.sleep(max(0.0, first + stop_feedback_after - time.monotonic()))
                 record.stop_time = time.monotonic()
                 stop_pub.publish(String(data="all"))
-            time.sleep(max(0.0, first + duration - time.monotonic()))
+            time.sleep(max(0.0, end - time.monotonic()))
     finally:
         for process in processes.values():
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
         for name, process in processes.items():
             try:
-                output, _ = process.communicate(timeout=15)
+                process.wait(timeout=15)
             except subprocess.TimeoutExpired:
                 process.kill()
-                output, _ = process.communicate()
-            record.outputs[name] = output
+                process.wait()
+            record.outputs[name] = output_of(name)
             record.return_codes[name] = process.returncode
         executor.shutdown()
         probe.destroy_node()

@@ -190,7 +190,8 @@ class GuidanceNode(CountingNode):
         elif time.monotonic() - self._last_solved > self._stale_timeout:
             # The mission answers q_a(t_k) after guidance sees it: wait for its samples, up to stale_timeout.
             self._publish(k, self._core.hold(f"no task reference at t = {seconds(missing[0]):.9g} s",
-                                             guidance_core.FLAG_STALE_INPUT))
+                                             guidance_core.FLAG_STALE_INPUT),
+                          f"no task reference within stale_timeout ({self._stale_timeout} s): holding")
 
     def _hold_if_stale(self) -> bool:
         """Publish a hold when the joint states are older than ``stale_timeout``; True if they are."""
@@ -200,7 +201,8 @@ class GuidanceNode(CountingNode):
         self._stale_reported = True
         self._publish(_stamp_ns(self._actual) // self._step_ns,
                       self._core.hold(f"joint states are {age:.3f} s old (> {self._stale_timeout} s)",
-                                      guidance_core.FLAG_STALE_INPUT))
+                                      guidance_core.FLAG_STALE_INPUT),
+                      f"joint states older than stale_timeout ({self._stale_timeout} s): holding")
         return True
 
     def _staleness_watchdog(self) -> None:
@@ -225,7 +227,16 @@ class GuidanceNode(CountingNode):
         self._last_solved = time.monotonic()
         self._publish(k, outcome)
 
-    def _publish(self, k: int, outcome: TickOutcome) -> None:
+    def _publish(self, k: int, outcome: TickOutcome, episode: str = "") -> None:
+        """Publish tick k's ``q_r`` and status; a hold also reports ``episode`` (default: its message).
+
+        A hold whose message changes every tick (the age of stale joint states,
+        the time of a missing sample) names its episode in a text that does
+        not, so that the WARN goes out once per episode: a stale spell once
+        logged and published a WARN every tick, 200 a second at 200 Hz (a
+        run whose output nobody read then filled the pipe and blocked
+        guidance in a log line).
+        """
         stamp_sec, stamp_nanosec = divmod(k * self._step_ns, NANOSECONDS_PER_SECOND)
         reference = JointState(name=outcome.names, position=outcome.positions, velocity=outcome.velocities)
         reference.header.stamp.sec, reference.header.stamp.nanosec = stamp_sec, stamp_nanosec
@@ -238,7 +249,7 @@ class GuidanceNode(CountingNode):
         status.header.stamp = reference.header.stamp
         self._gate.publish(self._status_pub, status)
         if outcome.held:
-            self._report(outcome.message)
+            self._report(episode or outcome.message)
         else:
             self._last_message = ""
 

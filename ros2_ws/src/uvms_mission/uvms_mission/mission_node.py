@@ -90,6 +90,7 @@ class MissionNode(CountingNode):
                                       (self._state_pub, recorders), (self.diagnostics.publisher, recorders)])
         self.diagnostics.gate = self._gate
         self._last_tick = -1
+        self._behind_reported = False  # a WARN went out for joint states older than the last tick
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
@@ -138,8 +139,18 @@ class MissionNode(CountingNode):
             self.diagnostics.report(DiagnosticsReporter.WARN, f"joint states stamped {stamp_ns} ns fall between "
                                      f"ticks of {self._step_ns} ns: ignored")
             return
-        if k < self._last_tick or k >= self._ticks or self._stopped:
-            return  # an older tick (its samples are out already), the end of the run, or a stopped mission
+        if k < self._last_tick:
+            if not self._behind_reported:  # once until the source catches up, not per message
+                self._behind_reported = True
+                on = self._last_tick * self._step_ns / NANOSECONDS_PER_SECOND
+                self.diagnostics.report(
+                    DiagnosticsReporter.WARN, f"joint states of t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s are "
+                    f"older than the tick the mission is on (t = {on:.9g} s): ignored (did their source restart "
+                    "without resuming task time?)")
+            return  # its samples are out already
+        self._behind_reported = False
+        if k >= self._ticks or self._stopped:
+            return  # the end of the run, or a stopped mission
         if k == self._last_tick:  # sent again: a guidance restarted since may lack step k's samples
             self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, True))
             return

@@ -1,0 +1,45 @@
+"""A bridge restarted mid-run resumes task time where the mission is, instead of starting again at t = 0.
+
+Mission + guidance (realtime, 200 Hz) + bridge + fake controller on the BlueROV2 example, as in
+``test_realtime_end_to_end``; the bridge is killed with SIGKILL 1.5 s after the first tick and started
+again at once. The live mission is past t = 0 and ignores older ticks: a bridge starting over would
+leave guidance without task references for the rest of the run.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from support.ros_env import require_built_workspace
+from uvms_bridge.realtime_run import FLAG_HOLD, RunRecord, run_realtime, share
+
+pytestmark = pytest.mark.dds
+
+RATE = 200.0        # Hz, the scenario's step is 5 ms
+STEP_NS = 5_000_000
+RESTART_AFTER = 1.5  # s after the first tick
+DURATION = 5.0       # s of ticks in all: 1.5 before the restart, 3.5 from the new bridge's first
+
+
+@pytest.fixture(scope="module")
+def run() -> RunRecord:
+    require_built_workspace()
+    return run_realtime("package://uvms_bridge/scenarios/bluerov2_5fn_arm.yaml",
+                        share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"), RATE, 1.5 / RATE, DURATION,
+                        restart_bridge_after=RESTART_AFTER)
+
+
+def test_the_restarted_bridge_goes_on_after_the_mission_s_last_answer(run: RunRecord) -> None:
+    assert run.restart_time is not None and run.actual, run.outputs.get("bridge", "")[-2000:]
+    before = [a.stamp_ns for a in run.actual if a.arrival < run.restart_time]
+    after = [a.stamp_ns for a in run.actual if a.arrival > run.restart_time]
+    assert before and after, (len(before), len(after), run.outputs["bridge"][-2000:])
+    # Task time goes on, tick after tick (not from 0): a gap of the ticks the outage took at most.
+    assert after[0] > before[-1], (before[-1], after[:5])
+    assert all(b - a == STEP_NS for a, b in zip(after, after[1:])), "ticks after the restart are not consecutive"
+    assert "task time resumes at tick" in run.outputs["bridge"], run.outputs["bridge"][-2000:]
+    # The mission answers the resumed ticks, so guidance solves them (a restart at t = 0 left it holding).
+    solved = [s for s in run.statuses if s.stamp_ns > before[-1] and not s.flags & FLAG_HOLD]
+    assert len(solved) >= 50, f"{len(solved)} solved guidance ticks after the restart: " \
+        f"{sorted({s.message for s in run.statuses if s.arrival > run.restart_time and s.flags & FLAG_HOLD})[:5]}"
+    assert run.return_codes["bridge"] == 0, run.outputs["bridge"][-2000:]

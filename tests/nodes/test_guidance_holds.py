@@ -1,0 +1,42 @@
+"""Real-time guidance's holds on stale input: every tick holds, the WARN goes out once per episode."""
+
+from __future__ import annotations
+
+import time
+
+from sensor_msgs.msg import JointState
+
+from support.ros_env import INSTALL, REPO
+from uvms_guidance.guidance_node import GuidanceNode
+
+PARAMS = INSTALL / "uvms_guidance" / "share" / "uvms_guidance" / "config" / "guidance.yaml"
+SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
+JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
+
+
+def test_stale_joint_states_hold_every_tick_with_one_warning_per_episode(ros) -> None:
+    """The hold's message carries the age, which changes every tick; the WARN (log and /diagnostics) must
+    not: it once flooded both, a WARN every tick."""
+    node = GuidanceNode(cli_args=["--ros-args", "--params-file", str(PARAMS), "-p", f"scenario:={SCENARIO}",
+                                  "-p", "mode:=realtime", "-p", "use_sim_time:=false", "-p", "stale_timeout:=0.01"])
+    warnings: list[str] = []
+    holds: list[str] = []
+    node.diagnostics.report = lambda level, message, values=None: warnings.append(message)
+    publish = node._status_pub.publish
+    node._status_pub.publish = lambda status: (holds.append(status.message), publish(status))
+
+    def joint_states(arrived: float) -> None:
+        node._on_joint_states(JointState(name=JOINTS, position=[0.0] * len(JOINTS), velocity=[0.0] * len(JOINTS)))
+        node._actual_arrival = arrived  # as if it had arrived then
+
+    try:
+        joint_states(time.monotonic() - 1.0)  # a second old: stale
+        for _ in range(10):
+            node._realtime_tick()
+            time.sleep(0.002)
+        assert len(holds) == 10 and all(h.startswith("joint states are ") and " s old (> 0.01 s)" in h for h in holds)
+        assert len(set(holds)) > 2  # the ages differ tick by tick
+        assert [w for w in warnings if "stale" in w or " old " in w] == [
+            "joint states older than stale_timeout (0.01 s): holding"], warnings
+    finally:
+        node.destroy_node()
