@@ -6,19 +6,17 @@ import time
 
 from sensor_msgs.msg import JointState
 
-from support.ros_env import INSTALL, REPO
+from support.suite_runs import JOINTS, SCENARIO
 from uvms_guidance.guidance_node import GuidanceNode
-
-PARAMS = INSTALL / "uvms_guidance" / "share" / "uvms_guidance" / "config" / "guidance.yaml"
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
-JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
+from uvms_mission.suite import SuiteNode, node_arguments
 
 
 def test_stale_joint_states_hold_every_tick_with_one_warning_per_episode(ros) -> None:
     """The hold's message carries the age, which changes every tick; the WARN (log and /diagnostics) must
     not: it once flooded both, a WARN every tick."""
-    node = GuidanceNode(cli_args=["--ros-args", "--params-file", str(PARAMS), "-p", f"scenario:={SCENARIO}",
-                                  "-p", "mode:=realtime", "-p", "use_sim_time:=false", "-p", "stale_timeout:=0.01"])
+    node = GuidanceNode(cli_args=node_arguments(SuiteNode(
+        "uvms_guidance", "guidance_node", "guidance.yaml",
+        {"scenario": str(SCENARIO), "mode": "realtime", "use_sim_time": False, "stale_timeout": 0.01})))
     warnings: list[str] = []
     holds: list[str] = []
     node.diagnostics.report = lambda level, message, values=None: warnings.append(message)

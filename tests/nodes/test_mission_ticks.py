@@ -4,20 +4,17 @@ from __future__ import annotations
 
 from sensor_msgs.msg import JointState
 
-from support.ros_env import INSTALL, REPO
+from support.suite_runs import JOINTS, SCENARIO, STEP_NS
 from uvms_guidance.scene_builder import load_and_build
 from uvms_mission.mission_node import MissionNode
-
-PARAMS = INSTALL / "uvms_mission" / "share" / "uvms_mission" / "config" / "mission.yaml"
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
-STEP_NS = 10_000_000
-JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
+from uvms_mission.suite import SuiteNode, node_arguments
 
 
 def test_joint_states_older_than_the_mission_s_tick_are_ignored_with_one_warning(ros) -> None:
     """A clock source that restarted at t = 0 (not resuming task time) gets one WARN, not one per tick
     and not silence; a newer tick ends the episode."""
-    node = MissionNode(cli_args=["--ros-args", "--params-file", str(PARAMS), "-p", f"scenario:={SCENARIO}"])
+    node = MissionNode(cli_args=node_arguments(SuiteNode("uvms_mission", "mission_node", "mission.yaml",
+                                                         {"scenario": str(SCENARIO)})))
     initial = load_and_build(str(SCENARIO)).positions()
     warnings: list[str] = []
     node.diagnostics.report = lambda level, message, values=None: warnings.append(message)
