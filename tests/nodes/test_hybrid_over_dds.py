@@ -79,10 +79,11 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
             env = {**os.environ, "ROS_DOMAIN_ID": str(_domain(slot))}
             command = [str(RUN_SUITE), "--scenario", str(REPO / "config" / "scenarios" / f"{name}.yaml"),
                        "--output", str(folders[name]), "--no-review"]
-            started[name] = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                             env=env)
+            with open(folders[name] / "output.log", "w") as log:  # a file, not a pipe nobody reads meanwhile
+                started[name] = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
         for name, process in started.items():
-            output, _ = process.communicate(timeout=300)
+            process.wait(timeout=300)
+            output = (folders[name] / "output.log").read_text()
             assert process.returncode == 0, f"{name}: {output[-3000:]}"
     return folders
 
