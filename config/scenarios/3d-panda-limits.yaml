@@ -70,3 +70,4 @@ events:
     enter: {measure: limit_margin, of: q_m7, below: 0.15}
     leave: {measure: limit_margin, of: q_m7, above: 0.3}
     ramp: {variable: q_m7, target: 2.6473, duration: 1.0}
+    protect: {above: 0.0}         # the joint limit itself

@@ -124,9 +124,11 @@ events:
     enter: {measure: min_singular_value, of: m1, below: 0.08}
     leave: {measure: min_singular_value, of: m1, above: 0.16}
     ramp: {variable: q_m1_3, target: 1.5, duration: 2.0}
+    protect: {above: 0.02}
   - name: uvms2_arm_near_elbow_singularity
     system: uvms2
     state: mobile
     enter: {measure: min_singular_value, of: m2, below: 0.08}
     leave: {measure: min_singular_value, of: m2, above: 0.16}
     ramp: {variable: q_m2_3, target: 1.5, duration: 2.0}
+    protect: {above: 0.02}

@@ -25,3 +25,4 @@ obstacles:
     clearing_time: 1.0
     system: uvms1
     state: avoiding
+    protect_distance: 0.5             # m the elbow never comes closer than

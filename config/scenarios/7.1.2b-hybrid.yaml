@@ -24,3 +24,4 @@ events:
     enter: {variable: q_m2, below: 0.1}
     leave: {variable: q_m2, above: 0.71}
     ramp: {variable: q_m2, target: 0.78, duration: 1.0}
+    protect: {above: 0.0}         # the elbow singularity the mobile state avoids

@@ -35,9 +35,12 @@ events:
     enter: {variable: q_m1_2, below: 0.19}
     leave: {variable: q_m1_2, above: 0.76}
     ramp: {variable: q_m1_2, target: 0.78, duration: 3.0}
+    protect: {above: 0.0}
+    handover: {max_acceleration: 20.0}
   - name: uvms2_near_singularity
     system: uvms2
     state: mobile
     enter: {variable: q_m2_2, below: 0.1}
     leave: {variable: q_m2_2, above: 0.745}
     ramp: {variable: q_m2_2, target: 0.78, duration: 3.0}
+    protect: {above: 0.0}

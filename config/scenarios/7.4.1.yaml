@@ -7,9 +7,12 @@
 # structure, at (-6.4, 1.5) and (6.4, 1.5); grasps on its rim, 0.6 m either
 # side of each vehicle's line; elbows up; waypoints through which the
 # structure reaches (1.5, -0.25) turning 15 degrees in 30 s, then moves 0.25 m
-# down y in 15 s. The thesis's spline-then-polynomial sequence jumped in
-# velocity at 30 s; here the x sequence is continuous in velocity and the y
-# spline is smooth.
+# down y in 15 s. The task is the thesis's: per coordinate a TrajSequence of
+# a cubic spline through the waypoints (0-30 s) and a quintic TrajLinearPoly
+# (30-45 s), the turn a TrajLinearPoly then a TrajConst; every segment starts
+# and ends at rest, so the structure stops at (1.5, -0.25) at 30 s and the
+# joints' accelerations switch there (the thesis's Fig. 75b shows its switch).
+# 7.4.1-smooth.yaml runs one smooth path instead.
 version: 1
 name: "7.4.1 two UVMS with two arms each position a containment structure"
 screw_system: planar
@@ -60,9 +63,21 @@ task:
   q_v2_1: {generator: const}
   q_v2_2: {generator: const}
   q_v2_3: {generator: const}
-  q_t1: {generator: sequence, times: [0.0, 10.0, 20.0, 30.0, 45.0], positions: [0.0, 0.5, 1.1, 1.5, 1.5]}
-  q_t2: {generator: spline, times: [0.0, 10.0, 20.0, 30.0, 45.0], positions: [0.0, 0.25, 0.1, -0.25, -0.5]}
-  q_t3: {generator: linear_poly, times: [0.0, 30.0, 45.0], positions: [0.0, 0.2618, 0.2618]}
+  q_t1:
+    generator: segments
+    segments:
+      - {generator: spline, times: [0.0, 10.0, 20.0, 30.0], positions: [0.0, 0.5, 1.1, 1.5]}
+      - {generator: linear_poly, times: [30.0, 45.0], positions: [1.5, 1.5]}
+  q_t2:
+    generator: segments
+    segments:
+      - {generator: spline, times: [0.0, 10.0, 20.0, 30.0], positions: [0.0, 0.25, 0.1, -0.25]}
+      - {generator: linear_poly, times: [30.0, 45.0], positions: [-0.25, -0.5]}
+  q_t3:
+    generator: segments
+    segments:
+      - {generator: linear_poly, times: [0.0, 30.0], positions: [0.0, 0.2618]}
+      - {generator: linear_poly, times: [30.0, 45.0], positions: [0.2618, 0.2618]}
   q_r11_1: {generator: const}
   q_r11_2: {generator: const}
   q_r11_3: {generator: const}

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from uvms_guidance.scenario import load_scenario
+from uvms_guidance.scenario import ScenarioError, load_scenario, parse_scenario
 from uvms_mission.task import Task, TickTable, generator_from_spec
 from uvms_mission.trajectories import Const, Handoff, LinearPoly, Sample
 
@@ -82,7 +82,7 @@ def test_missing_current_state_is_an_error(spec) -> None:
 def test_bad_options_are_rejected(spec) -> None:
     with pytest.raises(ValueError, match="switching must be"):
         Task(spec, INITIAL, ["q_t1"], switching="jerky")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="transition_time must be positive"):
+    with pytest.raises(ValueError, match="transition_time must be a positive number"):
         Task(spec, INITIAL, ["q_t1"], transition_time=0.0)
 
 
@@ -101,3 +101,34 @@ def test_tick_table_equals_the_generators_on_and_off_the_grid(spec) -> None:
         reference = task.reference(t)
         assert positions.tolist() == pytest.approx([reference[v].position for v in table.names], abs=1e-15)
         assert velocities.tolist() == pytest.approx([reference[v].velocity for v in table.names], abs=1e-15)
+
+
+def test_7_4_1_is_the_thesis_sequence_every_segment_at_rest_at_its_waypoint_time() -> None:
+    """§7.4.1: per coordinate a spline over 0-30 s then a quintic over 30-45 s (the turn: quintic, then
+    constant); each segment starts and ends at its waypoint, at rest, at the waypoint's time (1e-6),
+    and the structure is still between 30 s and the last segment's start (x, turn)."""
+    spec = load_scenario(REPO / "config" / "scenarios" / "7.4.1.yaml").spec
+    for variable in ("q_t1", "q_t2", "q_t3"):
+        task_spec = spec.task[variable]
+        assert task_spec.generator == "segments"
+        generator = generator_from_spec(task_spec, 0.0, spec.time.duration)
+        for segment in task_spec.segments:
+            for time, position in ((segment.times[0], segment.positions[0]), (segment.times[-1], segment.positions[-1])):
+                state = generator.at(time)
+                assert abs(state.position - position) <= 1e-6 and abs(state.velocity) <= 1e-6, (variable, time)
+        assert [s.generator for s in task_spec.segments][0] == ("linear_poly" if variable == "q_t3" else "spline")
+    x = generator_from_spec(spec.task["q_t1"], 0.0, spec.time.duration)
+    assert x.at(37.5).position == pytest.approx(1.5, abs=1e-9) and abs(x.at(37.5).velocity) <= 1e-9
+
+
+def test_segments_must_join_where_the_previous_ends() -> None:
+    text = f"""extends: {REPO / "config" / "scenarios" / "7.4.1.yaml"}
+task:
+  q_t1:
+    generator: segments
+    segments:
+      - {{generator: spline, times: [0.0, 10.0, 30.0], positions: [0.0, 0.5, 1.5]}}
+      - {{generator: linear_poly, times: [30.0, 45.0], positions: [1.4, 1.5]}}
+"""
+    with pytest.raises(ScenarioError, match="segment 1 must start where segment 0 ends"):
+        parse_scenario(text, str(REPO / "config" / "scenarios" / "variant.yaml"), [REPO / "config" / "chains"])

@@ -11,6 +11,7 @@ from uvms_msgs.msg import GuidanceStatus
 
 from support.guidance_setup import configured_guidance
 from support.ros_env import REPO
+from support.variants import elbow_guard_variant
 from uvms_guidance import guidance_core
 from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
 from uvms_guidance.lockstep import ReferenceBuffer
@@ -39,9 +40,34 @@ def _actual(core: GuidanceCore) -> tuple[list[str], list[float]]:
 
 def test_flags_are_the_message_constants() -> None:
     assert (guidance_core.FLAG_DAMPED, guidance_core.FLAG_RANK_DEFICIENT, guidance_core.FLAG_HOLD,
-            guidance_core.FLAG_STALE_INPUT, guidance_core.FLAG_NONFINITE_INPUT, guidance_core.FLAG_INVALID_INPUT) == (
+            guidance_core.FLAG_STALE_INPUT, guidance_core.FLAG_NONFINITE_INPUT, guidance_core.FLAG_INVALID_INPUT,
+            guidance_core.FLAG_GUARD_CROSSING) == (
         GuidanceStatus.FLAG_DAMPED, GuidanceStatus.FLAG_RANK_DEFICIENT, GuidanceStatus.FLAG_HOLD,
-        GuidanceStatus.FLAG_STALE_INPUT, GuidanceStatus.FLAG_NONFINITE_INPUT, GuidanceStatus.FLAG_INVALID_INPUT)
+        GuidanceStatus.FLAG_STALE_INPUT, GuidanceStatus.FLAG_NONFINITE_INPUT, GuidanceStatus.FLAG_INVALID_INPUT,
+        GuidanceStatus.FLAG_GUARD_CROSSING)
+
+
+@pytest.mark.parametrize("protect", [None, 2.5])
+def test_a_plan_that_reaches_a_protected_value_is_flagged(protect: float | None, tmp_path) -> None:
+    """7.1.2b-hybrid's first tick plans q_m2 ≈ 2.09 rad: clear of the scenario's protected 0, but past a
+    protected 2.5 (a variant whose guard sits at 3 rad): FLAG_GUARD_CROSSING and the crossing in the
+    message, the reference still planned (not a hold)."""
+    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    if protect is not None:
+        variant = tmp_path / "variant.yaml"
+        variant.write_text(elbow_guard_variant(enter=3.0, leave=3.1, target=3.2, protect=protect, name="elbow_guard"))
+        scenario = variant
+    core, plan = configured_guidance(scenario)
+    buffer = ReferenceBuffer()
+    for sample in plan.samples(tick_sample_stamps(0, STEP, "euler", resend=False)):
+        buffer.add(sample.stamp_ns, sample.revision, sample.names, sample.positions, sample.velocities)
+    outcome = core.step(0.0, 0.01, *_actual(core), buffer.reference())
+    assert not outcome.held
+    if protect is None:
+        assert not outcome.flags & guidance_core.FLAG_GUARD_CROSSING and outcome.crossed == ()
+    else:
+        assert outcome.flags & guidance_core.FLAG_GUARD_CROSSING and outcome.crossed == ("elbow_guard",)
+        assert "elbow_guard: q_m2 = 2.0" in outcome.message and "must stay above 2.5" in outcome.message
 
 
 def test_a_measurement_spike_holds_instead_of_being_planned_from(setup) -> None:

@@ -18,17 +18,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from support.guarded import THESIS_EPISODES, VEHICLE_JOINTS, elbow_distance, elbows, within_thesis_episodes
 from support.ros_env import INSTALL, REPO, require_built_workspace
+from uvms_guidance.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
 from support.suite_runs import deviation_from_library
 from uvms_mission.bag import decode_messages, read_messages
 from uvms_mission.mission_run import MissionHistory, run_mission
 from uvms_mission.review import review
+from uvms_mission.switching_metrics import moving_intervals
+from scenes3d.independent_fk import SceneFK
 from uvms_guidance.scenario import load_scenario
 
 pytestmark = pytest.mark.dds
 
 SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1", "7.3.1", "7.3.2", "7.4.1",
-             "7.1.1-obstacle", "7.3.1-join", "3d-ur5-mobile", "3d-two-uvms")
+             "7.1.1-obstacle", "7.3.1-join", "3d-ur5-mobile", "3d-two-uvms", "3d-panda-limits")
 RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
 PARALLEL = 2
 
@@ -123,7 +127,8 @@ def test_published_state_changes_are_the_library_switches(name: str, runs: dict[
 def test_guidance_never_holds_and_tracks_the_task(name: str, runs: dict[str, Path]) -> None:
     status = np.array(_read(runs[name] / "bag").status)
     assert len(status) == len(_read(runs[name] / "bag").joints) - 1
-    assert not np.any(status[:, 2].astype(int) & 4), "a tick held"       # FLAG_HOLD
+    assert not np.any(status[:, 2].astype(int) & FLAG_HOLD), "a tick held"
+    assert not np.any(status[:, 2].astype(int) & FLAG_GUARD_CROSSING), "a plan reached a protected value"
     assert status[:, 1].max() <= 1e-6                                     # ‖N q̇‖, closure law (3.26)
     assert status[:, 0].max() <= 2e-3                                     # ‖q_d − q_a‖ over the primaries
     # Position closure of every circuit after the step: the task tracking error, nothing else.
@@ -205,3 +210,61 @@ def test_a_composed_hybrid_run_records_the_streams_of_separate_processes(runs: d
         composed, separate = _stream(tmp_path / "bag", topic), _stream(runs["7.1.2b-hybrid"] / "bag", topic)
         assert composed == separate, f"{topic}: {len(composed)} composed against {len(separate)} separate"
     assert len(_read(tmp_path / "bag").revisions) == 3  # the chain did change during the run
+
+
+PLANAR_GUARDED = ("7.1.2b-hybrid", "7.1.4", "7.3.2", "7.1.3", "7.3.1-join", "7.1.1-obstacle")
+
+
+@pytest.mark.parametrize("name", PLANAR_GUARDED)
+def test_recorded_elbows_never_cross_their_singularity(name: str, runs: dict[str, Path]) -> None:
+    """Default (smooth) switching, read from the bag's /uvms/joint_states: every §7.1 elbow keeps its
+    sign, at least 0.05 rad from the singularity q_m2 = 0, at every recorded tick."""
+    joints = _read(runs[name] / "bag").joints
+    names = elbows(next(iter(joints.values())))
+    assert names
+    for elbow in names:
+        q = np.array([joints[stamp][elbow] for stamp in sorted(joints)])
+        assert np.all(np.sign(q) == np.sign(q[0])) and np.abs(q).min() > 0.05, (elbow, q.min(), q.max())
+
+
+@pytest.mark.parametrize("name", sorted(THESIS_EPISODES))
+def test_recorded_vehicles_move_only_within_the_thesis_episodes(name: str, runs: dict[str, Path]) -> None:
+    """The bag's vehicle joints move (faster than 1e-6 per s) only within 0.1 s of the thesis's episodes."""
+    joints = _read(runs[name] / "bag").joints
+    stamps = sorted(joints)
+    t = np.array(stamps) * 1e-9
+    for system in {s for s, _, _ in THESIS_EPISODES[name]}:
+        q = np.array([[joints[stamp][v] for v in VEHICLE_JOINTS[name, system]] for stamp in stamps])
+        moving = moving_intervals(t, q)
+        assert within_thesis_episodes(name, system, moving), (system, moving)
+
+
+def _recorded_rows(name: str, runs: dict[str, Path]) -> list[dict[str, float]]:
+    joints = _read(runs[name] / "bag").joints
+    return [joints[stamp] for stamp in sorted(joints)]
+
+
+def test_recorded_3d_guards_stay_on_their_safe_side(runs: dict[str, Path]) -> None:
+    """3D hybrid scenes, by independent FK (Pinocchio on the URDF/DH model) of the bag's joints: each
+    3d-two-uvms arm's σ_min stays above its protected 0.02, every 3d-panda-limits joint inside its limits."""
+    fk = SceneFK(load_scenario(REPO / "config" / "scenarios" / "3d-two-uvms.yaml"))
+    for arm in ("m1", "m2"):
+        names = fk.chains[arm].spec.variables
+        sigma = [fk.arms[arm].singular_values(np.array([row[v] for v in names]))[-1]
+                 for row in _recorded_rows("3d-two-uvms", runs)]
+        assert min(sigma) > 0.02, (arm, min(sigma))
+    panda = SceneFK(load_scenario(REPO / "config" / "scenarios" / "3d-panda-limits.yaml"))
+    lower, upper = panda.arms["m1"].limits
+    names = panda.chains["m1"].spec.variables
+    q = np.array([[row[v] for v in names] for row in _recorded_rows("3d-panda-limits", runs)])
+    assert np.minimum(q - lower, upper - q).min() > 0.0
+
+
+def test_recorded_elbow_keeps_clear_of_the_obstacle(runs: dict[str, Path]) -> None:
+    """7.1.1-obstacle, by the thesis's planar FK of the bag's joints: the elbow comes within the guard's
+    safe distance of the pillar but never within its protected distance."""
+    obstacle = load_scenario(REPO / "config" / "scenarios" / "7.1.1-obstacle.yaml").spec.obstacles[0]
+    rows = _recorded_rows("7.1.1-obstacle", runs)
+    distance = elbow_distance(*(np.array([row[v] for row in rows]) for v in ("q_v1", "q_v2", "q_v3", "q_m1")),
+                              obstacle.position)
+    assert obstacle.protect_distance < distance.min() < obstacle.safe_distance

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from scenes3d.independent_fk import SceneFK
-from uvms_mission.mission_run import DEFAULT_TRANSITION_TIME, MissionHistory, MissionStepper, run_mission
+from uvms_mission.handover import DEFAULT_LONGEST_STOP
+from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
 from uvms_guidance.scenario import Scenario, WaypointGenerator, load_scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[2]
@@ -94,9 +95,10 @@ def test_stationary_vehicles_hold_and_a_mobile_vehicle_shares_the_motion() -> No
 @pytest.mark.parametrize("switching", ["smooth", "abrupt"])
 def test_each_uvms_goes_mobile_on_its_own_near_its_elbow_singularity(switching: str) -> None:
     """3d-two-uvms: episodes for both systems; σ_min of the arm (Pinocchio Jacobian) is below the
-    0.08 entry threshold when an episode starts and above the 0.16 exit threshold when it ends;
-    each vehicle moves only during its own episodes (and, with smooth switching, the handoff of
-    its variables back to a hold that follows)."""
+    0.08 entry threshold when an episode starts (abrupt) or no later than that (smooth, which
+    anticipates the guard), never below the protected 0.02, and above the 0.16 exit threshold
+    when it ends; each vehicle moves only during its own episodes (and, with smooth switching,
+    the stop of at most DEFAULT_LONGEST_STOP that follows)."""
     name = "3d-two-uvms"
     history = run(name, switching)
     fk = SceneFK(scenario(name))
@@ -104,18 +106,21 @@ def test_each_uvms_goes_mobile_on_its_own_near_its_elbow_singularity(switching: 
     assert {e.system for e in episodes} == {"uvms1", "uvms2"}
     assert len(episodes) >= 4
     dt = history.t[1] - history.t[0]
-    handoff = int(round(DEFAULT_TRANSITION_TIME / dt)) if switching == "smooth" else 0
+    stop = int(round(DEFAULT_LONGEST_STOP / dt)) if switching == "smooth" else 0
     for system, arm, vehicle in (("uvms1", "m1", "v1"), ("uvms2", "m2", "v2")):
         arm_columns = [history.variables.index(v) for v in _variables_of(name, arm)]
-        sigma_min = [float(fk.arms[arm].singular_values(row[arm_columns])[-1]) for row in history.q]
+        sigma_min = np.array([float(fk.arms[arm].singular_values(row[arm_columns])[-1]) for row in history.q])
+        assert sigma_min.min() > 0.02
         moving = np.zeros(len(history.t) - 1, dtype=bool)
         for e in (e for e in episodes if e.system == system):
             start = int(round(e.start / dt))
-            assert sigma_min[start] < 0.08 <= sigma_min[start - 1]
+            assert 0.08 <= sigma_min[start - 1]
+            if switching == "abrupt":
+                assert sigma_min[start] < 0.08
             end = len(history.t) - 1 if e.end is None else int(round(e.end / dt))
             if e.end is not None:
                 assert sigma_min[end] > 0.16
-            moving[start:end + handoff] = True
+            moving[start:end + stop] = True
         vehicle_columns = [history.variables.index(v) for v in _variables_of(name, vehicle)]
         step = np.abs(np.diff(history.q[:, vehicle_columns], axis=0)).max(axis=1)
         assert step[~moving].max() < 1e-12 and step[moving].max() > 0.0

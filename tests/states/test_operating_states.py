@@ -15,6 +15,7 @@ from uvms_mission.operating_states import (
     OperatingStateMachine,
     count_switches,
 )
+from support.variants import elbow_guard_variant
 from uvms_guidance.scenario import load_scenario, parse_scenario
 from uvms_mission.trajectories import Const, LinearPoly
 
@@ -169,3 +170,37 @@ def test_reconfiguration_requests_bump_the_revision(hybrid: OperatingStateMachin
     assert removed.revision == 2 and removed.chain_changes[0].action == "remove"
     with pytest.raises(OperatingStateError, match="not added"):
         hybrid.remove_chain("m1", "no")
+
+
+def test_smooth_machine_enters_ahead_of_the_threshold_by_the_stop_it_needs() -> None:
+    """anticipate: q_m2 = 0.18 falling at 1.5 rad/s needs T = 0.225 s to stop within 10 rad/s², which
+    would end at 0.011; the stop is shortened to end half way to the protected 0 (T = 0.12 s, at 0.09),
+    below the 0.1 threshold: the state is entered now, and q_m2's ramp starts with that stop. Without
+    anticipate (the thesis) the same tick keeps the stationary state."""
+    scenario = load_scenario(SCENARIOS / "7.1.2b-hybrid.yaml")
+    thesis, smooth = OperatingStateMachine(scenario), OperatingStateMachine(scenario, anticipate=True)
+    rates = {"q_m2": -1.5}
+    assert not thesis.update(6.9, _signals(q_m2=0.18), rates).changed
+    update = smooth.update(6.9, _signals(q_m2=0.18), rates)
+    assert update.states["uvms1"].state == "mobile" and update.entered == ("q_m2",)
+    ramp = update.generators["q_m2"]
+    assert ramp.at(6.9).velocity == pytest.approx(-1.5)
+    assert ramp.at(6.9 + 0.12).position == pytest.approx(0.09) and ramp.at(6.9 + 0.12).velocity == pytest.approx(0)
+    assert ramp.at(7.9).position == pytest.approx(0.78)
+    assert not smooth.update(7.0, _signals(q_m2=0.3), {"q_m2": 1.5}).changed  # rising: nothing to anticipate
+    assert update.planned_crossings == ()
+
+
+def test_a_ramp_that_reaches_the_protected_value_is_reported_at_the_switch() -> None:
+    """A ramp target below the protected q_m2 = 0 plans a crossing: the update says so (abrupt and smooth)."""
+    scenario = parse_scenario(elbow_guard_variant(target=-0.2, protect=0.0), str(SCENARIOS / "variant.yaml"),
+                              LIBRARY)
+    for anticipate in (False, True):
+        update = OperatingStateMachine(scenario, anticipate).update(7.0, _signals(q_m2=0.09), {"q_m2": -1.0})
+        (line,) = update.planned_crossings
+        assert "q_m2_near_singularity" in line and "must stay above 0" in line
+
+
+def test_protect_must_lie_beyond_the_entry_threshold() -> None:
+    with pytest.raises(ValueError, match="protects a value 'above' a smaller one"):
+        parse_scenario(elbow_guard_variant(protect=0.2), str(SCENARIOS / "variant.yaml"), LIBRARY)

@@ -15,7 +15,7 @@ def configured_guidance(scenario: str | Path) -> tuple[GuidanceCore, MissionSupe
     built = load_and_build(str(scenario))
     plan = MissionSupervisor(built.scenario, built=built)
     built = load_and_build(str(scenario))
-    core = GuidanceCore(built.scene, built.variables, built.scene_name, built.scenario.spec.time.integrator)
+    core = GuidanceCore.from_built(built)
     chain = plan.active_chain()
     core.configure(ChainConfig.from_columns(chain.revision, chain.variable_names, chain.primary_mask,
                                             chain.weights, chain.clik_gains))

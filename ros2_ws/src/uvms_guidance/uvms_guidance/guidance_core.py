@@ -20,6 +20,12 @@ no primary variable are re-closed after every step, as monitors).
 Any bad input (names that do not match the scenario, NaN, a singular solve,
 missing samples) gives a hold instead: the last safe reference with zero
 velocity, never an exception to the node.
+
+The invariant of the operating states: after every step the values the
+scenario declares protected (:mod:`uvms_guidance.protected`, e.g. q_m2 > 0,
+the §7.1 elbow singularity) are evaluated on the planned reference; a plan
+that reaches one is published with FLAG_GUARD_CROSSING and the crossing in
+the status message, for the node to report on ``/diagnostics``.
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ import numpy as np
 
 from uvms_guidance.kinematics import ClikIntegrator, DaviesSolver, KinematicsError, Scene
 from uvms_guidance.lockstep import LockstepError, Reference, require_finite_values
+from uvms_guidance.protected import ProtectedValue, SignalEvaluator, protected_values
 from uvms_guidance.reconfiguration import (
     ReconfigurationError,
     RuntimeChain,
@@ -40,6 +47,7 @@ from uvms_guidance.reconfiguration import (
     remove_runtime_chain,
     scenario_variables,
 )
+from uvms_guidance.scene_builder import BuiltScene
 
 FLAG_DAMPED = 1
 FLAG_RANK_DEFICIENT = 2
@@ -47,6 +55,7 @@ FLAG_HOLD = 4
 FLAG_STALE_INPUT = 8
 FLAG_NONFINITE_INPUT = 16
 FLAG_INVALID_INPUT = 32
+FLAG_GUARD_CROSSING = 64
 
 DEFAULT_MAX_RATE = 10.0
 """Fastest a measured joint may move between two measurements (m/s or rad/s) before guidance
@@ -219,6 +228,7 @@ class TickOutcome:
     flags: int = 0
     message: str = ""
     held: bool = field(default=False)
+    crossed: tuple[str, ...] = ()   # guards whose protected value the planned reference reaches
 
 
 class GuidanceCore:
@@ -227,13 +237,20 @@ class GuidanceCore:
     ``max_rate`` (m/s or rad/s): a measured joint that moved faster than this since the
     previous measurement is a measurement fault; guidance holds instead of planning from it
     (:data:`DEFAULT_MAX_RATE`). A one-sample spike holds two ticks (into it and out of it).
+    ``protected`` / ``signals``: the protected values checked on every planned reference
+    and the evaluator of their signals on ``scene`` (none: no check).
     """
 
     def __init__(self, scene: Scene, variables: Sequence[str], scene_name: Mapping[str, str], method: str,
-                 max_rate: float = DEFAULT_MAX_RATE) -> None:
+                 max_rate: float = DEFAULT_MAX_RATE, protected: Sequence[ProtectedValue] = (),
+                 signals: SignalEvaluator | None = None) -> None:
         if not (math.isfinite(max_rate) and max_rate > 0.0):
             raise GuidanceInputError(f"max_rate must be a positive number (m/s or rad/s), got {max_rate!r}")
+        if protected and signals is None:
+            raise GuidanceInputError("protected values need a signal evaluator")
         self.max_rate = max_rate
+        self._protected = tuple(protected)
+        self._signals = signals
         self._previous: tuple[tuple[str, ...], float, np.ndarray] | None = None  # last measurement (names, t, q)
         self.scene = scene
         self._scene_name = dict(scene_name)
@@ -245,6 +262,12 @@ class GuidanceCore:
         self._added: dict[str, RuntimeChain] = {}
         self._monitors: list[str] = []
         self._last_safe: np.ndarray = scene.positions[self._published].copy()
+
+    @classmethod
+    def from_built(cls, built: BuiltScene, max_rate: float = DEFAULT_MAX_RATE) -> "GuidanceCore":
+        """Guidance of a built scenario scene, checking the values its scenario protects."""
+        return cls(built.scene, built.variables, built.scene_name, built.scenario.spec.time.integrator, max_rate,
+                   protected_values(built.scenario), SignalEvaluator(built.scenario, built.scene, built.scene_name))
 
     def _set_variables(self) -> None:
         """Column bookkeeping after the scene's chains changed."""
@@ -355,12 +378,18 @@ class GuidanceCore:
             return self.hold("the step produced non-finite positions")
         self._last_safe = positions[self._published].copy()
         flags = (FLAG_DAMPED if solve.damping > 0 else 0) | (FLAG_RANK_DEFICIENT if solve.rank < solve.rows else 0)
+        message = f"{solve.method} solve" if flags else ""
+        crossings = self._signals.crossings(self._protected) if self._signals is not None else []
+        if crossings:
+            flags |= FLAG_GUARD_CROSSING
+            message = "planned reference crosses a protected value: " + "; ".join(
+                value.describe(now) for value, now in crossings)
         return TickOutcome(
             self.scenario_variables, self._last_safe.tolist(), solve.qdot[self._published].tolist(), elapsed,
             solve.condition, solve.rank,
             float(np.max(np.abs(closure))) if closure.size else 0.0, solve.residual,
-            float(math.sqrt(step.error @ step.error)), solve.damping, flags,
-            f"{solve.method} solve" if flags else "",
+            float(math.sqrt(step.error @ step.error)), solve.damping, flags, message,
+            crossed=tuple(value.guard for value, _ in crossings),
         )
 
     def hold(self, reason: str, extra_flags: int = 0) -> TickOutcome:

@@ -20,7 +20,10 @@ runs as soon as its inputs are complete; in ``realtime`` mode a timer at
 ``stale_timeout`` s (checked :data:`STALENESS_CHECKS_PER_TICK` times per
 tick), or task-reference samples still missing ``stale_timeout`` s after the
 last solved tick, make guidance hold the last safe reference (FLAG_HOLD |
-FLAG_STALE_INPUT) with a diagnostic. In lockstep, a tick waits for the first
+FLAG_STALE_INPUT) with a diagnostic. A planned reference that reaches a value
+the scenario protects (``events[].protect``) goes out flagged
+FLAG_GUARD_CROSSING, with an ERROR on ``/diagnostics`` once per such episode.
+In lockstep, a tick waits for the first
 active chain (latched, so it comes as soon as the mission is up); the sim's
 timeout ends a run whose mission never publishes one. Parameter ``recorders``
 (lockstep): how many recording subscriptions, besides the sim, the streams
@@ -68,7 +71,7 @@ class GuidanceNode(CountingNode):
             raise NodeConfigurationError(f"rate must be positive (Hz), got {rate}")
         max_rate = float(self.declare_parameter("max_joint_rate", guidance_core.DEFAULT_MAX_RATE).value)
         try:
-            self._core = GuidanceCore(built.scene, built.variables, built.scene_name, spec.time.integrator, max_rate)
+            self._core = GuidanceCore.from_built(built, max_rate)
         except GuidanceInputError as error:
             raise NodeConfigurationError(str(error)) from None
         self._step = spec.time.step
@@ -85,6 +88,7 @@ class GuidanceNode(CountingNode):
         self._stale_reported = False  # realtime: a hold went out since the joint states turned stale
         self._answered = -1
         self._last_message = ""
+        self._crossed: tuple[str, ...] = ()  # guards whose protected value the last plan reached
         self._chain_received = False
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
@@ -252,6 +256,10 @@ class GuidanceNode(CountingNode):
             self._report(episode or outcome.message)
         else:
             self._last_message = ""
+        if outcome.crossed != self._crossed:  # an ERROR once per crossing episode, not per tick
+            self._crossed = outcome.crossed
+            if outcome.crossed:
+                self.diagnostics.report(DiagnosticsReporter.ERROR, f"tick {k}: {outcome.message}")
 
     def _report(self, message: str) -> None:
         """A WARN diagnostic when the reason to hold or refuse changes (not once per tick)."""

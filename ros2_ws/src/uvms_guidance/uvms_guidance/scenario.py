@@ -285,7 +285,31 @@ class WaypointGenerator(_Strict):
         return self
 
 
-Generator = Annotated[Union[ConstGenerator, WaypointGenerator], Field(discriminator="generator")]
+class SegmentsGenerator(_Strict):
+    """Generators back to back in time (thesis ``TrajSequence``), each starting at rest where and when the
+    previous one ends at rest: ``linear_poly`` or ``spline`` segments with absolute times."""
+
+    generator: Literal["segments"]
+    segments: Annotated[list[WaypointGenerator], Field(min_length=1)]
+    relative: bool = False                                 # positions are offsets from the initial value
+
+    @model_validator(mode="after")
+    def _contiguous(self) -> "SegmentsGenerator":
+        for i, segment in enumerate(self.segments):
+            if segment.generator == "sequence" or segment.relative:
+                raise ValueError(f"segment {i}: a segment is a 'linear_poly' or 'spline' of absolute positions "
+                                 "('relative' applies to the whole sequence)")
+            if segment.generator == "spline" and segment.boundary != "clamped":
+                raise ValueError(f"segment {i}: a spline segment must be 'clamped' (it starts and ends at rest)")
+        for i, (before, after) in enumerate(zip(self.segments, self.segments[1:])):
+            if after.times[0] != before.times[-1] or after.positions[0] != before.positions[-1]:
+                raise ValueError(f"segment {i + 1} must start where segment {i} ends: at "
+                                 f"t = {before.times[-1]}, position {before.positions[-1]}; got "
+                                 f"t = {after.times[0]}, position {after.positions[0]}")
+        return self
+
+
+Generator = Annotated[Union[ConstGenerator, WaypointGenerator, SegmentsGenerator], Field(discriminator="generator")]
 
 
 MEASURES = ("manipulability", "min_singular_value", "limit_margin")
@@ -327,8 +351,45 @@ class RampSpec(_Strict):
     duration: PositiveFloat
 
 
+class ProtectSpec(_Strict):
+    """The value an event's state exists to keep its signal away from (a singularity, a joint limit).
+
+    Exactly one of ``above`` / ``below``: the signal must stay above (below) it.
+    An event entered ``below`` θ protects a value ``above`` L < θ, and conversely.
+    """
+
+    above: float | None = None
+    below: float | None = None
+
+    @model_validator(mode="after")
+    def _one_side(self) -> "ProtectSpec":
+        if (self.above is None) == (self.below is None):
+            raise ValueError("give exactly one of 'above' or 'below'")
+        return self
+
+    @property
+    def limit(self) -> float:
+        """The protected value (units of the signal)."""
+        return float(self.above if self.above is not None else self.below)  # type: ignore[arg-type]
+
+
+class HandoverSpec(_Strict):
+    """How smooth switching hands an event's ramped variable over (``uvms_mission.handover``).
+
+    ``max_acceleration`` (m/s² or rad/s², of the ramped variable) bounds the stop
+    that precedes the ramp, and so sets how far ahead of the entry threshold the
+    state is entered.
+    """
+
+    max_acceleration: PositiveFloat = 10.0
+
+
 class EventSpec(_Strict):
-    """Guard of an operating state with hysteresis: enter on ``enter``, leave on ``leave``."""
+    """Guard of an operating state with hysteresis: enter on ``enter``, leave on ``leave``.
+
+    ``protect``: the value the state keeps the signal from crossing (checked at
+    every tick, planned and measured); ``handover``: the smooth-switching bounds.
+    """
 
     name: Name
     system: Name
@@ -336,6 +397,8 @@ class EventSpec(_Strict):
     enter: Threshold
     leave: Threshold
     ramp: RampSpec | None = None
+    protect: ProtectSpec | None = None
+    handover: HandoverSpec = Field(default_factory=HandoverSpec)
 
     @model_validator(mode="after")
     def _hysteresis(self) -> "EventSpec":
@@ -346,6 +409,13 @@ class EventSpec(_Strict):
                 raise ValueError("an event entered 'below' must leave 'above' a larger value (hysteresis)")
         elif self.leave.below is None or self.leave.below >= (self.enter.above or 0.0):
             raise ValueError("an event entered 'above' must leave 'below' a smaller value (hysteresis)")
+        if self.protect is not None:
+            if self.enter.below is not None and not (self.protect.above is not None
+                                                     and self.protect.above < self.enter.below):
+                raise ValueError(f"an event entered below {self.enter.below} protects a value 'above' a smaller one")
+            if self.enter.above is not None and not (self.protect.below is not None
+                                                     and self.protect.below > self.enter.above):
+                raise ValueError(f"an event entered above {self.enter.above} protects a value 'below' a larger one")
         return self
 
 
@@ -401,12 +471,16 @@ class ObstacleSpec(_Strict):
     state: Name
     chain: bool = False                 # reconfiguration: add the obstacle chain o while the guard holds
     clearing_time: PositiveFloat = 1.0  # s for the imposed distance ρ to ramp out past clear_distance
+    protect_distance: PositiveFloat | None = None  # m the link must never come closer than (< safe_distance)
 
     @model_validator(mode="after")
     def _hysteresis(self) -> "ObstacleSpec":
         if self.clear_distance is not None and self.clear_distance <= self.safe_distance:
             raise ValueError(f"clear_distance {self.clear_distance} m must exceed safe_distance "
                              f"{self.safe_distance} m (hysteresis)")
+        if self.protect_distance is not None and self.protect_distance >= self.safe_distance:
+            raise ValueError(f"protect_distance {self.protect_distance} m must be below safe_distance "
+                             f"{self.safe_distance} m (the guard acts before the protected distance)")
         return self
 
     @property

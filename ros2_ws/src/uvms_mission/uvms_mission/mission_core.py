@@ -10,7 +10,12 @@
    mission's scene, the task (:class:`~uvms_mission.task.Task`) follows the
    new primaries from their current position and velocity, and the weights of
    Eq. 6.1 change at once (``abrupt``, the thesis) or blend in
-   (``smooth``, :class:`~uvms_guidance.guidance_core.WeightBlend`);
+   (``smooth``, :class:`~uvms_guidance.guidance_core.WeightBlend`); with
+   ``smooth`` the guards are anticipated by the handover's stop
+   (:mod:`uvms_mission.handover`), whose rates are the measured velocities
+   (variables) or the backward differences of the signals (measures);
+   the protected values the measured state crosses are left in
+   :attr:`MissionSupervisor.measured_crossings`;
 3. :meth:`MissionSupervisor.active_chain` and :meth:`MissionSupervisor.samples`
    give what the mission node publishes: the latched active chain of the
    revision in force and the task-reference samples tagged with it.
@@ -30,8 +35,7 @@ import numpy as np
 
 from uvms_guidance.guidance_core import WeightBlend
 from uvms_guidance.kinematics.scene import ROOT
-from uvms_guidance.kinematics.screws import inverse_transform, transform_screws
-from uvms_guidance.lockstep import new_sample_stamps, seconds, stage_stamps, step_nanoseconds, tick_count
+from uvms_guidance.lockstep import new_sample_stamps, seconds, stage_stamps, tick_count
 from uvms_guidance.reconfiguration import (
     ReconfigurationError,
     RuntimeChain,
@@ -39,7 +43,8 @@ from uvms_guidance.reconfiguration import (
     mounts_flat,
     remove_runtime_chain,
 )
-from uvms_mission.operating_states import OBSTACLE_SIGNAL_PREFIX, ChainChange, ModelUpdate, OperatingStateMachine
+from uvms_mission.operating_states import ChainChange, ModelUpdate, OperatingStateMachine
+from uvms_guidance.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, SignalError, SignalEvaluator
 from uvms_guidance.scenario import MEASURES, WORLD, Scenario, ScenarioError
 from uvms_guidance.scene_builder import BuiltScene, build_scene
 from uvms_mission.task import SwitchingMode, Task, TickTable
@@ -138,7 +143,11 @@ class MissionSupervisor:
         self.weight_blend_time = weight_blend_time
         self.built = build_scene(scenario) if built is None else built
         self.scene = self.built.scene
-        self.machine = OperatingStateMachine(scenario)
+        self.machine = OperatingStateMachine(scenario, anticipate=switching == "smooth")
+        self.evaluator = SignalEvaluator(scenario, self.scene, self.built.scene_name)  # guard signals on the scene
+        self._previous_signals: tuple[float, dict[str, float]] | None = None  # (t, signals) of the last tick
+        # Protected values the measured state crossed at the last tick, with the signal's value.
+        self.measured_crossings: list[tuple[ProtectedValue, float]] = []
         for system, state in scenario.initial_states().items():
             state_code(scenario.file, system, state)
         self.update: ModelUpdate = self.machine.current
@@ -239,36 +248,31 @@ class MissionSupervisor:
 
     def signals(self) -> dict[str, float]:
         """Guard signals now: every variable position, ``distance:<obstacle>`` (m) and the
-        guarded measures ``<measure>:<of>`` (:data:`uvms_guidance.scenario.MEASURES`)."""
+        guarded measures ``<measure>:<of>`` (:mod:`uvms_guidance.protected`)."""
         values = dict(zip(self.variables, self.scene.positions.tolist()))
         for obstacle in self.scenario.spec.obstacles:
             link = self.scene.link_pose(obstacle.link if obstacle.link != WORLD else ROOT)
             point = self.machine.obstacle_positions[obstacle.name]
             values[OBSTACLE_SIGNAL_PREFIX + obstacle.name] = float(np.linalg.norm(link[:3, 3] - point))
-        for signal in self._measures:
-            kind, _, of = signal.partition(":")
-            values[signal] = self._measure(kind, of, values)
+        try:
+            values.update({signal: self.evaluator.value(signal) for signal in self._measures})
+        except SignalError as error:
+            raise MissionError(str(error)) from None
         return values
 
-    def _measure(self, kind: str, of: str, positions: Mapping[str, float]) -> float:
-        """A guard measure now (see ``MEASURES``).
+    def _rates(self, t: float, signals: Mapping[str, float], velocities: Mapping[str, float]) -> dict[str, float]:
+        """Rates of the guard signals at ``t`` (per s): a variable's measured velocity; a measure's or a
+        distance's backward difference since the last tick (0 at the first)."""
+        rates = {v: float(velocities.get(v, 0.0)) for v in self.variables}
+        if self._previous_signals is not None and t > self._previous_signals[0]:
+            before, dt = self._previous_signals[1], t - self._previous_signals[0]
+            rates.update({n: (signals[n] - before[n]) / dt for n in signals if n not in rates and n in before})
+        return rates
 
-        ``limit_margin`` of a variable: ``min(q − lower, upper − q)`` (m or rad).
-        ``manipulability`` / ``min_singular_value`` of an arm: the product / the smallest
-        of the singular values of its screw matrix J (λ × n) expressed at the end
-        effector, so that they do not depend on the world origin; for the planar 3R arm
-        of §7.1 the product is l_1 l_2 |sin q_m2|, zero at the thesis's singularity.
-        """
-        chain = next(c for c in self.scenario.chains if c.name == of or of in c.spec.variables)
-        if kind == "limit_margin":
-            lower, upper = chain.limits.get(of, (-math.inf, math.inf))
-            if not (math.isfinite(lower) and math.isfinite(upper)):
-                raise MissionError(f"limit_margin of {of!r}: the variable has no limits in the scenario")
-            return min(positions[of] - lower, upper - positions[of])
-        columns = self.scene.indices(self.built.scene_names(chain.spec.variables))
-        at_end = transform_screws(inverse_transform(self.scene.link_pose(of)), self.scene.screws()[columns])
-        singular = np.linalg.svd(at_end[:, list(self.scene.system.rows)].T, compute_uv=False)
-        return float(np.prod(singular)) if kind == "manipulability" else float(singular[-1])
+    def _check_measured(self, signals: Mapping[str, float]) -> None:
+        """:attr:`measured_crossings`: the protected values the measured state (``signals``) crossed."""
+        self.measured_crossings = [(value, signals[value.signal]) for value in self.machine.protected
+                                   if value.crossed(signals[value.signal])]
 
     # ------------------------------------------------------------------ model changes
 
@@ -276,9 +280,14 @@ class MissionSupervisor:
         """Algorithm 5's ``verifyState`` at tick ``t`` (s): evaluate the guards and apply any change.
 
         ``velocities`` (scenario names, m/s or rad/s; absent ones count as 0) are
-        the current rates the task's new generators start from.
+        the current rates the task's new generators start from, and those the
+        smooth switching anticipates the guards with. The protected values the
+        measured state crossed are left in :attr:`measured_crossings`.
         """
-        update = self.machine.update(t, self.signals())
+        signals = self.signals()
+        self._check_measured(signals)
+        update = self.machine.update(t, signals, self._rates(t, signals, velocities))
+        self._previous_signals = (t, signals)
         if update.changed:
             self._apply(update, t, velocities)
         self.update = update
@@ -309,7 +318,7 @@ class MissionSupervisor:
         current = {v: Sample(self.scene.positions[k], float(velocities.get(v, 0.0)))
                    for k, v in enumerate(self.variables)}
         current.update(update.current)
-        self.task.set_primary(update.primary, t, current, update.generators)
+        self.task.set_primary(update.primary, t, current, update.generators, update.entered)
         self._tabulate(t)
         target = self._full_weights(update.weights)
         if self.switching == "smooth":

@@ -91,6 +91,7 @@ class MissionNode(CountingNode):
         self.diagnostics.gate = self._gate
         self._last_tick = -1
         self._behind_reported = False  # a WARN went out for joint states older than the last tick
+        self._measured_crossed: tuple[str, ...] = ()  # guards whose protected value the measured joints crossed
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
@@ -171,9 +172,22 @@ class MissionNode(CountingNode):
             self._stopped = f"mission stopped at t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s: {error}"
             self.diagnostics.report(DiagnosticsReporter.ERROR, self._stopped)
             return
+        self._report_crossings(t_k, list(update.planned_crossings) if update.changed else [])
         if update.changed:
             self._publish_model(stamp_ns)
         self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, update.changed or skipped))
+
+    def _report_crossings(self, t: float, planned: list[str]) -> None:
+        """ERROR diagnostics at tick ``t`` (s): a new ramp that reaches a protected value (``planned``, at
+        the switch), and the protected values the measured joints cross, once per episode (not per tick)."""
+        for line in planned:
+            self.diagnostics.report(DiagnosticsReporter.ERROR, f"t = {t:.9g} s: {line}")
+        measured = self._mission.measured_crossings
+        guards = tuple(value.guard for value, _ in measured)
+        if guards != self._measured_crossed:
+            self._measured_crossed = guards
+            for value, now in measured:
+                self.diagnostics.report(DiagnosticsReporter.ERROR, f"t = {t:.9g} s: measured {value.describe(now)}")
 
     def _publish_samples(self, stamps: list[int]) -> None:
         """The task reference at ``stamps`` (ns), tagged with the revision in force."""

@@ -15,17 +15,25 @@ Per tick ``t_k = k Δt`` (:class:`MissionStepper.tick`):
 
 The plant is the kinematic model itself (Algorithm 3: ``a = system.execute(t, qr)``).
 
-Switching (issue 6, beyond the thesis's §3.3 limitation):
+Switching, beyond the thesis's §3.3 limitation:
 
 * ``abrupt`` -- the thesis: new generators start at the current position
   with their own velocity and the new weights apply at once, so joint
   velocities jump (thesis Figs. 45–51, 65–69);
-* ``smooth`` -- the task enters every new generator through a quintic
-  handoff from the current position and velocity (zero acceleration), and the
-  pseudo-inverse weights of the variables that change role are blended
-  geometrically over the same transition time (a variable that was primary
-  starts as if infinitely stiff, weight :data:`~uvms_mission.mission_core.STIFF_WEIGHT`). The weighted
-  solution therefore starts where the previous partition left the joints.
+* ``smooth`` -- an event's ramped variable is stopped and then ramped
+  (:func:`~uvms_mission.handover.stop_then_ramp`), the state entered early
+  enough that the stop ends by the entry threshold; a variable that becomes
+  primary with a hold stops within 0.1 s
+  (:func:`~uvms_mission.handover.stop_and_hold`); other new generators are
+  entered through a quintic handoff from the current position and velocity;
+  the pseudo-inverse weights of the variables that change role are blended
+  geometrically (a variable that was primary starts as if infinitely stiff,
+  weight :data:`~uvms_mission.mission_core.STIFF_WEIGHT`).
+
+Every tick also checks the values the scenario protects
+(:mod:`uvms_guidance.protected`) on the state at ``t_k`` and on the positions
+planned for ``t_{k+1}``, as the mission and guidance nodes do; a crossing is
+in :attr:`TickResult.crossings`.
 
 The stepper is deterministic (no clocks, no randomness) and is the per-tick
 reference the DDS mission node is compared against.
@@ -59,7 +67,10 @@ class TickResult:
 
     ``task_error_m`` / ``task_error_rad``: max |e_d| over the translational /
     rotational primary task variables (virtual chains of the scenario's
-    ``primary``); ``residual``: ‖N q̇‖ of the Davies solve (closure law 3.26).
+    ``primary``); ``residual``: ‖N q̇‖ of the Davies solve (closure law 3.26);
+    ``crossings``: one line per protected value reached this tick, by a new
+    ramp, by the state at ``t`` or by the positions planned for ``t + Δt``
+    (:mod:`uvms_guidance.protected`).
     """
 
     t: float
@@ -68,6 +79,7 @@ class TickResult:
     task_error_m: float
     task_error_rad: float
     residual: float
+    crossings: tuple[str, ...] = ()
 
 
 class MissionStepper:
@@ -201,10 +213,14 @@ class MissionStepper:
             self.scene.close_virtual_chains(self.supervisor.monitors)
         self._qdot = result.solve.qdot.copy()
         error = np.abs(result.error)
+        crossings = [*(update.planned_crossings if update.changed else ()),
+                     *(f"measured {value.describe(now)}" for value, now in self.supervisor.measured_crossings),
+                     *(f"planned {value.describe(now)}"
+                       for value, now in self.supervisor.evaluator.crossings(self.machine.protected))]
         return TickResult(t, update, result.solve,
                           float(error[self._error_m].max(initial=0.0)),
                           float(error[self._error_rad].max(initial=0.0)),
-                          result.solve.residual)
+                          result.solve.residual, tuple(crossings))
 
 
 # --------------------------------------------------------------------------- whole runs
@@ -259,6 +275,7 @@ class MissionHistory:
     switching: str
     revision: int
     initial_states: dict[str, str] = field(default_factory=dict)
+    crossings: list[tuple[float, str]] = field(default_factory=list)  # (tick time s, what reached which value)
 
     def episodes(self, state: str | None = None) -> list[Episode]:
         """Intervals spent outside the initial state (or in ``state``), per system, in time order."""
@@ -301,6 +318,7 @@ def run_mission(scenario: Scenario, switching: SwitchingMode = "smooth", step: f
     states: dict[str, list[str]] = {s: [] for s in scenario.spec.systems}
     q[0] = stepper.positions()
     switches: list[SwitchRecord] = []
+    crossings: list[tuple[float, str]] = []
     err_m = err_rad = residual = 0.0
     for k in range(steps):
         t = k * stepper.dt
@@ -317,8 +335,9 @@ def run_mission(scenario: Scenario, switching: SwitchingMode = "smooth", step: f
                                          {s: v.state for s, v in tick.update.states.items()},
                                          {s: v.reason for s, v in tick.update.states.items()},
                                          tick.update.became_primary, tick.update.became_secondary, jump))
+        crossings += [(t, line) for line in tick.crossings]
         err_m = max(err_m, tick.task_error_m)
         err_rad = max(err_rad, tick.task_error_rad)
         residual = max(residual, tick.residual)
     return MissionHistory(names, real, np.arange(steps + 1) * stepper.dt, q, qdot, states, switches, err_m, err_rad,
-                          residual, switching, stepper.machine.revision, scenario.initial_states())
+                          residual, switching, stepper.machine.revision, scenario.initial_states(), crossings)

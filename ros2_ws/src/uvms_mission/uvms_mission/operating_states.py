@@ -68,11 +68,13 @@ from typing import Iterable, Literal, Mapping
 
 import numpy as np
 
+from uvms_guidance.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, protected_values
 from uvms_guidance.scenario import WORLD, ObstacleSpec, Scenario, Threshold
+from uvms_mission.handover import anticipated_value, safe_stop_duration, stop_then_ramp
 from uvms_mission.trajectories import Const, LinearPoly, Sample, TrajectoryGenerator
 
-OBSTACLE_SIGNAL_PREFIX = "distance:"
-"""Signal name of the distance (m) from an obstacle's link to the obstacle: ``distance:<obstacle>``."""
+PLAN_CHECK_STEP = 1e-3
+"""Sampling step (s) of the check that a new generator keeps its variable clear of a protected value."""
 
 
 class OperatingStateError(ValueError):
@@ -199,8 +201,12 @@ class ModelUpdate:
             including held variables whose holder changed.
         current: state overrides for variables entering their generator: a locked
             joint is at rest at its lock value whatever it did before.
+        entered: variables of ``generators`` that already start from the variable's
+            state now (a smooth handover): the task uses them as they are.
         chain_changes: reconfigurations to apply before repartitioning.
         switched_systems: systems whose state changed now.
+        planned_crossings: one line per new generator that reaches a protected value
+            (empty when every plan stays clear).
     """
 
     t: float
@@ -213,8 +219,10 @@ class ModelUpdate:
     became_secondary: tuple[str, ...] = ()
     generators: Mapping[str, TrajectoryGenerator] = field(default_factory=dict)
     current: Mapping[str, Sample] = field(default_factory=dict)
+    entered: tuple[str, ...] = ()
     chain_changes: tuple[ChainChange, ...] = ()
     switched_systems: tuple[str, ...] = ()
+    planned_crossings: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- the machine
@@ -233,6 +241,8 @@ class _Guard:
     order: int
     ramp: tuple[str, float, float] | None = None  # (variable, target, duration s)
     obstacle: ObstacleSpec | None = None  # an obstacle that adds its chain o while the guard holds
+    max_acceleration: float = 0.0  # bound of the smooth handover's stop (m/s² or rad/s² of the ramped variable)
+    protect: ProtectedValue | None = None
     active: bool = False
 
 
@@ -250,11 +260,20 @@ class OperatingStateMachine:
        ``Task.set_primary(update.primary, t, current, update.generators)`` with
        ``current`` the measured position/velocity overridden by ``update.current``,
        and publish ``update.states`` (latched) with ``update.revision``.
+
+    With ``anticipate`` (smooth switching) an event is entered when the value
+    its signal will have at the end of the handover's stop crosses the entry
+    threshold, and its ramp starts with that stop
+    (:func:`~uvms_mission.handover.stop_then_ramp`); without it (abrupt, the
+    thesis) when the signal itself crosses, and the ramp starts at rest.
     """
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, anticipate: bool = False) -> None:
         spec = scenario.spec
         self._scenario = scenario
+        self.anticipate = anticipate
+        self.protected = protected_values(scenario)
+        protect = {value.guard: value for value in self.protected}
         self._end_time = spec.time.duration
         self._variables = list(scenario.variables())
         self._owner = {v: name for name, system in spec.systems.items() for chain in scenario.chains
@@ -266,12 +285,15 @@ class OperatingStateMachine:
         for i, event in enumerate(spec.events):
             ramp = None if event.ramp is None else (event.ramp.variable, event.ramp.target, event.ramp.duration)
             self._guards.append(_Guard(Precedence.EVENT, event.name, event.system, event.state, event.enter.signal,
-                                       Hysteresis.from_thresholds(event.enter, event.leave), i, ramp))
+                                       Hysteresis.from_thresholds(event.enter, event.leave), i, ramp,
+                                       max_acceleration=event.handover.max_acceleration,
+                                       protect=protect.get(event.name)))
         for i, obstacle in enumerate(spec.obstacles):
             self._guards.append(_Guard(Precedence.OBSTACLE, obstacle.name, obstacle.system, obstacle.state,
                                        OBSTACLE_SIGNAL_PREFIX + obstacle.name,
                                        Hysteresis(obstacle.safe_distance, obstacle.leave_distance, True), i,
-                                       obstacle=obstacle if obstacle.chain else None))
+                                       obstacle=obstacle if obstacle.chain else None,
+                                       protect=protect.get(obstacle.name)))
         self._scheduled = sorted(enumerate(spec.faults), key=lambda item: (item[1].at, item[0]))
         self._reported: list[tuple[float, str, float, str, str]] = []
         self._joins_done: set[tuple[int, str]] = set()  # (join index, "join" | "leave") already applied
@@ -353,16 +375,21 @@ class OperatingStateMachine:
 
     # ------------------------------------------------------------------ the tick
 
-    def update(self, t: float, signals: Mapping[str, float]) -> ModelUpdate:
+    def update(self, t: float, signals: Mapping[str, float], rates: Mapping[str, float] | None = None) -> ModelUpdate:
         """Evaluate faults and guards at tick ``t`` (s) from ``signals`` (name → value) and compose the model.
 
         ``signals`` holds at least :meth:`signals_needed` (every variable position
-        is the simplest). Returns the :class:`ModelUpdate` now in force.
+        is the simplest); ``rates`` their rates of change (per s; absent ones
+        count as 0), read only with ``anticipate``. Returns the
+        :class:`ModelUpdate` now in force.
         """
         missing = [name for name in self.signals_needed() if name not in signals]
         if missing:
             raise OperatingStateError(f"signals missing at t = {t} s: {missing}")
+        rates = rates or {}
         current: dict[str, Sample] = {}
+        entered: list[tuple[str, TrajectoryGenerator]] = []  # handovers built from the state now
+        crossings: list[str] = []
         for _, fault in [item for item in self._scheduled if item[1].at <= t + 1e-9]:
             self._reported.append((fault.at, fault.lock, float(signals[fault.lock]), fault.system, fault.state))
         self._scheduled = [item for item in self._scheduled if item[1].at > t + 1e-9]
@@ -377,13 +404,17 @@ class OperatingStateMachine:
         self._reported.clear()
         for guard in self._guards:
             value = float(signals[guard.signal])
-            active = guard.hysteresis.next(guard.active, value)
+            tested = value if guard.active else self._anticipated(guard, value, signals, rates)
+            active = guard.hysteresis.next(guard.active, tested)
             key = (guard.kind, guard.name)
             if active and not guard.active:
                 held = {}
                 if guard.ramp is not None:
                     variable, target, duration = guard.ramp
-                    held[variable] = LinearPoly([t, t + duration], [float(signals[variable]), target])
+                    held[variable] = self._ramp(guard, t, Sample(float(signals[variable]),
+                                                                 float(rates.get(variable, 0.0))))
+                    entered += [(variable, held[variable])] if self.anticipate else []
+                    crossings += self._plan_crossings(guard, variable, held[variable], t, duration)
                 if guard.obstacle is not None:
                     held.update(self._add_obstacle_chain(guard.obstacle, t, value, _guard_reason(guard, value)))
                 self._conditions[key] = Condition(guard.kind, guard.name, guard.system, guard.state, t,
@@ -402,7 +433,48 @@ class OperatingStateMachine:
             else:
                 self._added_chains.pop(change.chain, None)
         self._pending_chains.clear()
-        return self._publish(t, current, chain_changes)
+        return self._publish(t, current, chain_changes, tuple(entered), tuple(crossings))
+
+    def _stop_limit(self, guard: _Guard, variable: str) -> float | None:
+        """The protected value the stop of ``variable`` must keep clear of: the guard's own, when it
+        protects that variable."""
+        return guard.protect.limit if guard.protect is not None and guard.protect.signal == variable else None
+
+    def _anticipated(self, guard: _Guard, value: float, signals: Mapping[str, float],
+                     rates: Mapping[str, float]) -> float:
+        """The value an inactive guard tests: with ``anticipate`` and a ramp, the signal predicted at the
+        end of the handover's stop (:func:`~uvms_mission.handover.anticipated_value`) when the signal
+        moves towards the entry threshold; else the signal itself."""
+        if not self.anticipate or guard.ramp is None:
+            return value
+        variable, _, duration = guard.ramp
+        state = Sample(float(signals[variable]), float(rates.get(variable, 0.0)))
+        stop = safe_stop_duration(state, guard.max_acceleration, 0.5 * duration, self._stop_limit(guard, variable))
+        predicted = anticipated_value(value, float(rates.get(guard.signal, 0.0)), stop)
+        return min(value, predicted) if guard.hysteresis.enter_below else max(value, predicted)
+
+    def _ramp(self, guard: _Guard, t: float, state: Sample) -> TrajectoryGenerator:
+        """The generator of an event's ramped variable entered at ``t`` (s) from ``state``: a stop, then
+        the ramp (``anticipate``), or the thesis's rest-to-rest ramp from the current position."""
+        variable, target, duration = guard.ramp  # type: ignore[misc]
+        if not self.anticipate:
+            return LinearPoly([t, t + duration], [state.position, target])
+        return stop_then_ramp(state, t, target, duration, guard.max_acceleration, self._stop_limit(guard, variable))
+
+    def _plan_crossings(self, guard: _Guard, variable: str, plan: TrajectoryGenerator, t: float,
+                        duration: float) -> list[str]:
+        """The hard check of a new ramp: sampled every :data:`PLAN_CHECK_STEP` s over ``[t, t + duration]``,
+        does it reach any protected value of ``variable``? One line per value it reaches."""
+        times = t + np.arange(0.0, duration + PLAN_CHECK_STEP, PLAN_CHECK_STEP)
+        positions = plan.sample(times)[0]
+        out = []
+        for value in self.protected:
+            if value.signal == variable:
+                worst = float(positions.min() if value.safe_above else positions.max())
+                if value.crossed(worst):
+                    out.append(f"{guard.name}: the planned {variable} reaches {worst:.6g}; "
+                               + value.describe(worst))
+        return out
 
     def _apply_joins(self, t: float) -> None:
         """Systems joining (grasp chain added and held where it closes, Eqs. 4.22–4.23) or leaving at ``t``."""
@@ -461,7 +533,9 @@ class OperatingStateMachine:
         primary = tuple(v for v in order if v in chosen)
         return primary, {v: w for v, w in weights.items() if v not in chosen}, holder
 
-    def _publish(self, t: float, current: dict[str, Sample], chain_changes: tuple[ChainChange, ...]) -> ModelUpdate:
+    def _publish(self, t: float, current: dict[str, Sample], chain_changes: tuple[ChainChange, ...],
+                 entered: tuple[tuple[str, TrajectoryGenerator], ...] = (),
+                 planned_crossings: tuple[str, ...] = ()) -> ModelUpdate:
         switched = []
         for system, previous in self._states.items():
             dominant = self._dominant(system)
@@ -488,8 +562,9 @@ class OperatingStateMachine:
             self._revision += 1
         self._last = ModelUpdate(t, self._revision, changed, dict(self._states), self._primary, dict(self._weights),
                                  became_primary, became_secondary, generators,
-                                 {v: s for v, s in current.items() if v in generators}, chain_changes,
-                                 tuple(switched))
+                                 {v: s for v, s in current.items() if v in generators},
+                                 tuple(v for v, g in entered if generators.get(v) is g), chain_changes,
+                                 tuple(switched), planned_crossings)
         return self._last
 
 

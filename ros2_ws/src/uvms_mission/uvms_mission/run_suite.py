@@ -44,6 +44,7 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_mission.bag import BagError, bag_info, decode_messages
+from uvms_guidance.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
 from uvms_guidance.scenario import ScenarioError, load_scenario
 from uvms_guidance.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
 from uvms_mission.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
@@ -117,6 +118,7 @@ class RunSummary:
     max_task_error: float = math.nan
     max_closure_residual: float = math.nan
     held_ticks: int = 0
+    guard_crossing_ticks: int = 0       # ticks whose plan reached a protected value (FLAG_GUARD_CROSSING)
     operating_state_changes: list[str] = field(default_factory=list)
     wall_time: float = math.nan         # of the sim's stepping (first tick to last)
     total_wall_time: float = math.nan   # of the whole job, start-up and shut-down included
@@ -134,7 +136,8 @@ class RunSummary:
         out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}"]
         out += [f"restart: {entry}" for entry in self.restarts]
         out += [f"ticks: {self.ticks}   max task error: {self.max_task_error:.3g}   "
-                f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}",
+                f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}   "
+                f"guard crossings: {self.guard_crossing_ticks}",
                 f"operating-state changes: {len(self.operating_state_changes)}"]
         out += [f"  {change}" for change in self.operating_state_changes]
         out.append(f"wall time: {self.wall_time:.3f} s stepping, {self.total_wall_time:.3f} s in all; "
@@ -158,7 +161,8 @@ def summarise_bag(summary: RunSummary, bag_dir: Path) -> None:
         if message.topic == "/uvms/guidance_status":
             task_errors.append(decoded.task_error)
             residuals.append(decoded.closure_residual)
-            summary.held_ticks += bool(decoded.flags & 4)  # FLAG_HOLD
+            summary.held_ticks += bool(decoded.flags & FLAG_HOLD)
+            summary.guard_crossing_ticks += bool(decoded.flags & FLAG_GUARD_CROSSING)
         elif message.topic == "/uvms/operating_state":
             states = ", ".join(f"{s.system}: {s.state_name}" for s in decoded.systems)
             summary.operating_state_changes.append(f"revision {decoded.chain_revision}: {states}")
@@ -290,6 +294,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         summary.ok = False
         summary.outcome = (f"{outcome}, but the bag lacks messages the nodes published: {summary.messages_lost}"
                            if summary.messages_lost else f"{outcome}, but no published counts from {uncounted}")
+    elif ok and summary.guard_crossing_ticks:
+        summary.ok = False
+        summary.outcome = (f"{outcome}, but {summary.guard_crossing_ticks} ticks planned a reference that reaches a "
+                           "protected value (FLAG_GUARD_CROSSING; /diagnostics names it)")
     text = "\n".join(summary.lines())
     (run_dir / "summary.txt").write_text(text + "\n")
     (run_dir / "summary.json").write_text(json.dumps(asdict(summary), indent=2, allow_nan=True) + "\n")

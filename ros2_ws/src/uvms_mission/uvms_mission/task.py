@@ -12,18 +12,25 @@ Only primary variables have a reference. When the partition changes
 Switching is ``smooth`` by default: the new generator is entered through a
 quintic :class:`~uvms_mission.trajectories.Handoff` that starts from the
 variable's current position and velocity, so joint velocities have no jump at
-the switch. ``abrupt`` reproduces the thesis: the new generator starts at the
+the switch. A variable that becomes primary with a hold (a vehicle leaving
+its mobile state) is stopped where its motion takes it within
+``longest_stop`` s (:func:`~uvms_mission.handover.stop_and_hold`), not sent
+back to where it was at the switch. A generator the operating-state machine
+already built from the variable's state (its handover, ``entered``) is used
+as it is. ``abrupt`` reproduces the thesis: the new generator starts at the
 current position with its own velocity (the spikes of the thesis's
 Figs. 45–51 and 65–69).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Iterable, Literal, Mapping
 
 import numpy as np
 
-from uvms_guidance.scenario import ConstGenerator, ScenarioSpec, WaypointGenerator
+from uvms_guidance.scenario import ConstGenerator, ScenarioSpec, SegmentsGenerator, WaypointGenerator
+from uvms_mission.handover import DEFAULT_LONGEST_STOP, DEFAULT_MAX_ACCELERATION, stop_and_hold
 from uvms_mission.trajectories import (
     Const,
     Handoff,
@@ -37,11 +44,23 @@ from uvms_mission.trajectories import (
 SwitchingMode = Literal["smooth", "abrupt"]
 
 
-def generator_from_spec(spec: ConstGenerator | WaypointGenerator, initial: float, end_time: float) -> TrajectoryGenerator:
-    """The generator a scenario file describes, for a variable starting at ``initial`` (m or rad)."""
+def generator_from_spec(spec: ConstGenerator | WaypointGenerator | SegmentsGenerator, initial: float,
+                        end_time: float) -> TrajectoryGenerator:
+    """The generator a scenario file describes, for a variable starting at ``initial`` (m or rad).
+
+    ``segments`` is a :class:`~uvms_mission.trajectories.Sequence` stopping at every join: each
+    segment starts and ends at rest at its waypoint's time.
+    """
     if isinstance(spec, ConstGenerator):
         return Const(initial if spec.value is None else spec.value, 0.0, end_time)
     offset = initial if spec.relative else 0.0
+    if isinstance(spec, SegmentsGenerator):
+        return Sequence([_waypoint_generator(segment, offset) for segment in spec.segments], stops=True)
+    return _waypoint_generator(spec, offset)
+
+
+def _waypoint_generator(spec: WaypointGenerator, offset: float) -> TrajectoryGenerator:
+    """The generator of a waypoint spec, its positions shifted by ``offset`` (m or rad)."""
     positions = [offset + p for p in spec.positions]
     if spec.generator == "linear_poly":
         return LinearPoly(spec.times, positions)
@@ -65,11 +84,17 @@ class Task:
         primary: Iterable[str],
         switching: SwitchingMode = "smooth",
         transition_time: float = 1.0,
+        longest_stop: float = DEFAULT_LONGEST_STOP,
+        stop_acceleration: float = DEFAULT_MAX_ACCELERATION,
     ) -> None:
         if switching not in ("smooth", "abrupt"):
             raise ValueError(f"switching must be 'smooth' or 'abrupt', got {switching!r}")
-        if not transition_time > 0.0:
-            raise ValueError(f"transition_time must be positive (s), got {transition_time}")
+        for name, value in (("transition_time", transition_time), ("longest_stop", longest_stop),
+                            ("stop_acceleration", stop_acceleration)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be a positive number, got {value!r}")
+        self.longest_stop = longest_stop
+        self.stop_acceleration = stop_acceleration
         self._end_time = spec.time.duration
         self._file_generators = {
             variable: generator_from_spec(generator, initial[variable], self._end_time)
@@ -96,25 +121,30 @@ class Task:
         t: float,
         current: Mapping[str, Sample],
         given: Mapping[str, TrajectoryGenerator] | None = None,
+        entered: Iterable[str] = (),
     ) -> list[str]:
         """Follow a new partition at time ``t`` (s); returns the variables that became primary.
 
         ``current`` holds the state of every variable that becomes primary;
-        ``given`` supplies generators for some of them (ramps, locks).
+        ``given`` supplies generators for some of them (ramps, locks); those
+        named in ``entered`` already start from the variable's state at ``t``.
         """
         primary = list(primary)
         given = dict(given or {})
+        entered = set(entered)
         new = [v for v in primary if v not in self._active]
         missing = [v for v in new if v not in current]
         if missing:
             raise KeyError(f"no current state for variables becoming primary: {missing}")
         kept = {v: g for v, g in self._active.items() if v in primary}
         for variable in new:
-            target = given.get(variable) or self._resumed(variable, t, current[variable])
-            kept[variable] = self._enter(current[variable], t, target)
+            if variable in given:
+                kept[variable] = self._enter(current[variable], t, given[variable], variable in entered)
+            else:
+                kept[variable] = self._resume(variable, t, current[variable])
         for variable, generator in given.items():
             if variable in kept and variable not in new:
-                kept[variable] = self._enter(current[variable], t, generator)
+                kept[variable] = self._enter(current[variable], t, generator, variable in entered)
         self._active = {v: kept[v] for v in primary}
         return new
 
@@ -128,19 +158,24 @@ class Task:
         """
         for variable in self._active:
             if variable in measured:
-                state = measured[variable]
-                self._active[variable] = self._enter(state, t, self._resumed(variable, t, state))
+                self._active[variable] = self._resume(variable, t, measured[variable])
 
-    def _resumed(self, variable: str, t: float, state: Sample) -> TrajectoryGenerator:
-        """Generator of a variable that becomes primary without one given."""
+    def _resume(self, variable: str, t: float, state: Sample) -> TrajectoryGenerator:
+        """Generator of a variable that becomes primary at ``t`` (s) without one given: its scenario
+        generator while that still runs, entered from ``state``; else a hold, where a smooth stop from
+        ``state`` ends (at ``state`` itself when abrupt)."""
         from_file = self._file_generators.get(variable)
         if from_file is not None and not isinstance(from_file, Const) and from_file.end_time > t:
-            return from_file
-        return hold(state.position, t, self._end_time)
-
-    def _enter(self, state: Sample, t: float, generator: TrajectoryGenerator) -> TrajectoryGenerator:
-        """The generator entered at ``t`` from ``state``: through a handoff (smooth) or directly."""
+            return self._enter(state, t, from_file)
         if self.switching == "abrupt":
+            return hold(state.position, t, self._end_time)
+        return stop_and_hold(state, t, self._end_time, self.stop_acceleration, self.longest_stop)
+
+    def _enter(self, state: Sample, t: float, generator: TrajectoryGenerator,
+               entered: bool = False) -> TrajectoryGenerator:
+        """The generator entered at ``t`` from ``state``: through a handoff (smooth, unless already
+        ``entered``) or directly."""
+        if self.switching == "abrupt" or entered:
             return generator
         return Handoff(state, t, generator, self.transition_time)
 

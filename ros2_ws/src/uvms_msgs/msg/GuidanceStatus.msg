@@ -6,6 +6,7 @@ uint32 FLAG_HOLD=4               # guidance held the last safe reference
 uint32 FLAG_STALE_INPUT=8        # an input topic was older than its timeout
 uint32 FLAG_NONFINITE_INPUT=16   # an input contained NaN or infinity
 uint32 FLAG_INVALID_INPUT=32     # an input was refused: a joint beyond its limits, a refused task-reference sample
+uint32 FLAG_GUARD_CROSSING=64    # the planned reference reaches a value an operating state protects (message says which)
 
 std_msgs/Header header
 uint32 chain_revision            # revision of the active chain used for this tick

@@ -112,7 +112,7 @@ def run_closed_loop(scenario: Scenario, plant_factory: Callable[[BuiltScene], Pl
     spec = scenario.spec
     mission = MissionSupervisor(scenario, switching)
     built = build_scene(scenario)
-    guidance = GuidanceCore(built.scene, built.variables, built.scene_name, spec.time.integrator)
+    guidance = GuidanceCore.from_built(built)
     plant = plant_factory(build_scene(scenario))
     names = list(plant.names)
     faults = FaultSchedule([(f.at, f.lock) for f in spec.faults], names)
