@@ -8,7 +8,7 @@ on this machine, without any planning work: the lower bound of the suite's
 ``bench_suite.py`` round trip. In the ``+ listener`` rows a fourth process
 subscribes (raw, like the recorder) to the three ring topics, which adds
 one reader to every publish. The ``1 process`` rows run the three members
-in one process on one executor, as ``uvms_sim suite_container`` runs the
+in one process on one executor, as ``uvms_bringup suite_container`` runs the
 suite's nodes (``run_suite --compose``).
 
     ./uvms shell

@@ -22,10 +22,10 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros2_ws" / "src" / "uvms_guidance"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros2_ws" / "src" / "uvms_core"))
 
-from uvms_guidance.kinematics import Scene, network_matrix_dense  # noqa: E402
-from uvms_guidance.kinematics.scenarios import (Scenario, spatial_uvms, two_uvms_two_arms,  # noqa: E402
+from uvms_core.kinematics import Scene, network_matrix_dense  # noqa: E402
+from uvms_core.kinematics.scenarios import (Scenario, spatial_uvms, two_uvms_two_arms,  # noqa: E402
                                                 uvms_one_arm)
 
 

@@ -24,8 +24,8 @@ for package in ("uvms_guidance", "uvms_mission", "uvms_sim"):
     sys.path.insert(0, str(REPO / "ros2_ws" / "src" / package))
 os.environ.setdefault("AMENT_PREFIX_PATH", str(REPO / ".venv"))  # URDF arms: example-robot-data's share folder
 
-from uvms_guidance.scenario import load_scenario  # noqa: E402
-from uvms_guidance.scene_builder import BuiltScene, build_scene  # noqa: E402
+from uvms_core.scenario import load_scenario  # noqa: E402
+from uvms_core.scene_builder import BuiltScene, build_scene  # noqa: E402
 from uvms_sim.dynamics.parameters import plant_parameters  # noqa: E402
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
 from uvms_sim.plant import KinematicPlant  # noqa: E402

@@ -37,7 +37,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def run_suite_of(checkout: Path) -> Path:
     """The installed main job of a checkout."""
-    return checkout / "ros2_ws" / "install" / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+    return checkout / "ros2_ws" / "install" / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 
 
 def one_run(checkout: Path, scenario: Path, executor: str, layout: str, timeout: float) -> dict | str:

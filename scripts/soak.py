@@ -40,9 +40,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from uvms_guidance.guidance_core import FLAG_HOLD
-from uvms_mission.run_suite import node_command as suite_node_command
-from uvms_mission.suite import SuiteNode
+from uvms_core.guidance_core import FLAG_HOLD
+from uvms_bringup.run_suite import node_command as suite_node_command
+from uvms_bringup.suite import SuiteNode
 
 ROOT = Path(os.environ.get("UVMS_ROOT", Path(__file__).resolve().parents[1]))
 SCENARIO = ROOT / "config" / "scenarios" / "7.1.1.yaml"
@@ -101,7 +101,7 @@ def looped_scenario(folder: Path, wall_seconds: float) -> Path:
 
 
 def node_command(package: str, executable: str, params: str, *overrides: str) -> list[str]:
-    """The node's installed command (:func:`uvms_mission.run_suite.node_command`) with ``name:=value`` overrides."""
+    """The node's installed command (:func:`uvms_bringup.run_suite.node_command`) with ``name:=value`` overrides."""
     return suite_node_command(SuiteNode(package, executable, params, dict(o.split(":=", 1) for o in overrides)))
 
 
@@ -114,7 +114,7 @@ class Probe:
         from rclpy.executors import SingleThreadedExecutor
         from uvms_msgs.msg import GuidanceStatus
 
-        from uvms_guidance import topics
+        from uvms_ros import topics
 
         self._rclpy = rclpy
         rclpy.init()

@@ -31,13 +31,13 @@ from pathlib import Path
 
 import numpy as np
 
-from uvms_guidance.protected import protected_values
-from uvms_guidance.scenario import Scenario, load_scenario
+from uvms_core.protected import protected_values
+from uvms_core.scenario import Scenario, load_scenario
 from uvms_mission.bag import decode_messages
 from uvms_mission.switching_metrics import largest_velocity_change, moving_intervals
 
 REPO = Path(__file__).resolve().parents[1]
-RUN_SUITE = REPO / "ros2_ws" / "install" / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+RUN_SUITE = REPO / "ros2_ws" / "install" / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 HYBRID = ["7.1.2b-hybrid", "7.1.4", "7.3.2", "7.1.3", "7.1.1-obstacle", "7.3.1-join", "3d-two-uvms",
           "3d-panda-limits"]
 
@@ -87,7 +87,8 @@ def report(scenario_file: Path, switching: str, timeout: float) -> str:
     protected = [f"{p.signal} ≥ {q[:, names.index(p.signal)].min():.4f}" if p.safe_above else
                  f"{p.signal} ≤ {q[:, names.index(p.signal)].max():.4f}"
                  for p in protected_values(scenario) if p.signal in names]
-    real = [k for k, n in enumerate(names) if any(n in c.spec.variables for c in scenario.chains if not c.virtual)]
+    hardware = set(scenario.hardware_variables())
+    real = [k for k, n in enumerate(names) if n in hardware]
     jump, at = largest_velocity_change(t, q[:, real])
     return (f"| {scenario_file.stem} | {switching} | {'; '.join(changes) or '—'} | {'; '.join(motion)} | "
             f"{'; '.join(protected) or '—'} | {jump:.3f} at {at:.2f} s | {task_error:.1e} |")

@@ -66,7 +66,7 @@ def test_feedback_and_references_are_converted_field_by_field() -> None:
     from std_msgs.msg import Float64MultiArray
     from trajectory_msgs.msg import JointTrajectory
 
-    from uvms_guidance import topics
+    from uvms_ros import topics
 
     process = start([str(BRIDGE), "--ros-args", "--params-file", str(PARAMS)])
     rclpy.init()

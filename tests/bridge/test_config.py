@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from uvms_bridge.config import BridgeConfigError, HardwareChain, hardware_chains, load_bridge_config
-from uvms_guidance.scenario import load_scenario
-from uvms_guidance.scene_builder import build_scene
+from uvms_core.scenario import load_scenario
+from uvms_core.scene_builder import build_scene
 
 REPO = Path(__file__).resolve().parents[2]
 PACKAGE = REPO / "ros2_ws" / "src" / "uvms_bridge"

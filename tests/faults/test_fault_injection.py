@@ -42,8 +42,8 @@ import numpy as np
 import pytest
 
 from support.ros_env import REPO, installed_node_command, require_built_workspace
-from uvms_guidance.guidance_core import FLAG_HOLD
-from uvms_guidance.node_support import STOP_LIMIT, CountingNode
+from uvms_core.guidance_core import FLAG_HOLD
+from uvms_ros.node_support import STOP_LIMIT, CountingNode
 from uvms_mission.bag import bag_info, decode_messages
 
 pytestmark = pytest.mark.dds

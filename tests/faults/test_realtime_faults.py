@@ -29,7 +29,7 @@ import pytest
 
 from support.ros_env import REPO, require_built_workspace
 from uvms_bridge.realtime_run import FLAG_HOLD, Relay, RunRecord, guidance_input_topic, run_realtime, share
-from uvms_guidance.guidance_core import FLAG_INVALID_INPUT, FLAG_NONFINITE_INPUT
+from uvms_core.guidance_core import FLAG_INVALID_INPUT, FLAG_NONFINITE_INPUT
 
 pytestmark = pytest.mark.dds
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import thesis_closed_forms as cf
-from uvms_guidance.kinematics import DaviesSolver, planar_serial
-from uvms_guidance.kinematics.scenarios import two_uvms_one_arm, two_uvms_two_arms, uvms_one_arm, uvms_two_arms
+from uvms_core.kinematics import DaviesSolver, planar_serial
+from uvms_core.kinematics.scenarios import two_uvms_one_arm, two_uvms_two_arms, uvms_one_arm, uvms_two_arms
 
 LV3, LM = 2.65, (2.0, 2.0, 2.15)
 RNG = np.random.default_rng(20120)

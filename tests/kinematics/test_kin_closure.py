@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms_guidance.kinematics.scenarios import planar_scenarios, spatial_uvms
+from uvms_core.kinematics.scenarios import planar_scenarios, spatial_uvms
 
 SCENARIOS = planar_scenarios() + [spatial_uvms(1, 1), spatial_uvms(2, 2)]
 DT = 1e-6

@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from uvms_guidance.kinematics import (ChainRole, DaviesSolver, Scene, homogeneous, planar_cartesian, planar_polar,
+from uvms_core.kinematics import (ChainRole, DaviesSolver, Scene, homogeneous, planar_cartesian, planar_polar,
                                       planar_serial, transform_screws, translation, vehicle_6dof, vehicle_planar)
-from uvms_guidance.kinematics.scenarios import two_uvms_one_arm, ur5_arm, uvms_one_arm
-from uvms_guidance.kinematics.screws import rot_x, rot_y, rot_z
-from uvms_guidance.kinematics.subchains import dh_transform, serial_from_dh
+from uvms_core.kinematics.scenarios import two_uvms_one_arm, ur5_arm, uvms_one_arm
+from uvms_core.kinematics.screws import rot_x, rot_y, rot_z
+from uvms_core.kinematics.subchains import dh_transform, serial_from_dh
 
 RNG = np.random.default_rng(11)
 
@@ -133,7 +133,7 @@ def test_mounted_spatial_arm_link_frames():
 
 
 def test_serial_from_screws_equals_library_rrr():
-    from uvms_guidance.kinematics import revolute_screw, serial_from_screws
+    from uvms_core.kinematics import revolute_screw, serial_from_screws
     ref = planar_serial([2.0, 2.0, 2.15])
     screws = [revolute_screw((0, 0, 1), (x, 0, 0)) for x in (0.0, 2.0, 4.0)]
     chain = serial_from_screws(screws, translation(6.15), link_poses=ref.link_poses)

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms_guidance.kinematics import ClikIntegrator, ErrorChainClosure, QuinticPath
-from uvms_guidance.kinematics.scenarios import run_section_711, two_uvms_one_arm, uvms_one_arm
+from uvms_core.kinematics import ClikIntegrator, ErrorChainClosure, QuinticPath
+from uvms_core.kinematics.scenarios import run_section_711, two_uvms_one_arm, uvms_one_arm
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,7 @@ def test_section_711_without_feedback_drifts_more():
     """Sanity check that CLIK matters: with K_p = 0 the Euler drift is much larger (DIGEST §7 item 8)."""
     sc = uvms_one_arm()
     s = sc.scene
-    from uvms_guidance.kinematics.scenarios import section_711_reference
+    from uvms_core.kinematics.scenarios import section_711_reference
     ref = section_711_reference(s)
     integ = ClikIntegrator(sc.solver(), None, "euler")
     worst = 0.0
@@ -95,7 +95,6 @@ def test_cooperative_clik_on_grasp_chains():
 def test_angle_error_wrapping_in_clik():
     """A heading reference of π − ε against an actual −π + ε gives a small error, not ≈ 2π."""
     sc = uvms_one_arm(q_m=(0.2, 1.9, np.pi - 1e-3 - 2.1))
-    s = sc.scene
     solver = sc.solver()
     integ = ClikIntegrator(solver, {"t": 10.0}, "euler")
     actual = integ.actual()

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms_guidance.kinematics import ChainDefinitionError
-from uvms_guidance.kinematics.subchains import planar_serial
+from uvms_core.kinematics import ChainDefinitionError
+from uvms_core.kinematics.subchains import planar_serial
 
 
 def test_rpr_forward_kinematics_matches_the_closed_form() -> None:

@@ -5,7 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from uvms_guidance.kinematics.report import all_scenarios, analyse, main
+from uvms_core.kinematics.report import all_scenarios, analyse, main
 
 # (F_b, l, F_N, rank N, #secondary, rank N_s) — App. C: C.51, C.61, C.65, C.86; §4.1.4 (4.13, 4.21)
 EXPECTED = {

@@ -15,9 +15,9 @@ import pytest
 
 pin = pytest.importorskip("pinocchio")
 
-from uvms_guidance.kinematics import Scene, homogeneous, serial_from_urdf, vehicle_6dof  # noqa: E402
-from uvms_guidance.kinematics.screws import rot_x, rot_z  # noqa: E402
-from uvms_guidance.kinematics.urdf import frame_id  # noqa: E402
+from uvms_core.kinematics import Scene, homogeneous, serial_from_urdf, vehicle_6dof  # noqa: E402
+from uvms_core.kinematics.screws import rot_x, rot_z  # noqa: E402
+from uvms_core.kinematics.urdf import frame_id  # noqa: E402
 
 ROBOTS = Path(sys.prefix) / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}" / "site-packages" / \
     "cmeel.prefix" / "share" / "example-robot-data" / "robots"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from uvms_guidance.scenario import ScenarioError, load_scenario, parse_scenario
+from uvms_core.scenario import ScenarioError, load_scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "config" / "scenarios").glob("*.yaml"))

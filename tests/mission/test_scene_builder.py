@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvms_guidance.scenario import Mount, ScenarioError, load_scenario
-from uvms_guidance.kinematics import DaviesSolver
-from uvms_guidance.scene_builder import build_scene, mount_transform, resolve_urdf_path
+from uvms_core.scenario import Mount, ScenarioError, load_scenario
+from uvms_core.kinematics import DaviesSolver
+from uvms_core.scene_builder import build_scene, mount_transform, resolve_urdf_path
 from uvms_mission.task import Task
 
 REPO = Path(__file__).resolve().parents[2]
@@ -95,7 +95,7 @@ def test_package_urdf_paths_resolve_without_a_ros_environment(monkeypatch: pytes
 
 @pytest.mark.parametrize("arm, joints", [("ur5", 6), ("panda", 7)])
 def test_urdf_library_arms_build_on_a_spatial_vehicle(arm: str, joints: int) -> None:
-    from uvms_guidance.scenario import parse_scenario
+    from uvms_core.scenario import parse_scenario
 
     names = [f"q_m{k}" for k in range(1, joints + 1)]
     text = f"""

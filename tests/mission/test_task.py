@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from uvms_guidance.scenario import ScenarioError, load_scenario, parse_scenario
+from uvms_core.scenario import ScenarioError, load_scenario, parse_scenario
 from uvms_mission.task import Task, TickTable, generator_from_spec
 from uvms_mission.trajectories import Const, Handoff, LinearPoly, Sample
 

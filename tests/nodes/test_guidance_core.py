@@ -12,12 +12,12 @@ from uvms_msgs.msg import GuidanceStatus
 from support.guidance_setup import configured_guidance
 from support.ros_env import REPO
 from support.variants import elbow_guard_variant
-from uvms_guidance import guidance_core
-from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
-from uvms_guidance.lockstep import ReferenceBuffer
+from uvms_core import guidance_core
+from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
+from uvms_core.lockstep import ReferenceBuffer
 from uvms_mission.mission_core import MissionSupervisor, tick_sample_stamps
 from uvms_mission.trajectories import Sample
-from uvms_guidance.scene_builder import load_and_build
+from uvms_core.scene_builder import load_and_build
 
 SCENARIO = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
 STEP = 10_000_000
@@ -197,7 +197,7 @@ def test_a_guidance_started_mid_run_plans_the_libraries_next_step(scenario: str)
     """A restarted guidance has its scene at the scenario's start. Its first step at t_k > 0, from the
     measured joints and the mission's samples alone, must give the library run's next hardware positions:
     nothing guidance integrated before t_k (its virtual chains' values) enters the step."""
-    from uvms_guidance.scenario import load_scenario
+    from uvms_core.scenario import load_scenario
     from uvms_mission.mission_run import MissionStepper
 
     file = str(REPO / "config" / "scenarios" / f"{scenario}.yaml")

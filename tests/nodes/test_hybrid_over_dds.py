@@ -20,20 +20,20 @@ import pytest
 
 from support.guarded import THESIS_EPISODES, VEHICLE_JOINTS, elbow_distance, elbows, within_thesis_episodes
 from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_guidance.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
+from uvms_core.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
 from support.suite_runs import deviation_from_library
 from uvms_mission.bag import decode_messages, read_messages
 from uvms_mission.mission_run import MissionHistory, run_mission
 from uvms_mission.review import review
 from uvms_mission.switching_metrics import moving_intervals
 from scenes3d.independent_fk import SceneFK
-from uvms_guidance.scenario import load_scenario
+from uvms_core.scenario import load_scenario
 
 pytestmark = pytest.mark.dds
 
 SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1", "7.3.1", "7.3.2", "7.4.1",
              "7.1.1-obstacle", "7.3.1-join", "3d-ur5-mobile", "3d-two-uvms", "3d-panda-limits")
-RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 PARALLEL = 2
 
 

@@ -11,7 +11,7 @@ TWO_NODES = """
 import sys
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from uvms_guidance.node_support import NodeConfigurationError, run_nodes
+from uvms_ros.node_support import NodeConfigurationError, run_nodes
 
 class Ends(Node):
     def __init__(self, name, executor, code):
@@ -63,7 +63,7 @@ def test_a_node_refusing_its_configuration_ends_the_process_with_exit_2() -> Non
 def test_the_suite_container_names_a_missing_scenario_file(tmp_path) -> None:
     require_built_workspace()
     missing = tmp_path / "nowhere.yaml"
-    container = INSTALL / "uvms_sim" / "lib" / "uvms_sim" / "suite_container"
+    container = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "suite_container"
     result = subprocess.run([str(container), "--scenario", str(missing)], capture_output=True, text=True,
                             timeout=60, cwd=REPO)
     assert result.returncode == 2

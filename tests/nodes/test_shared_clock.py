@@ -10,7 +10,7 @@ from rclpy.node import Node
 from rclpy.time_source import CLOCK_TOPIC
 
 from support.ros_env import REPO
-from uvms_guidance.node_support import NodeConfigurationError
+from uvms_ros.node_support import NodeConfigurationError
 from uvms_mission.recorder_node import SUITE_TOPIC_TYPES, message_class, suite_qos
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
@@ -23,7 +23,7 @@ def _clock_subscriptions(node: Node) -> int:
 
 
 def test_mission_and_guidance_run_on_the_sims_ticks(ros: None) -> None:
-    from uvms_sim.suite_container import node_makers, share_sim_clock
+    from uvms_bringup.suite_container import node_makers, share_sim_clock
     mission, guidance, sim = [make() for make in node_makers(str(SCENARIO))]
     assert _clock_subscriptions(mission) == _clock_subscriptions(guidance) == 1  # rclpy's own, before sharing
     share_sim_clock([mission, guidance, sim])
@@ -56,7 +56,7 @@ def test_mission_and_guidance_run_on_the_sims_ticks(ros: None) -> None:
 
 
 def test_a_process_without_one_sim_is_refused(ros: None) -> None:
-    from uvms_sim.suite_container import share_sim_clock
+    from uvms_bringup.suite_container import share_sim_clock
     lone = Node("lone")
     try:
         with pytest.raises(NodeConfigurationError, match="found 0 sims"):

@@ -8,8 +8,8 @@ from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Int32
 
 from support.ros_env import spin_until
-from uvms_guidance import topics
-from uvms_guidance.node_support import StartGate
+from uvms_ros import topics
+from uvms_ros.node_support import StartGate
 
 pytestmark = pytest.mark.dds
 TOPIC = "/test/start_gate"

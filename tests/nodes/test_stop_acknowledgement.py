@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from support.ros_env import INSTALL, python_command, require_built_workspace, start, wait_until
-from uvms_guidance import node_support
+from uvms_ros import node_support
 
 TOPIC = "/test/acknowledged_numbers"
 COUNT = 200
@@ -21,8 +21,8 @@ PUBLISHER = f"""
 import sys
 from pathlib import Path
 from std_msgs.msg import Int32
-from uvms_guidance import topics
-from uvms_guidance.node_support import CountingNode, run_node
+from uvms_ros import topics
+from uvms_ros.node_support import CountingNode, run_node
 
 markers = Path(sys.argv[1])
 
@@ -49,7 +49,7 @@ SUBSCRIBER = f"""
 import rclpy
 from rclpy.qos import HistoryPolicy
 from std_msgs.msg import Int32
-from uvms_guidance import topics
+from uvms_ros import topics
 
 rclpy.init()
 node = rclpy.create_node("counter")
@@ -101,7 +101,7 @@ def test_nodes_load_the_suite_dds_profile_unless_the_environment_names_one(monke
     monkeypatch.delenv(node_support.DDS_PROFILE_VARIABLE, raising=False)
     node_support.use_suite_dds_profile()
     profile = Path(os.environ[node_support.DDS_PROFILE_VARIABLE])
-    assert profile == INSTALL / "uvms_guidance" / "share" / "uvms_guidance" / "config" / "fastdds.xml"
+    assert profile == INSTALL / "uvms_ros" / "share" / "uvms_ros" / "config" / "fastdds.xml"
     namespace = {"dds": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
     writer = ElementTree.parse(profile).getroot().find("dds:data_writer", namespace)
     assert writer is not None and writer.get("is_default_profile") == "true"

@@ -6,11 +6,11 @@ import subprocess
 import sys
 import time
 
-from uvms_guidance.node_support import StopRequest
+from uvms_ros.node_support import StopRequest
 
 HUNG_TEARDOWN = """
 import os, signal, time
-from uvms_guidance.node_support import StopRequest
+from uvms_ros.node_support import StopRequest
 stop = StopRequest(quiet=0.1, limit=0.2)  # a draining node: 0.2 s of drain + STOP_LIMIT
 stop.install()
 os.kill(os.getpid(), signal.SIGINT)   # Ctrl-C: only a request, no KeyboardInterrupt

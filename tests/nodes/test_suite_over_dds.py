@@ -138,7 +138,7 @@ def test_summary_reports_the_run(runs: list[Path]) -> None:
 @pytest.mark.parametrize(("package", "executable"), [("uvms_guidance", "guidance_node"),
                                                    ("uvms_mission", "mission_node"), ("uvms_sim", "sim_node"),
                                                    ("uvms_mission", "recorder_node"),
-                                                   ("uvms_sim", "suite_container")])
+                                                   ("uvms_bringup", "suite_container")])
 def test_killing_any_node_mid_run_ends_the_run_with_a_clear_message(tmp_path: Path, package: str,
                                                                     executable: str) -> None:
     layout = ["--compose"] if executable == "suite_container" else []

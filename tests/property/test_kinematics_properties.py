@@ -35,9 +35,9 @@ from hypothesis import strategies as st
 
 from support.guidance_setup import configured_guidance
 from support.ros_env import REPO
-from uvms_guidance import guidance_core
-from uvms_guidance.guidance_core import GuidanceCore
-from uvms_guidance.kinematics import (ClikIntegrator, DampingPolicy, DaviesSolver, KinematicsError,
+from uvms_core import guidance_core
+from uvms_core.guidance_core import GuidanceCore
+from uvms_core.kinematics import (ClikIntegrator, DampingPolicy, DaviesSolver, KinematicsError,
                                       NonFiniteInputError, PartitionError, Scene, SingularPartitionError,
                                       UnknownVariableError, planar_cartesian, planar_serial, serial_from_dh,
                                       spatial_cartesian_rpy, translation, vehicle_6dof, vehicle_planar)

@@ -26,8 +26,8 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from support.ros_env import REPO
-from uvms_guidance.scenario import ScenarioError, format_key_path, parse_scenario
-from uvms_guidance.scene_builder import build_scene
+from uvms_core.scenario import ScenarioError, format_key_path, parse_scenario
+from uvms_core.scene_builder import build_scene
 
 SCENARIOS = REPO / "config" / "scenarios"
 LIBRARY = [REPO / "config" / "chains"]

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from support.ros_env import REPO
 from support.variants import elbow_guard_variant
-from uvms_guidance.scenario import parse_scenario
+from uvms_core.scenario import parse_scenario
 from uvms_mission.mission_run import run_mission
 
 SCENARIOS = REPO / "config" / "scenarios"

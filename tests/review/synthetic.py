@@ -178,8 +178,8 @@ def write_scenario_run(folder: Path, scenario: Path, duration: float | None = No
     ``/uvms/joint_states`` holds the hardware joints; sim time runs the scenario's step over ``duration``
     (default: the scenario's). The desired primary variables are the closed ones plus 1 mm (mrad).
     """
-    from uvms_guidance.scenario import load_scenario
-    from uvms_guidance.scene_builder import build_scene
+    from uvms_core.scenario import load_scenario
+    from uvms_core.scene_builder import build_scene
 
     built = build_scene(load_scenario(scenario))
     spec, scene = built.scenario.spec, built.scene

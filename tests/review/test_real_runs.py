@@ -23,14 +23,14 @@ import pytest
 from support.ros_env import INSTALL, require_built_workspace
 from uvms_mission.bag import decode_messages
 from uvms_mission.review import compare, review
-from uvms_guidance.scenario import load_scenario
-from uvms_guidance.scene_builder import build_scene
+from uvms_core.scenario import load_scenario
+from uvms_core.scene_builder import build_scene
 
 from .synthetic import REPO, planar_end_effector, truncate
 
 pytestmark = pytest.mark.dds
 
-RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 # scenario file and shortened duration (s); §7.1.2b keeps its mobile episode (7 s to about 7.75 s)
 RUNS = {"7.1.1": ("7.1.1.yaml", 4.0), "7.1.2b": ("7.1.2b-hybrid.yaml", 8.5), "7.4.1": ("7.4.1.yaml", 3.0)}
 IMAGES = {"task.png", "joints.png", "trajectories.png", "scene.png", "guidance.png", "animation.gif"}

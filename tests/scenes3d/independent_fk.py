@@ -3,7 +3,7 @@
 Vehicles, task, piece and grasp chains are poses ``Trans(x, y, z) Rz(yaw) Ry(pitch) Rx(roll)``
 from their six variables (Pinocchio's ``rpyToMatrix(roll, pitch, yaw)``); mounts the same
 from their six numbers; arms are Pinocchio models of their URDF (tip frame in base frame by
-``framesForwardKinematics``), not the screw-displacement tree of ``uvms_guidance.kinematics``.
+``framesForwardKinematics``), not the screw-displacement tree of ``uvms_core.kinematics``.
 Only the URDF file lookup (``resolve_urdf_path``) is shared with the suite.
 """
 
@@ -15,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 
 from uvms_mission.mission_run import MissionHistory
-from uvms_guidance.scenario import WORLD, Mount, ResolvedChain, Scenario, UrdfParams
-from uvms_guidance.scene_builder import resolve_urdf_path
+from uvms_core.scenario import WORLD, Mount, ResolvedChain, Scenario, UrdfParams
+from uvms_core.scene_builder import resolve_urdf_path
 
 POSE_CHAINS = ("vehicle_spatial", "task", "grasp")
 

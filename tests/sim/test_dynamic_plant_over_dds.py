@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_guidance.scenario import load_scenario
+from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages
-from uvms_sim.dynamics.closed_loop import run_closed_loop
+from uvms_bringup.closed_loop import run_closed_loop
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
 from uvms_sim.dynamics.plant import DynamicPlant
 
-RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 SCENARIO = f"""extends: {REPO / "config" / "scenarios" / "7.1.1.yaml"}
 name: "7.1.1, dynamic plant, 0.2 m/s current"
 plant:

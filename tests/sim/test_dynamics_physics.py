@@ -13,8 +13,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 os.environ.setdefault("AMENT_PREFIX_PATH", str(REPO / ".venv"))  # URDF arms: example-robot-data's share folder
 
-from uvms_guidance.scenario import ScenarioError, load_scenario, parse_scenario  # noqa: E402
-from uvms_guidance.scene_builder import build_scene  # noqa: E402
+from uvms_core.scenario import ScenarioError, load_scenario, parse_scenario  # noqa: E402
+from uvms_core.scene_builder import build_scene  # noqa: E402
 from uvms_sim.dynamics.parameters import (  # noqa: E402
     PlantParameterError, plant_parameters, read_plant_file, scenario_plant_parameters)
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402

@@ -16,7 +16,7 @@ from uvms_mission.operating_states import (
     count_switches,
 )
 from support.variants import elbow_guard_variant
-from uvms_guidance.scenario import load_scenario, parse_scenario
+from uvms_core.scenario import load_scenario, parse_scenario
 from uvms_mission.trajectories import Const, LinearPoly
 
 REPO = Path(__file__).resolve().parents[2]

@@ -18,7 +18,7 @@ import pytest
 
 from support.guarded import (EPISODE_TOLERANCE, THESIS_EPISODES, VEHICLE_JOINTS, elbow_distance, elbows,
                              within_thesis_episodes)
-from uvms_guidance.scenario import load_scenario
+from uvms_core.scenario import load_scenario
 from uvms_mission.handover import DEFAULT_LONGEST_STOP
 from uvms_mission.mission_run import MissionHistory, run_mission
 from uvms_mission.switching_metrics import MOTION_THRESHOLD, largest_velocity_change, moving_intervals

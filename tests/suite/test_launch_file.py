@@ -13,15 +13,14 @@ import runpy
 import sys
 import types
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import pytest
 
 from support.ros_env import INSTALL, require_built_workspace
-from uvms_mission.suite import SIM, suite_nodes
+from uvms_bringup.suite import SIM, suite_nodes
 
-LAUNCH_FILE = INSTALL / "uvms_mission" / "share" / "uvms_mission" / "launch" / "suite.launch.py"
+LAUNCH_FILE = INSTALL / "uvms_bringup" / "share" / "uvms_bringup" / "launch" / "suite.launch.py"
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ def test_run_suite_refuses_to_overwrite_a_bag(tmp_path: Path) -> None:
     require_built_workspace()
     (tmp_path / "bag").mkdir()
     (tmp_path / "bag" / "metadata.yaml").write_text("old run\n")
-    executable = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+    executable = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
     result = subprocess.run([str(executable), "--output", str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert "already holds a bag" in result.stderr
@@ -28,7 +28,7 @@ def test_run_suite_refuses_to_overwrite_a_bag(tmp_path: Path) -> None:
 ], ids=["non-positive timeout", "restart of a composed layout"])
 def test_run_suite_rejects_bad_options(options: list[str], reason: str) -> None:
     require_built_workspace()
-    executable = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+    executable = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
     result = subprocess.run([str(executable), *options], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert reason in result.stderr
@@ -37,7 +37,7 @@ def test_run_suite_rejects_bad_options(options: list[str], reason: str) -> None:
 
 def test_run_suite_names_a_bad_scenario_file(tmp_path: Path) -> None:
     require_built_workspace()
-    executable = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+    executable = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
     result = subprocess.run([str(executable), "--scenario", str(tmp_path / "none.yaml")],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2

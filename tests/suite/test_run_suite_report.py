@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from uvms_mission.run_suite import RunSummary, describe_exit
+from uvms_bringup.run_suite import RunSummary, describe_exit
 
 
 def test_exit_descriptions_name_the_signal() -> None:

@@ -55,7 +55,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from uvms_guidance.node_support import StopRequest
+from uvms_ros.node_support import StopRequest
 
 FAULTS = ("drop", "delay", "duplicate", "reorder", "nan", "inf", "out_of_range", "wrong_names", "wrong_length",
           "stale", "jump")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from uvms_guidance.guidance_core import ChainConfig, GuidanceCore
-from uvms_guidance.scene_builder import load_and_build
+from uvms_core.guidance_core import ChainConfig, GuidanceCore
+from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_core import MissionSupervisor
 
 

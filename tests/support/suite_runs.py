@@ -10,12 +10,12 @@ import numpy as np
 import yaml
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_guidance.scenario import load_scenario
+from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages
 from uvms_mission.mission_run import MissionHistory, MissionStepper
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
-RUN_SUITE = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "run_suite"
+RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 TICKS = 3200
 STEP_NS = 10_000_000
 JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]

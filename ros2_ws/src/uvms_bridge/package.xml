@@ -9,7 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
-  <exec_depend>uvms_guidance</exec_depend>
+  <exec_depend>uvms_core</exec_depend>
+  <exec_depend>uvms_ros</exec_depend>
   <exec_depend>uvms_mission</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>

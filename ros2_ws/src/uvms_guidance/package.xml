@@ -3,23 +3,20 @@
 <package format="3">
   <name>uvms_guidance</name>
   <version>0.1.0</version>
-  <description>Screw-theory inverse kinematics of underwater vehicle-manipulator systems (Davies' method, partitioning, closed-loop IK), the scenario model and scene builder, and the guidance node.</description>
+  <description>The guidance node: the screw-theory tick of uvms_core over DDS.</description>
   <maintainer email="uvms@example.org">UVMS motion planning maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-pydantic</exec_depend>
+  <exec_depend>uvms_core</exec_depend>
+  <exec_depend>uvms_ros</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-networkx</exec_depend>
-  <exec_depend>pinocchio</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

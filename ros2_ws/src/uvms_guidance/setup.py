@@ -13,17 +13,13 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml") + glob("config/*.xml")),
-        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
-        # The repository's scenarios and chain library, so package://uvms_guidance/scenarios/... resolves.
-        (f"share/{PACKAGE}/scenarios", glob("../../../config/scenarios/*.yaml")),
-        (f"share/{PACKAGE}/chains", glob("../../../config/chains/*.yaml")),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
-    description="Screw-theory inverse kinematics of underwater vehicle-manipulator systems (Davies' method, partitioning, closed-loop IK), the scenario model and scene builder, and the guidance node.",
+    description="The guidance node: the screw-theory tick of uvms_core over DDS.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -9,13 +9,13 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
-  <exec_depend>uvms_guidance</exec_depend>
+  <exec_depend>uvms_core</exec_depend>
+  <exec_depend>uvms_ros</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>uvms_mission</exec_depend>  <!-- dynamics.closed_loop: the mission supervisor without ROS -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>pinocchio</exec_depend>

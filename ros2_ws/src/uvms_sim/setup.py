@@ -14,7 +14,6 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
-        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
         # The repository's dynamic-plant parameter sets (uvms_sim.dynamics.parameters.default_plant_file).
         (f"share/{PACKAGE}/plants", glob("../../../config/plants/*.yaml")),
     ],
@@ -27,7 +26,6 @@ setup(
     entry_points={
         "console_scripts": [
             'sim_node = uvms_sim.sim_node:main',
-            'suite_container = uvms_sim.suite_container:main',
         ],
     },
 )

@@ -4,7 +4,7 @@
 # example is bluerov2_5fn_arm.yaml. Units: m, s, and the angle units stated per key.
 uvms_bridge:
   ros__parameters:
-    scenario: package://uvms_guidance/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
+    scenario: package://uvms_core/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: false
     executor: single_threaded
     expected_subscribers: 2      # /uvms/joint_states subscriptions (mission, guidance) before t = 0

@@ -4,9 +4,9 @@ Parameters: ``scenario`` (as every node of the suite), the mapping of
 :mod:`uvms_bridge.config` (frames, units, joint names, topics), validated at
 start: a wrong frame convention, a missing joint or an unknown parameter ends
 the node with one fatal line naming the file, line, parameter and reason
-(exit code 2, :func:`~uvms_guidance.node_support.run_node`).
+(exit code 2, :func:`~uvms_ros.node_support.run_node`).
 
-Suite side (topics and QoS of :mod:`uvms_guidance.topics`):
+Suite side (topics and QoS of :mod:`uvms_ros.topics`):
 
 - subscribes ``/uvms/reference_joint_states`` (guidance's ``q_r``, scenario
   names) and publishes, per reference, the setpoints of every mapped chain
@@ -81,9 +81,9 @@ from uvms_msgs.msg import TaskReference
 from uvms_bridge.config import (BridgeConfigError, ParameterSource, hardware_chains, parse_bridge_config,
                                 read_params_file)
 from uvms_bridge.mapping import (ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping)
-from uvms_guidance import topics
-from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
-from uvms_guidance.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_ros import topics
+from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
+from uvms_ros.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
 
 
 NODE = "uvms_bridge"
@@ -160,8 +160,8 @@ class BridgeNode(Node):
 
     def __init__(self, argv: Sequence[str] | None = None) -> None:
         super().__init__(NODE, automatically_declare_parameters_from_overrides=True)
-        from uvms_guidance.scenario import DEFAULT_SCENARIO
-        from uvms_guidance.scene_builder import load_and_build
+        from uvms_core.scenario import DEFAULT_SCENARIO
+        from uvms_core.scene_builder import load_and_build
 
         if self.has_parameter("executor"):
             self.undeclare_parameter("executor")  # run_node declares it (with the same override)
@@ -419,7 +419,7 @@ class BridgeNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_bridge bridge_node``."""
-    from uvms_guidance.scenario import ScenarioError
+    from uvms_core.scenario import ScenarioError
 
     argv = sys.argv if args is None else args
     run_node(lambda: BridgeNode(argv), NODE, (BridgeConfigError, ScenarioError, LockstepError, NodeConfigurationError),

@@ -54,6 +54,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import yaml
 
 from uvms_bridge.frames import BODY_CONVENTIONS, WORLD_CONVENTIONS
+from uvms_core.errors import UvmsError
 
 NODE_NAME = "uvms_bridge"
 TOPIC_PATTERN = re.compile(r"^/?[A-Za-z~][A-Za-z0-9_/~{}]*$")
@@ -68,7 +69,7 @@ NODE_PARAMETERS = {"scenario", "executor", "use_sim_time", "start_type_descripti
 IGNORED_PREFIXES = ("qos_overrides.",)
 
 
-class BridgeConfigError(ValueError):
+class BridgeConfigError(UvmsError, ValueError):
     """A bridge parameter is missing or wrong: says where (file, line), which parameter and why."""
 
     def __init__(self, where: str, key: str, reason: str, line: int | None = None) -> None:

@@ -40,7 +40,7 @@ from trajectory_msgs.msg import JointTrajectory
 from uvms_bridge.config import BridgeConfigError, hardware_chains, load_bridge_config, read_params_file
 from uvms_bridge.frames import rotation_from_quaternion, quaternion_from_rotation
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, VehicleMapping
-from uvms_guidance.node_support import NodeConfigurationError, run_node
+from uvms_ros.node_support import NodeConfigurationError, run_node
 
 MAX_SUBSTEP = 0.004  # s: longest Euler step of the plant between events
 
@@ -97,8 +97,8 @@ class FakeController(Node):
 
     def __init__(self) -> None:
         super().__init__("fake_controller")
-        from uvms_guidance.scenario import resolve_scenario_file
-        from uvms_guidance.scene_builder import load_and_build
+        from uvms_core.scenario import resolve_scenario_file
+        from uvms_core.scene_builder import load_and_build
 
         params_file = self.declare_parameter("bridge_params_file", "").value
         if not params_file:
@@ -316,6 +316,6 @@ def rclpy_duration(seconds: float):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run uvms_bridge fake_controller``."""
-    from uvms_guidance.scenario import ScenarioError
+    from uvms_core.scenario import ScenarioError
 
     run_node(FakeController, "fake_controller", (BridgeConfigError, ScenarioError, NodeConfigurationError), args)

@@ -36,13 +36,14 @@ from uvms_bridge.config import ArmConfig, BridgeConfig, VehicleConfig
 from uvms_bridge.frames import (body_axes, body_rates_to_euler_rates, euler_from_rotation, euler_rates_to_body_rates,
                                 quaternion_from_rotation, rotation_from_euler, rotation_from_quaternion, unwrap_near,
                                 world_axes)
+from uvms_core.errors import UvmsError
 
 
-class FeedbackError(ValueError):
+class FeedbackError(UvmsError, ValueError):
     """A feedback message does not fit the configuration (wrong frame, missing joint, bad values)."""
 
 
-class ReferenceMappingError(ValueError):
+class ReferenceMappingError(UvmsError, ValueError):
     """A reference lacks variables a command needs."""
 
 

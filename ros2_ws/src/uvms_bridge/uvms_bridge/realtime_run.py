@@ -26,8 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-FLAG_HOLD = 4
-FLAG_STALE_INPUT = 8
+from uvms_core.messages import FLAG_HOLD, FLAG_STALE_INPUT
 SEQUENCED_TOPIC = "/uvms/joint_states_sequenced"
 
 
@@ -109,7 +108,7 @@ class Relay:
 
 def guidance_input_topic(sequenced: bool) -> str:
     """The topic guidance reads q_a from: the bridge's sequenced copy, or ``/uvms/joint_states``."""
-    from uvms_guidance import topics
+    from uvms_ros import topics
 
     return SEQUENCED_TOPIC if sequenced else topics.JOINT_STATES
 
@@ -139,7 +138,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     from std_msgs.msg import String
     from uvms_msgs.msg import GuidanceStatus
 
-    from uvms_guidance import topics
+    from uvms_ros import topics
 
     def args(params: dict[str, object]) -> list[str]:
         out: list[str] = []

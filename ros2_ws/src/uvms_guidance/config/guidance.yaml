@@ -1,7 +1,7 @@
 # Parameters of the guidance node.
 uvms_guidance:
   ros__parameters:
-    scenario: package://uvms_guidance/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
+    scenario: package://uvms_core/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: true
     recorders: 0          # recording subscriptions the streams wait for before their first message (run_suite: 1)
     mode: lockstep        # lockstep: a tick as soon as q_a(t_k) and step k's q_d are in | realtime: timer

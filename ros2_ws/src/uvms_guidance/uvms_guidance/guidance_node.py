@@ -9,7 +9,7 @@ configuration, numpy's first lazy imports among it, is then not paid inside
 the first tick); a new revision is adopted at the tick boundary whose samples
 name it (lockstep), or at the next tick (realtime).
 
-Per tick (:mod:`uvms_guidance.lockstep`, :class:`~uvms_guidance.guidance_core.GuidanceCore`)
+Per tick (:mod:`uvms_core.lockstep`, :class:`~uvms_core.guidance_core.GuidanceCore`)
 it takes ``q_a(t_k)`` from ``/uvms/joint_states`` and the q_d samples of step
 k from ``/uvms/task_reference`` (uvms_msgs/TaskReference, each naming its
 chain revision), integrates the step and publishes
@@ -28,7 +28,7 @@ active chain (latched, so it comes as soon as the mission is up); the sim's
 timeout ends a run whose mission never publishes one. Parameter ``recorders``
 (lockstep): how many recording subscriptions, besides the sim, the streams
 and diagnostics wait for before their first message
-(:class:`~uvms_guidance.node_support.StartGate`).
+(:class:`~uvms_ros.node_support.StartGate`).
 """
 
 from __future__ import annotations
@@ -39,13 +39,14 @@ from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
 
-from uvms_guidance import guidance_core, topics
-from uvms_guidance.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
-from uvms_guidance.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
+from uvms_core import guidance_core
+from uvms_ros import topics
+from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
+from uvms_core.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
                                     step_nanoseconds, tick_count)
-from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
-from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
-from uvms_guidance.scene_builder import load_and_build
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
+from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.scene_builder import load_and_build
 
 STALENESS_CHECKS_PER_TICK = 4  # realtime: staleness looks per guidance tick
 
@@ -58,7 +59,7 @@ class GuidanceNode(CountingNode):
     """Per-tick screw-theory guidance over DDS; holds safely on bad, stale or missing input."""
 
     def __init__(self, cli_args: list[str] | None = None) -> None:
-        """``cli_args``: this node's own ROS arguments (:class:`~uvms_guidance.node_support.CountingNode`)."""
+        """``cli_args``: this node's own ROS arguments (:class:`~uvms_ros.node_support.CountingNode`)."""
         super().__init__("uvms_guidance", "solver", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         spec = built.scenario.spec

@@ -1,7 +1,7 @@
 # Parameters of the mission node.
 uvms_mission:
   ros__parameters:
-    scenario: package://uvms_guidance/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
+    scenario: package://uvms_core/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: true
     switching: smooth     # smooth: handoffs and weight blends at switches | abrupt: the thesis's switching
     recorders: 0          # recording subscriptions the streams wait for before their first message (run_suite: 1)

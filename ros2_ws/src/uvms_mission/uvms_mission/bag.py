@@ -47,6 +47,7 @@ from mcap.stream_reader import CRCValidationError, StreamReader
 from zstandard import ZstdError
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
+from uvms_core.errors import UvmsError
 
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
@@ -77,7 +78,7 @@ PRIMITIVE_TYPES = frozenset({
 FIELD_LINE = re.compile(r"^\s*(?:(\w+)/(?:msg/)?)?(\w+)(?:<=\d+)?(?:\[[^\]]*\])?\s+(\w+)\s*(=)?")
 
 
-class BagError(Exception):
+class BagError(UvmsError):
     """Base of every error this module raises."""
 
 

@@ -10,7 +10,7 @@
    mission's scene, the task (:class:`~uvms_mission.task.Task`) follows the
    new primaries from their current position and velocity, and the weights of
    Eq. 6.1 change at once (``abrupt``, the thesis) or blend in
-   (``smooth``, :class:`~uvms_guidance.guidance_core.WeightBlend`); with
+   (``smooth``, :class:`~uvms_core.guidance_core.WeightBlend`); with
    ``smooth`` the guards are anticipated by the handover's stop
    (:mod:`uvms_mission.handover`), whose rates are the measured velocities
    (variables) or the backward differences of the signals (measures);
@@ -33,10 +33,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from uvms_guidance.guidance_core import WeightBlend
-from uvms_guidance.kinematics.scene import ROOT
-from uvms_guidance.lockstep import new_sample_stamps, seconds, stage_stamps, tick_count
-from uvms_guidance.reconfiguration import (
+from uvms_core.guidance_core import WeightBlend
+from uvms_core.kinematics.scene import ROOT
+from uvms_core.lockstep import new_sample_stamps, seconds, stage_stamps, tick_count
+from uvms_core.reconfiguration import (
     ReconfigurationError,
     RuntimeChain,
     add_runtime_chain,
@@ -44,11 +44,13 @@ from uvms_guidance.reconfiguration import (
     remove_runtime_chain,
 )
 from uvms_mission.operating_states import ChainChange, ModelUpdate, OperatingStateMachine
-from uvms_guidance.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, SignalError, SignalEvaluator
-from uvms_guidance.scenario import MEASURES, WORLD, Scenario, ScenarioError
-from uvms_guidance.scene_builder import BuiltScene, build_scene
+from uvms_core.messages import STATE_CODES
+from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, SignalError, SignalEvaluator
+from uvms_core.scenario import MEASURES, WORLD, Scenario, ScenarioError
+from uvms_core.scene_builder import BuiltScene, build_scene
 from uvms_mission.task import SwitchingMode, Task, TickTable
 from uvms_mission.trajectories import Sample
+from uvms_core.errors import UvmsError
 
 STIFF_WEIGHT = 1.0e4
 """Weight (Eq. 6.1) standing for "was primary" at the start of a smooth weight blend."""
@@ -59,9 +61,6 @@ DEFAULT_TRANSITION_TIME = 0.5
 DEFAULT_WEIGHT_BLEND_TIME = 0.2
 """Duration (s) of the smooth blend of pseudo-inverse weights after a switch."""
 
-# Scenario state names → SystemOperatingState constants (uvms_msgs): STATIONARY .. COOPERATIVE.
-STATE_CODES = {"stationary": 0, "mobile": 1, "joint_fault": 2, "avoiding": 3, "collision_avoidance": 3,
-               "hold": 4, "cooperative": 5}
 
 
 @dataclass(frozen=True)
@@ -111,7 +110,7 @@ def state_code(file: str, system: str, state: str) -> int:
                             f"state {state!r} has no operating-state constant (known: {sorted(STATE_CODES)})") from None
 
 
-class MissionError(RuntimeError):
+class MissionError(UvmsError, RuntimeError):
     """The mission cannot go on: bad option, or a model change the kinematics refuses."""
 
 
@@ -248,7 +247,7 @@ class MissionSupervisor:
 
     def signals(self) -> dict[str, float]:
         """Guard signals now: every variable position, ``distance:<obstacle>`` (m) and the
-        guarded measures ``<measure>:<of>`` (:mod:`uvms_guidance.protected`)."""
+        guarded measures ``<measure>:<of>`` (:mod:`uvms_core.protected`)."""
         values = dict(zip(self.variables, self.scene.positions.tolist()))
         for obstacle in self.scenario.spec.obstacles:
             link = self.scene.link_pose(obstacle.link if obstacle.link != WORLD else ROOT)

@@ -14,7 +14,7 @@ first: the new active chain (revision + 1, with the weight blend of smooth
 switching) and the operating state with the reason of every system's state.
 Then it publishes the q_d samples step k needs on ``/uvms/task_reference``
 (uvms_msgs/TaskReference over the primary variables, stamped at the sample
-time, tagged with the chain revision; see :mod:`uvms_guidance.lockstep`).
+time, tagged with the chain revision; see :mod:`uvms_core.lockstep`).
 Obstacle positions on ``/uvms/environment`` (uvms_msgs/Environment, latched)
 replace the scenario's from the next tick boundary on (a malformed message
 is refused whole with a WARN diagnostic); in lockstep a message that arrives
@@ -28,7 +28,7 @@ under revision k + 3 (above any of its predecessor's, published at once
 after the revision 1 of its start) with a WARN diagnostic.
 ``recorders``: how many recording subscriptions, besides guidance, the
 mission's first messages (model, samples, diagnostics) wait for
-(:class:`~uvms_guidance.node_support.StartGate`).
+(:class:`~uvms_ros.node_support.StartGate`).
 
 The mission's scene holds the measured joints and, for the virtual primary
 variables, the task reference (:meth:`MissionSupervisor.observe
@@ -46,14 +46,14 @@ from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
-from uvms_guidance import topics
-from uvms_guidance.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
-from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
+from uvms_ros import topics
+from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import Sample
-from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
-from uvms_guidance.scene_builder import load_and_build
+from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.scene_builder import load_and_build
 
 
 def _time(stamp_ns: int) -> Time:
@@ -65,7 +65,7 @@ class MissionNode(CountingNode):
     """Operating state, latched model topics and the per-tick task reference of one scenario."""
 
     def __init__(self, cli_args: list[str] | None = None) -> None:
-        """``cli_args``: this node's own ROS arguments (:class:`~uvms_guidance.node_support.CountingNode`)."""
+        """``cli_args``: this node's own ROS arguments (:class:`~uvms_ros.node_support.CountingNode`)."""
         super().__init__("uvms_mission", "task", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         switching = self.declare_parameter("switching", "smooth").value

@@ -31,7 +31,7 @@ Switching, beyond the thesis's §3.3 limitation:
   weight :data:`~uvms_mission.mission_core.STIFF_WEIGHT`).
 
 Every tick also checks the values the scenario protects
-(:mod:`uvms_guidance.protected`) on the state at ``t_k`` and on the positions
+(:mod:`uvms_core.protected`) on the state at ``t_k`` and on the positions
 planned for ``t_{k+1}``, as the mission and guidance nodes do; a crossing is
 in :attr:`TickResult.crossings`.
 
@@ -47,10 +47,10 @@ from typing import Mapping
 
 import numpy as np
 
-from uvms_guidance.guidance_core import euler_secant
-from uvms_guidance.kinematics.errors import KinematicsError
-from uvms_guidance.kinematics.integration import ClikIntegrator
-from uvms_guidance.kinematics.solver import DaviesSolver, SolveResult
+from uvms_core.guidance_core import euler_secant
+from uvms_core.kinematics.errors import KinematicsError
+from uvms_core.kinematics.integration import ClikIntegrator
+from uvms_core.kinematics.solver import DaviesSolver, SolveResult
 from uvms_mission.mission_core import (
     DEFAULT_TRANSITION_TIME,
     DEFAULT_WEIGHT_BLEND_TIME,
@@ -58,7 +58,7 @@ from uvms_mission.mission_core import (
     MissionSupervisor,
 )
 from uvms_mission.operating_states import ModelUpdate
-from uvms_guidance.scenario import Scenario
+from uvms_core.scenario import Scenario
 from uvms_mission.task import SwitchingMode
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ class TickResult:
     ``primary``); ``residual``: ‖N q̇‖ of the Davies solve (closure law 3.26);
     ``crossings``: one line per protected value reached this tick, by a new
     ramp, by the state at ``t`` or by the positions planned for ``t + Δt``
-    (:mod:`uvms_guidance.protected`).
+    (:mod:`uvms_core.protected`).
     """
 
     t: float
@@ -178,7 +178,7 @@ class MissionStepper:
 
     def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(q_d, q̇_d) of the primaries in partition order (``Reference`` of the integrator);
-        with Euler the secant velocity of :func:`~uvms_guidance.guidance_core.euler_secant`."""
+        with Euler the secant velocity of :func:`~uvms_core.guidance_core.euler_secant`."""
         if self.integrator.method == "euler":
             return euler_secant(self._samples, t, self.dt)(t)
         return self._samples(t)
@@ -312,7 +312,8 @@ def run_mission(scenario: Scenario, switching: SwitchingMode = "smooth", step: f
     stepper = MissionStepper(scenario, switching, step, integrator, transition_time, weight_blend_time)
     names = list(stepper.variables)
     steps = int(round(scenario.spec.time.duration / stepper.dt))
-    real = np.array([not c.virtual for c in scenario.chains for _ in c.spec.variables])
+    hardware = set(scenario.hardware_variables())
+    real = np.array([v in hardware for v in scenario.variables()])
     q = np.empty((steps + 1, len(names)))
     qdot = np.empty((steps, len(names)))
     states: dict[str, list[str]] = {s: [] for s in scenario.spec.systems}

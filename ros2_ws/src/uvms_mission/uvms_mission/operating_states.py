@@ -68,16 +68,17 @@ from typing import Iterable, Literal, Mapping
 
 import numpy as np
 
-from uvms_guidance.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, protected_values
-from uvms_guidance.scenario import WORLD, ObstacleSpec, Scenario, Threshold
+from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, protected_values
+from uvms_core.scenario import WORLD, ObstacleSpec, Scenario, Threshold
 from uvms_mission.handover import anticipated_value, safe_stop_duration, stop_then_ramp
 from uvms_mission.trajectories import Const, LinearPoly, Sample, TrajectoryGenerator
+from uvms_core.errors import UvmsError
 
 PLAN_CHECK_STEP = 1e-3
 """Sampling step (s) of the check that a new generator keeps its variable clear of a protected value."""
 
 
-class OperatingStateError(ValueError):
+class OperatingStateError(UvmsError, ValueError):
     """Bad input to the operating-state model (unknown variable, system or state, missing signal)."""
 
 

@@ -6,7 +6,7 @@ at reception (sim time under ``use_sim_time``), to the bag folder ``output``
 (see :mod:`uvms_mission.bag`). Topics whose type the suite fixes are
 subscribed at start with the suite's QoS: streams transient_local, so that
 samples written before this reader matched on its side are fetched from the
-writers' history instead of being missed (:mod:`uvms_guidance.topics`). Any
+writers' history instead of being missed (:mod:`uvms_ros.topics`). Any
 other topic (or one mapped with the ``topic_types`` parameter) is subscribed
 once the graph shows a publisher, with a QoS adapted to the publishers'
 offers as rosbag2 does. A publisher that appears later with an offer the
@@ -41,8 +41,8 @@ from rclpy.qos import (
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
-from uvms_guidance import topics
-from uvms_guidance.node_support import StopRequest, run_node
+from uvms_ros import topics
+from uvms_ros.node_support import StopRequest, run_node
 from uvms_mission.bag import (
     BagError,
     DEFAULT_CHUNK_SIZE,
@@ -52,6 +52,7 @@ from uvms_mission.bag import (
     default_bag_name,
     message_definition,
 )
+from uvms_core.errors import UvmsError
 
 SUITE_TOPICS = [
     topics.CLOCK,
@@ -84,7 +85,7 @@ RECORD_HISTORY = HistoryPolicy.KEEP_ALL
 GRAPH_POLL_PERIOD = 0.5  # s (wall time) between graph look-ups (waiting topics, offers, incompatible publishers)
 
 
-class RecorderConfigurationError(ValueError):
+class RecorderConfigurationError(UvmsError, ValueError):
     """A parameter of the recorder is invalid."""
 
 

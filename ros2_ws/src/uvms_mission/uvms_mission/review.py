@@ -68,7 +68,7 @@ from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from PIL import Image  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
-from uvms_guidance.kinematics.screws import wrap_angle  # noqa: E402
+from uvms_core.kinematics.screws import wrap_angle  # noqa: E402
 from uvms_mission.bag import (  # noqa: E402
     BagError,
     UnknownMessageTypeError,
@@ -76,24 +76,18 @@ from uvms_mission.bag import (  # noqa: E402
     mcap_file,
     message_definition,
 )
-from uvms_guidance.scenario import ScenarioError, load_scenario  # noqa: E402
-from uvms_guidance.scene_builder import BuiltScene, build_scene  # noqa: E402
+from uvms_core.errors import UvmsError  # noqa: E402
+from uvms_core.messages import FLAG_HOLD, STATE_NAMES  # noqa: E402
+from uvms_core.scenario import ScenarioError, load_scenario  # noqa: E402
+from uvms_ros.topics import (ACTIVE_CHAIN, DIAGNOSTICS, GUIDANCE_STATUS, JOINT_STATES,  # noqa: E402
+                             OPERATING_STATE, REFERENCE_JOINT_STATES, TASK_REFERENCE)
+from uvms_core.scene_builder import BuiltScene, build_scene  # noqa: E402
 
-JOINT_STATES = "/uvms/joint_states"
-REFERENCE_JOINT_STATES = "/uvms/reference_joint_states"
-TASK_REFERENCE = "/uvms/task_reference"
-ACTIVE_CHAIN = "/uvms/active_chain"
-OPERATING_STATE = "/uvms/operating_state"
-GUIDANCE_STATUS = "/uvms/guidance_status"
 SUITE_TOPICS = (JOINT_STATES, REFERENCE_JOINT_STATES, TASK_REFERENCE, ACTIVE_CHAIN, OPERATING_STATE, GUIDANCE_STATUS)
-DIAGNOSTICS = "/diagnostics"
 JOINT_STATE_TOPICS = (JOINT_STATES, REFERENCE_JOINT_STATES, TASK_REFERENCE)
 STATUS_FIELDS = ("solve_time", "condition_number", "closure_residual", "task_error", "velocity_residual", "flags")
 # ActiveChain field that names the scenario file the mission loaded.
 SCENARIO_FIELD = "scenario_file"
-# SystemOperatingState constants.
-STATE_NAMES = {0: "stationary", 1: "mobile", 2: "joint_fault", 3: "collision_avoidance", 4: "hold", 5: "cooperative"}
-FLAG_HOLD = 4                 # GuidanceStatus.FLAG_HOLD: the tick held the last safe reference (no solve)
 RUN_COMPLETE_KEYS = ("wall_time", "real_time_factor")   # key-values of the sim's final OK diagnostic
 DIAGNOSTIC_OK = 0
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -123,7 +117,7 @@ VEHICLE_TAIL = 1.0            # m: hull drawn this far behind the vehicle refere
 VEHICLE_HALF_WIDTH = 0.6      # m: hull half width beyond the outermost arm mount
 
 
-class ReviewError(Exception):
+class ReviewError(UvmsError):
     """A bag cannot be reviewed; the message names the path and the reason."""
 
 
@@ -341,7 +335,7 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
     if chosen is not None:
         run.scenario = open_scenario(chosen)
         joints = run.joints
-        real = [v for c in run.scenario.scenario.chains if not c.virtual for v in c.spec.variables]
+        real = run.scenario.scenario.hardware_variables()
         absent = [v for v in real if joints is not None and v not in joints.names]
         if absent:
             raise ReviewError(f"scenario {chosen} does not match {file}: {JOINT_STATES} lacks its joints "

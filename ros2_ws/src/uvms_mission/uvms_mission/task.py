@@ -29,7 +29,7 @@ from typing import Iterable, Literal, Mapping
 
 import numpy as np
 
-from uvms_guidance.scenario import ConstGenerator, ScenarioSpec, SegmentsGenerator, WaypointGenerator
+from uvms_core.scenario import ConstGenerator, ScenarioSpec, SegmentsGenerator, WaypointGenerator
 from uvms_mission.handover import DEFAULT_LONGEST_STOP, DEFAULT_MAX_ACCELERATION, stop_and_hold
 from uvms_mission.trajectories import (
     Const,

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from uvms_core.errors import UvmsError
 
 __all__ = [
     "Const",
@@ -62,7 +63,7 @@ Evaluation = tuple[FloatArray, FloatArray, FloatArray]
 """Positions, velocities and accelerations at an array of times."""
 
 
-class TrajectoryError(ValueError):
+class TrajectoryError(UvmsError, ValueError):
     """Invalid trajectory input; the message names the argument and the reason."""
 
 

@@ -2,9 +2,9 @@
 #   --ros-args --params-file <share>/uvms_sim/config/sim.yaml).
 uvms_sim:
   ros__parameters:
-    # Scenario file: a path, or package://uvms_guidance/scenarios/<name>.yaml (installed copies).
+    # Scenario file: a path, or package://uvms_core/scenarios/<name>.yaml (installed copies).
     # The plant holds the variables of its non-virtual chains; step, duration and faults come from it.
-    scenario: package://uvms_guidance/scenarios/7.1.1.yaml
+    scenario: package://uvms_core/scenarios/7.1.1.yaml
     mode: lockstep            # lockstep: step when the reference of the tick arrived | realtime: wall-clock rate
     expected_subscribers: 2   # lockstep starts once /uvms/joint_states has this many subscriptions (mission, guidance)
     # s of wall time between peers matched and the first tick. Matched means matched on the

@@ -21,9 +21,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
+from uvms_core.errors import UvmsError
 
 
-class PlantInputError(ValueError):
+class PlantInputError(UvmsError, ValueError):
     """A reference could not be applied to the plant (the message says why)."""
 
 

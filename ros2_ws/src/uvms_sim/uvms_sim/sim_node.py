@@ -19,7 +19,7 @@ Modes (parameter ``mode``):
   subscriptions on ``/uvms/joint_states`` and on ``/clock``, and a publisher of
   ``/uvms/reference_joint_states``), the sim publishes ``/clock = t_k`` and
   ``q_a(t_k)`` and waits for the reference stamped ``t_k``
-  (:class:`~uvms_guidance.lockstep.LockstepGate`); then it applies it, steps
+  (:class:`~uvms_core.lockstep.LockstepGate`); then it applies it, steps
   and publishes ``t_{k+1}``. No reference within ``reference_timeout`` s of
   wall time ends the run with an ERROR diagnostic and exit code 3. A tick
   after the first still waiting after ``resend_period`` s (default 0.5; 0:
@@ -45,11 +45,11 @@ from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from uvms_guidance import topics
-from uvms_guidance.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
-from uvms_guidance.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, run_node
-from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
-from uvms_guidance.scene_builder import load_and_build
+from uvms_ros import topics
+from uvms_core.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.scene_builder import load_and_build
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
 from uvms_sim.dynamics.plant import DynamicPlant
 from uvms_sim.plant import FaultSchedule, KinematicPlant, PlantInputError
@@ -73,7 +73,7 @@ class SimNode(CountingNode):
     """ROS 2 wrapper of :class:`KinematicPlant` with its own simulated clock."""
 
     def __init__(self, cli_args: list[str] | None = None) -> None:
-        """``cli_args``: this node's own ROS arguments (:class:`~uvms_guidance.node_support.CountingNode`)."""
+        """``cli_args``: this node's own ROS arguments (:class:`~uvms_ros.node_support.CountingNode`)."""
         super().__init__("uvms_sim", "plant", cli_args=cli_args)
         built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
         scenario = built.scenario
@@ -95,7 +95,7 @@ class SimNode(CountingNode):
                                          f"got {model!r}")
         lags = _pairs(self, "lag_joints", "lag_time_constants")
         rates = _pairs(self, "rate_limit_joints", "rate_limits")
-        hardware = [v for chain in scenario.chains if not chain.virtual for v in chain.spec.variables]
+        hardware = scenario.hardware_variables()
         self._plant: KinematicPlant | DynamicPlant
         if model == "dynamic":
             if lags or rates:
@@ -137,7 +137,7 @@ class SimNode(CountingNode):
         """Make ``clock``, a node's of this process, run on the sim's time directly.
 
         The sim sets it to ``t_k`` as it publishes ``/clock = t_k``, so a node
-        hosted beside the sim (:mod:`uvms_sim.suite_container`) needs no
+        hosted beside the sim (:mod:`uvms_bringup.suite_container`) needs no
         ``/clock`` subscription: it skips a delivery and a deserialisation per
         tick, and its clock reads ``t_k`` from the moment ``q_a(t_k)`` is out.
         Each followed clock counts as one ``/clock`` subscriber for the

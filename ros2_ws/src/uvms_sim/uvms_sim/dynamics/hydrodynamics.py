@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uvms_guidance.kinematics.screws import cross
+from uvms_core.kinematics.screws import cross
 from uvms_sim.dynamics.parameters import PlantParameters
 
 PLANAR_DOFS = np.array([0, 1, 5])

@@ -25,7 +25,8 @@ import numpy as np
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
-from uvms_guidance.scenario import Scenario, ScenarioError, format_key_path
+from uvms_core.scenario import Scenario, ScenarioError, format_key_path
+from uvms_core.errors import UvmsError
 
 DEFAULT_PLANT = "bluerov2_heavy.yaml"
 """The default parameter set: ``config/plants/`` of the repository, installed in ``share/uvms_sim/plants``."""
@@ -36,7 +37,7 @@ FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
 KeyPath = tuple[str | int, ...]
 
 
-class PlantParameterError(ValueError):
+class PlantParameterError(UvmsError, ValueError):
     """A plant parameter is missing, unknown or out of range; ``key_path`` says which."""
 
     def __init__(self, key_path: KeyPath, reason: str) -> None:
@@ -336,7 +337,7 @@ def scenario_plant_parameters(scenario: Scenario, extra: Mapping[str, Any] | Non
     ``plant.parameters`` over ``plant.file`` (relative to the scenario file; default
     :func:`default_plant_file`).
 
-    A bad value raises :class:`~uvms_guidance.scenario.ScenarioError` naming the scenario file,
+    A bad value raises :class:`~uvms_core.scenario.ScenarioError` naming the scenario file,
     the key under ``plant.parameters`` (or ``plant.file``) and the parameter file merged under it.
     """
     plant = scenario.spec.plant

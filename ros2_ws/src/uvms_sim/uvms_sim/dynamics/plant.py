@@ -32,7 +32,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
-from uvms_guidance.scene_builder import BuiltScene
+from uvms_core.scene_builder import BuiltScene
 from uvms_sim.dynamics.control import LowLevelController
 from uvms_sim.dynamics.hydrodynamics import PLANAR_DOFS, hydrodynamic_wrench, restoring_potential, restoring_wrench
 from uvms_sim.dynamics.parameters import PlantParameters, plant_parameters
@@ -55,7 +55,7 @@ class DynamicPlant:
         self.params = parameters or plant_parameters()
         scenario = built.scenario
         self.uvms: UvmsModel = build_uvms_model(built, self.params)
-        self._names = [v for chain in scenario.chains if not chain.virtual for v in chain.spec.variables]
+        self._names = scenario.hardware_variables()
         self._ignored = frozenset(v for chain in scenario.chains if chain.virtual for v in chain.spec.variables)
         initial = built.positions()
         self._positions = {v: float(initial[v]) for v in self._names}

@@ -11,7 +11,7 @@ One Pinocchio model holds every hardware chain of the scenario (virtual chains c
   (Eq. 4.18): a ``planar_serial`` arm gets revolute-z / prismatic-x joints at its link lengths,
   each link a slender rod (a modelling choice, :class:`~.parameters.ArmParameters`); a ``urdf``
   arm gets the URDF's joints between ``base_link`` and ``tip_link`` with the URDF's inertias and
-  effort limits (read as :mod:`uvms_guidance.kinematics.urdf` reads them).
+  effort limits (read as :mod:`uvms_core.kinematics.urdf` reads them).
 
 Gravity is off in the Pinocchio model: the arms are neutrally buoyant (a choice: weight and
 buoyancy cancel at each link's centre of mass) and the vehicle's restoring forces are
@@ -33,11 +33,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from uvms_guidance.kinematics.screws import zyx_angles
-from uvms_guidance.kinematics.urdf import frame_id
-from uvms_guidance.kinematics.vehicle import body_rotation, euler_rate_matrix, eta_rate_from_body, vehicle_chain_rates
-from uvms_guidance.scenario import PlanarSerialParams, UrdfParams
-from uvms_guidance.scene_builder import BuiltScene, mount_transform, resolve_urdf_path
+from uvms_core.kinematics.screws import zyx_angles
+from uvms_core.kinematics.urdf import frame_id
+from uvms_core.kinematics.vehicle import body_rotation, euler_rate_matrix, eta_rate_from_body, vehicle_chain_rates
+from uvms_core.scenario import PlanarSerialParams, UrdfParams
+from uvms_core.scene_builder import BuiltScene, mount_transform, resolve_urdf_path
 from uvms_sim.dynamics.parameters import PlantParameters
 from uvms_sim.plant import PlantInputError
 
@@ -191,7 +191,7 @@ def _rod_inertia(mass: float, length: float) -> pin.Inertia:
 def _add_planar_arm(model: pin.Model, parent: int, mount: pin.SE3, name: str, params: PlanarSerialParams,
                     variables: list[str], plant: PlantParameters) -> ArmBlock:
     """Planar serial arm: joint k at x = l₁ + … + l_{k−1} (revolute about z, or prismatic along x,
-    as :func:`~uvms_guidance.kinematics.subchains.planar_serial`), link k a rod of length l_k."""
+    as :func:`~uvms_core.kinematics.subchains.planar_serial`), link k a rod of length l_k."""
     kinds = (params.joints or "R" * len(params.lengths)).upper()
     joints, placement = [], mount
     for k, (length, kind) in enumerate(zip(params.lengths, kinds)):

@@ -13,11 +13,11 @@ the max task error and closure residual (from ``/uvms/guidance_status``), the
 operating-state changes, wall time and real-time factor, and the bag's count
 check: mission, guidance and sim report on ``/diagnostics`` how many messages
 they published per topic when they stop
-(:class:`~uvms_guidance.node_support.CountingNode`); a completed run whose bag
+(:class:`~uvms_ros.node_support.CountingNode`); a completed run whose bag
 holds fewer on any topic, or lacks a node's report, is not ok.
 
 With ``--compose`` mission, guidance and sim run in one process
-(``uvms_sim suite_container``, same nodes and parameters) whose exit ends the
+(``uvms_bringup suite_container``, same nodes and parameters) whose exit ends the
 run; the recorder stays a process of its own. The topics and the recorded
 numbers are the same; a lockstep tick no longer wakes three processes in turn.
 With ``--restart`` a mission or guidance that dies mid-run is started again
@@ -44,10 +44,11 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_mission.bag import BagError, bag_info, decode_messages
-from uvms_guidance.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
-from uvms_guidance.scenario import ScenarioError, load_scenario
-from uvms_guidance.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
-from uvms_mission.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
+from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
+from uvms_ros import topics
+from uvms_core.scenario import ScenarioError, load_scenario
+from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
+from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
 
 
 def node_command(node: SuiteNode) -> list[str]:
@@ -58,7 +59,7 @@ def node_command(node: SuiteNode) -> list[str]:
 
 
 def container_command(scenario: str, executor: str | None, switching: str | None, plant: str | None) -> list[str]:
-    """The command line of ``uvms_sim suite_container`` hosting mission, guidance and sim for a run."""
+    """The command line of ``uvms_bringup suite_container`` hosting mission, guidance and sim for a run."""
     package, executable = CONTAINER.split("/")
     command = [str(Path(get_package_prefix(package)) / "lib" / package / executable), "--scenario", scenario]
     for option, value in (("--executor", executor), ("--switching", switching), ("--plant", plant)):
@@ -104,7 +105,7 @@ def resolve_scenario(argument: Path | None) -> Path:
     for root in roots:
         if (root / DEFAULT_SCENARIO).is_file():
             return (root / DEFAULT_SCENARIO).resolve()
-    return Path(get_package_share_directory("uvms_guidance")) / "scenarios" / DEFAULT_SCENARIO.name
+    return Path(get_package_share_directory("uvms_core")) / "scenarios" / DEFAULT_SCENARIO.name
 
 
 @dataclass
@@ -158,15 +159,15 @@ def summarise_bag(summary: RunSummary, bag_dir: Path) -> None:
     summary.topic_counts = {topic.name: topic.message_count for topic in info.topics}
     task_errors, residuals = [], []
     for message, decoded in decode_messages(bag_dir):
-        if message.topic == "/uvms/guidance_status":
+        if message.topic == topics.GUIDANCE_STATUS:
             task_errors.append(decoded.task_error)
             residuals.append(decoded.closure_residual)
             summary.held_ticks += bool(decoded.flags & FLAG_HOLD)
             summary.guard_crossing_ticks += bool(decoded.flags & FLAG_GUARD_CROSSING)
-        elif message.topic == "/uvms/operating_state":
+        elif message.topic == topics.OPERATING_STATE:
             states = ", ".join(f"{s.system}: {s.state_name}" for s in decoded.systems)
             summary.operating_state_changes.append(f"revision {decoded.chain_revision}: {states}")
-        elif message.topic == "/diagnostics":
+        elif message.topic == topics.DIAGNOSTICS:
             for status in decoded.status:
                 values = {kv.key: kv.value for kv in status.values}
                 if status.message == CountingNode.PUBLISHED:
@@ -232,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--plant", choices=("kinematic", "dynamic"), default=None,
                         help="the sim's plant (default: the scenario's plant.model, kinematic if absent)")
     parser.add_argument("--compose", action="store_true",
-                        help="run mission, guidance and sim in one process (uvms_sim suite_container, faster "
+                        help="run mission, guidance and sim in one process (uvms_bringup suite_container, faster "
                              "lockstep); the recorder stays a process of its own")
     parser.add_argument("--restart", action="store_true",
                         help="restart mission or guidance when it dies mid-run (at most 3 times each); "
@@ -322,5 +323,5 @@ def _review(run_dir: Path, scenario: Path, animation: bool) -> bool:
 
 
 def entry_point() -> None:
-    """Console-script entry of ``ros2 run uvms_mission run_suite``."""
+    """Console-script entry of ``ros2 run uvms_bringup run_suite``."""
     raise SystemExit(main())

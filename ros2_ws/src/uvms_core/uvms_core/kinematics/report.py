@@ -1,4 +1,4 @@
-"""Mobility and rank report of every thesis scenario (``python -m uvms_guidance.kinematics.report``).
+"""Mobility and rank report of every thesis scenario (``python -m uvms_core.kinematics.report``).
 
 For each scene: screw-system order λ, gross DOF F_b, circuits l, constraints λl, mobility
 F_N = F_b − λl (§A.3.1), rank of N, the thesis partition and the rank / condition number of

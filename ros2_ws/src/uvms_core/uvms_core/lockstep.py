@@ -36,12 +36,13 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
+from uvms_core.errors import UvmsError
 
 NANOSECONDS_PER_SECOND = 1_000_000_000
 STAGE_FRACTIONS = {"euler": (0.0, 1.0), "rk4": (0.0, 0.5, 1.0)}  # stage times of a step, in units of Δt
 
 
-class LockstepError(ValueError):
+class LockstepError(UvmsError, ValueError):
     """A lockstep input is inconsistent (the message says what and why)."""
 
 

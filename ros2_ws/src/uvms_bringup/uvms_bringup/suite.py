@@ -1,8 +1,8 @@
 """The suite's nodes for one lockstep run: which executables, with which parameters.
 
 One table for both ways of starting a run: the main job
-(:mod:`uvms_mission.run_suite`, one process per node) and the launch file
-``share/uvms_mission/launch/suite.launch.py`` (``ros2 launch`` where the ROS 2
+(:mod:`uvms_bringup.run_suite`, one process per node) and the launch file
+``share/uvms_bringup/launch/suite.launch.py`` (``ros2 launch`` where the ROS 2
 CLI is installed). Each node gets the parameter file its package installs,
 then the overrides of the run:
 
@@ -43,7 +43,7 @@ class SuiteNode:
 
 RECORDER = "uvms_mission/recorder_node"
 SIM = "uvms_sim/sim_node"
-CONTAINER = "uvms_sim/suite_container"  # mission, guidance and sim in one process
+CONTAINER = "uvms_bringup/suite_container"  # mission, guidance and sim in one process
 # Nodes a run may restart when they die mid-run: they resume from the latched active chain and the
 # ticks the sim sends again. The sim's plant state (and the recorder's open file) die with them.
 RESTARTABLE = ("uvms_mission/mission_node", "uvms_guidance/guidance_node")

@@ -4,7 +4,7 @@ Per step k (thesis §A.4, Eqs. 3.33, 6.1, 7.2–7.3):
 
 1. the variables the plant measures are set to the actual joints ``q_a(t_k)``
    (the others keep guidance's own integrated values);
-2. :class:`~uvms_guidance.kinematics.ClikIntegrator` integrates the secondary
+2. :class:`~uvms_core.kinematics.ClikIntegrator` integrates the secondary
    positions from ``t_k`` to ``t_{k+1}`` with ``q̇_p = q̇_d + K_p (q_d − q_a)``
    and ``N_s q̇_s = −N_p q̇_p`` (Euler with the secant q̇_d of :func:`euler_secant`,
    or RK4) under the weights of the chain, blended in time after a smooth
@@ -13,7 +13,7 @@ Per step k (thesis §A.4, Eqs. 3.33, 6.1, 7.2–7.3):
    positions after the step; its velocity is the Davies ``q̇`` at ``t_k``.
 
 A new active chain may add or remove run-time virtual chains
-(reconfiguration, :mod:`uvms_guidance.reconfiguration`): guidance applies the
+(reconfiguration, :mod:`uvms_core.reconfiguration`): guidance applies the
 same change to its scene; their variables stay internal (closing chains with
 no primary variable are re-closed after every step, as monitors).
 
@@ -22,7 +22,7 @@ missing samples) gives a hold instead: the last safe reference with zero
 velocity, never an exception to the node.
 
 The invariant of the operating states: after every step the values the
-scenario declares protected (:mod:`uvms_guidance.protected`, e.g. q_m2 > 0,
+scenario declares protected (:mod:`uvms_core.protected`, e.g. q_m2 > 0,
 the §7.1 elbow singularity) are evaluated on the planned reference; a plan
 that reaches one is published with FLAG_GUARD_CROSSING and the crossing in
 the status message, for the node to report on ``/diagnostics``.
@@ -37,25 +37,21 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from uvms_guidance.kinematics import ClikIntegrator, DaviesSolver, KinematicsError, Scene
-from uvms_guidance.lockstep import LockstepError, Reference, require_finite_values
-from uvms_guidance.protected import ProtectedValue, SignalEvaluator, protected_values
-from uvms_guidance.reconfiguration import (
+from uvms_core.kinematics import ClikIntegrator, DaviesSolver, KinematicsError, Scene
+from uvms_core.lockstep import LockstepError, Reference, require_finite_values
+from uvms_core.messages import (FLAG_DAMPED, FLAG_GUARD_CROSSING, FLAG_HOLD, FLAG_INVALID_INPUT,  # noqa: F401 (the
+                                FLAG_NONFINITE_INPUT, FLAG_RANK_DEFICIENT, FLAG_STALE_INPUT)  # flags guidance sets)
+from uvms_core.protected import ProtectedValue, SignalEvaluator, protected_values
+from uvms_core.reconfiguration import (
     ReconfigurationError,
     RuntimeChain,
     add_runtime_chain,
     remove_runtime_chain,
     scenario_variables,
 )
-from uvms_guidance.scene_builder import BuiltScene
+from uvms_core.scene_builder import BuiltScene
+from uvms_core.errors import UvmsError
 
-FLAG_DAMPED = 1
-FLAG_RANK_DEFICIENT = 2
-FLAG_HOLD = 4
-FLAG_STALE_INPUT = 8
-FLAG_NONFINITE_INPUT = 16
-FLAG_INVALID_INPUT = 32
-FLAG_GUARD_CROSSING = 64
 
 DEFAULT_MAX_RATE = 10.0
 """Fastest a measured joint may move between two measurements (m/s or rad/s) before guidance
@@ -66,7 +62,7 @@ LIMIT_TOLERANCE = 0.1
 measurement further out is a sensor or transport fault, not a pose to plan from."""
 
 
-class GuidanceInputError(ValueError):
+class GuidanceInputError(UvmsError, ValueError):
     """An input of guidance does not fit its scenario (the message says how)."""
 
 

@@ -9,9 +9,10 @@ from __future__ import annotations
 from typing import Iterable
 
 import numpy as np
+from uvms_core.errors import UvmsError
 
 
-class KinematicsError(Exception):
+class KinematicsError(UvmsError):
     """Base class of all kinematics-core errors."""
 
 

@@ -24,7 +24,8 @@ from typing import Annotated, Any, Callable, Iterable, Literal, Mapping, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from uvms_guidance.reconfiguration import template
+from uvms_core.reconfiguration import template
+from uvms_core.errors import UvmsError
 
 SCHEMA_VERSION = 1
 NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
@@ -32,7 +33,7 @@ WORLD = "world"
 KeyPath = tuple[Union[str, int], ...]
 
 
-class ScenarioError(ValueError):
+class ScenarioError(UvmsError, ValueError):
     """A scenario file is malformed; says where (file, key path, line) and why."""
 
     def __init__(self, file: str, key_path: KeyPath, reason: str, line: int | None = None) -> None:
@@ -725,12 +726,12 @@ def default_library_dirs(scenario_file: Path) -> list[Path]:
 
 
 def suite_chain_library() -> Path | None:
-    """The suite's bank of chains: ``share/uvms_guidance/chains`` of the installed package, else
+    """The suite's bank of chains: ``share/uvms_core/chains`` of the installed package, else
     ``config/chains`` of the source tree this module is in (None when neither exists)."""
     from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
     try:
-        installed = Path(get_package_share_directory("uvms_guidance")) / "chains"
+        installed = Path(get_package_share_directory("uvms_core")) / "chains"
     except (PackageNotFoundError, OSError):  # not installed, or no ROS environment at all
         installed = None
     source = Path(__file__).resolve().parents[4] / "config" / "chains"
@@ -813,6 +814,11 @@ class Scenario:
     def variables(self) -> list[str]:
         """Every chain variable, in composition order (the columns of N)."""
         return [v for chain in self.chains for v in chain.spec.variables]
+
+    def hardware_variables(self) -> list[str]:
+        """The variables of the vehicles and arms (not of virtual chains), in composition order: the
+        joints a plant measures and takes references for."""
+        return [v for chain in self.chains if not chain.virtual for v in chain.spec.variables]
 
     def initial_states(self) -> dict[str, str]:
         """The initial operating state of every system."""
@@ -960,12 +966,12 @@ def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] |
     return Scenario(spec, chains, file)
 
 
-DEFAULT_SCENARIO = "package://uvms_guidance/scenarios/7.1.1.yaml"
+DEFAULT_SCENARIO = "package://uvms_core/scenarios/7.1.1.yaml"
 
 
 def resolve_scenario_file(spec: str) -> Path:
     """The file a node's ``scenario`` parameter names: ``package://<package>/<path>`` under the
-    package's installed share folder (``uvms_guidance`` installs ``config/scenarios`` and
+    package's installed share folder (``uvms_core`` installs ``config/scenarios`` and
     ``config/chains`` as ``scenarios/`` and ``chains/``), or a path (relative to the working directory)."""
     if not spec.startswith("package://"):
         return Path(spec)

@@ -1,8 +1,8 @@
 """The lockstep nodes of a run in one process: mission, guidance and sim on one executor.
 
-``ros2 run uvms_sim suite_container [--scenario FILE] [--executor E] [--switching S] [--plant P]``
+``ros2 run uvms_bringup suite_container [--scenario FILE] [--executor E] [--switching S] [--plant P]``
 builds the same three nodes, with the same parameter files and overrides, as
-the main job starts in three processes (:func:`uvms_mission.suite.suite_nodes`;
+the main job starts in three processes (:func:`uvms_bringup.suite.suite_nodes`;
 each node gets its own arguments, as in a ROS 2 component container). They
 still talk over DDS, so a recorder, ``ros2 topic echo`` or a bridge in another
 process sees every topic as before. What changes is the hop between them:
@@ -36,11 +36,11 @@ from rclpy.time_source import CLOCK_TOPIC
 from rclpy.utilities import remove_ros_args
 
 from uvms_guidance.guidance_node import GuidanceNode
-from uvms_guidance.lockstep import LockstepError
-from uvms_guidance.node_support import NodeConfigurationError, run_nodes
-from uvms_guidance.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.lockstep import LockstepError
+from uvms_ros.node_support import NodeConfigurationError, run_nodes
+from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_mission.mission_node import MissionNode
-from uvms_mission.suite import RECORDER, node_arguments, suite_nodes
+from uvms_bringup.suite import RECORDER, node_arguments, suite_nodes
 from uvms_sim.plant import PlantInputError
 from uvms_sim.sim_node import SimNode
 
@@ -76,7 +76,7 @@ def share_sim_clock(nodes: Sequence[Node]) -> None:
 
 
 def main(args: Sequence[str] | None = None) -> None:
-    """Entry point of ``ros2 run uvms_sim suite_container``."""
+    """Entry point of ``ros2 run uvms_bringup suite_container``."""
     argv = list(sys.argv if args is None else args)
     parser = argparse.ArgumentParser(prog="suite_container", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help="scenario file (path or package://...)")

@@ -3,7 +3,7 @@
     ros2 launch uvms_mission suite.launch.py scenario:=/path/to/scenario.yaml bag:=runs/mybag
 
 The nodes and their parameters are those of the main job (``run_suite``), from
-one table, :func:`uvms_mission.suite.suite_nodes`. The sim's exit (after the
+one table, :func:`uvms_bringup.suite.suite_nodes`. The sim's exit (after the
 scenario's last step, or on a reference timeout) shuts the launch down; review
 the bag with ``ros2 run uvms_mission review <bag>``.
 """
@@ -14,8 +14,8 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
-from uvms_guidance.scenario import DEFAULT_SCENARIO
-from uvms_mission.suite import SIM, suite_nodes
+from uvms_core.scenario import DEFAULT_SCENARIO
+from uvms_bringup.suite import SIM, suite_nodes
 
 ARGUMENTS = {
     "scenario": (DEFAULT_SCENARIO, "scenario file: a path, or package://<package>/<path>"),

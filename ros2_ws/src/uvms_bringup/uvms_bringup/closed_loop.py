@@ -1,16 +1,16 @@
 """Mission + guidance + plant without ROS: thesis Algorithm 2 with the dynamic plant in the loop.
 
 Per tick t_k = k Δt the same library objects as the nodes, combined as the lockstep nodes
-combine them (:mod:`uvms_guidance.lockstep`):
+combine them (:mod:`uvms_core.lockstep`):
 
 1. sim: scheduled joint locks due at t_k (:class:`~uvms_sim.plant.FaultSchedule`);
    q_a(t_k) = the plant's positions and rates;
 2. mission (``mission_node``): ``observe(q_a, t_k)`` then ``verify_state`` on the measured
    state (:class:`~uvms_mission.mission_core.MissionSupervisor`); a new revision's active chain
    goes to guidance; the task samples of step k's stage stamps go through a
-   :class:`~uvms_guidance.lockstep.ReferenceBuffer` as over DDS;
+   :class:`~uvms_core.lockstep.ReferenceBuffer` as over DDS;
 3. guidance (``guidance_node``): :meth:`GuidanceCore.step
-   <uvms_guidance.guidance_core.GuidanceCore.step>` from q_a(t_k) gives q_r(t_{k+1});
+   <uvms_core.guidance_core.GuidanceCore.step>` from q_a(t_k) gives q_r(t_{k+1});
 4. plant: ``apply_reference(q_r, Δt)`` (pilotage, control and the vehicle of Algorithm 2).
 
 So the mission's guards and guidance's CLIK see the *actual* state, as on the real system.
@@ -22,7 +22,7 @@ can be passed in (``plant_factory``), e.g. the kinematic plant as a baseline.
 
 Command line (the figures of docs/dynamic-plant.md)::
 
-    python -m uvms_sim.dynamics.closed_loop config/scenarios/7.1.1.yaml [--current 0.2 0 0] [--plant FILE]
+    python -m uvms_bringup.closed_loop config/scenarios/7.1.1.yaml [--current 0.2 0 0] [--plant FILE]
 """
 
 from __future__ import annotations
@@ -33,10 +33,10 @@ from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
-from uvms_guidance.guidance_core import ChainConfig, GuidanceCore
-from uvms_guidance.lockstep import ReferenceBuffer, seconds, stage_stamps, step_nanoseconds, tick_count
-from uvms_guidance.scenario import Scenario, load_scenario
-from uvms_guidance.scene_builder import BuiltScene, build_scene
+from uvms_core.guidance_core import ChainConfig, GuidanceCore
+from uvms_core.lockstep import ReferenceBuffer, seconds, stage_stamps, step_nanoseconds, tick_count
+from uvms_core.scenario import Scenario, load_scenario
+from uvms_core.scene_builder import BuiltScene, build_scene
 from uvms_mission.mission_core import MissionSupervisor
 from uvms_mission.task import SwitchingMode
 from uvms_sim.dynamics.parameters import read_plant_file, scenario_plant_parameters

@@ -2,7 +2,7 @@
 
 Steps 1–4 (graph, sub-chains, chain bank, renaming) are the scenario file and
 its chain library; this module does steps 5–6: it creates each sub-chain of
-:mod:`uvms_guidance.kinematics`, connects it base-to-end with its mount
+:mod:`uvms_core.kinematics`, connects it base-to-end with its mount
 (Eq. 4.18) and sets the initial configuration so that every circuit closes.
 
 Variables keep the scenario's names (``q_v1``, ``q_m1_2``, ...) on every topic;
@@ -29,10 +29,10 @@ from typing import Iterable
 import numpy as np
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
-from uvms_guidance.kinematics.errors import KinematicsError
-from uvms_guidance.kinematics.scene import ROOT, Scene
-from uvms_guidance.kinematics.screws import homogeneous, rot_x, rot_y, rot_z, wrap_angle
-from uvms_guidance.kinematics.subchains import (
+from uvms_core.kinematics.errors import KinematicsError
+from uvms_core.kinematics.scene import ROOT, Scene
+from uvms_core.kinematics.screws import homogeneous, rot_x, rot_y, rot_z, wrap_angle
+from uvms_core.kinematics.subchains import (
     ChainRole,
     SubChain,
     planar_cartesian,
@@ -44,8 +44,8 @@ from uvms_guidance.kinematics.subchains import (
     vehicle_6dof,
     vehicle_planar,
 )
-from uvms_guidance.kinematics.urdf import serial_from_urdf
-from uvms_guidance.scenario import (
+from uvms_core.kinematics.urdf import serial_from_urdf
+from uvms_core.scenario import (
     WORLD,
     DHSerialParams,
     Mount,

@@ -32,15 +32,16 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from uvms_guidance.kinematics.scene import Scene
-from uvms_guidance.kinematics.screws import inverse_transform, transform_screws
-from uvms_guidance.scenario import MEASURES, Scenario
+from uvms_core.kinematics.scene import Scene
+from uvms_core.kinematics.screws import inverse_transform, transform_screws
+from uvms_core.scenario import MEASURES, Scenario
+from uvms_core.errors import UvmsError
 
 OBSTACLE_SIGNAL_PREFIX = "distance:"
 """Signal name of the distance (m) from an obstacle's link to the obstacle: ``distance:<obstacle>``."""
 
 
-class SignalError(ValueError):
+class SignalError(UvmsError, ValueError):
     """A guard signal cannot be evaluated (a measure of a variable without limits)."""
 
 

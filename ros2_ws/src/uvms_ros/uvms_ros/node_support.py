@@ -37,13 +37,14 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.signals import SignalHandlerOptions
 
-from uvms_guidance import topics
+from uvms_ros import topics
+from uvms_core.errors import UvmsError
 
 EXIT_BAD_CONFIGURATION = 2
 SPIN_TIMEOUT = 0.1  # s an idle spin waits before checking for shutdown
 
 
-class NodeConfigurationError(ValueError):
+class NodeConfigurationError(UvmsError, ValueError):
     """A parameter every node shares (``executor``) or a node's own parameter is invalid."""
 
 
@@ -61,7 +62,7 @@ DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 
 def use_suite_dds_profile() -> None:
-    """Point Fast DDS at the suite's profile (``share/uvms_guidance/config/fastdds.xml``), unless set.
+    """Point Fast DDS at the suite's profile (``share/uvms_ros/config/fastdds.xml``), unless set.
 
     Must run before ``rclpy.init``. The profile shortens a reliable writer's
     heartbeat period from 3 s to 50 ms (the file says why); a profile file the
@@ -69,7 +70,7 @@ def use_suite_dds_profile() -> None:
     """
     if DDS_PROFILE_VARIABLE not in os.environ:
         os.environ[DDS_PROFILE_VARIABLE] = str(
-            Path(get_package_share_directory("uvms_guidance")) / "config" / "fastdds.xml")
+            Path(get_package_share_directory("uvms_ros")) / "config" / "fastdds.xml")
 
 
 class StopRequest:
@@ -255,7 +256,7 @@ class CountingNode(Node):
 
     ``node_options`` go to rclpy's ``Node``; the suite's nodes pass ``cli_args``,
     the ROS arguments of this node only (``--ros-args --params-file ...``), as a
-    process hosting several nodes gives them (:mod:`uvms_sim.suite_container`).
+    process hosting several nodes gives them (:mod:`uvms_bringup.suite_container`).
     """
 
     PUBLISHED = "published counts"  # the message of the status carrying the counts

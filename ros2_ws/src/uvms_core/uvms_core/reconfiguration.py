@@ -17,9 +17,9 @@ from typing import Sequence
 
 import numpy as np
 
-from uvms_guidance.kinematics import Scene
-from uvms_guidance.kinematics.scene import ROOT
-from uvms_guidance.kinematics.subchains import (
+from uvms_core.kinematics import Scene
+from uvms_core.kinematics.scene import ROOT
+from uvms_core.kinematics.subchains import (
     ChainRole,
     SubChain,
     planar_cartesian,
@@ -27,13 +27,14 @@ from uvms_guidance.kinematics.subchains import (
     spatial_cartesian_rpy,
     spatial_spherical,
 )
+from uvms_core.errors import UvmsError
 
 WORLD = "world"
 RUNTIME_CHAIN_ROLES = {"obstacle": ChainRole.OBSTACLE, "task": ChainRole.TASK, "grasp": ChainRole.GRASP}
 """Virtual chain kinds that may be added at run time."""
 
 
-class ReconfigurationError(ValueError):
+class ReconfigurationError(UvmsError, ValueError):
     """A run-time chain cannot be added or removed (the message says which and why)."""
 
 

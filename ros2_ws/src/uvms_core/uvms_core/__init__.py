@@ -1,0 +1,1 @@
+"""uvms_core: the suite's pure-Python core (no rclpy)."""

@@ -1,0 +1,1 @@
+"""uvms_ros: the ROS helpers every node of the suite shares."""
