@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -233,7 +234,7 @@ def test_sequence_holds_the_last_position_after_its_end():
 def test_velocity_and_acceleration_match_central_differences(name):
     g = GENERATORS[name]
     h = 1e-5
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))  # str hash() differs per process
     t = rng.uniform(g.start_time + 1e-3, g.end_time - 1e-3, 40)
     p, v, a = g.sample(t)
     p_plus, v_plus, _ = g.sample(t + h)
