@@ -16,6 +16,7 @@ import pytest
 
 from scenes3d.independent_fk import SceneFK
 from uvms_mission.handover import DEFAULT_LONGEST_STOP
+from uvms_mission.mission_core import MissionError
 from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
 from uvms_core.scenario import Scenario, WaypointGenerator, load_scenario, parse_scenario
 
@@ -155,21 +156,21 @@ def _chains_with_limit(limits: str) -> str:
 
 
 def test_the_limit_guard_keeps_every_panda_joint_inside_its_urdf_limits() -> None:
-    """Without its event the tool turn drives panda_joint7 past its URDF upper limit; with it every
-    joint stays at least 0.1 rad inside its limits (the smooth handoff overshoots the 0.15 rad entry
-    margin a little) and the turn is still completed by the other joints and the vehicle."""
+    """Without its event the tool turn drives panda_joint7 past its URDF upper limit (so far that
+    guidance refuses the joint's state and the run stops); with it every joint stays at least 0.1 rad
+    inside its limits (the smooth handoff overshoots the 0.15 rad entry margin a little) and the turn
+    is still completed by the other joints and the vehicle."""
     name = "3d-panda-limits"
     lower, upper = SceneFK(scenario(name)).arms["m1"].limits
     columns = _variables_of(name, "m1")
     free = parse_scenario("extends: 3d-panda-limits.yaml\nevents: []\nsystems: {uvms1: {states: {mobile: {primary: []}}}}\n",
                           str(SCENARIOS / "no-guard.yaml"), [REPO / "config" / "chains"])
-    unguarded = run_mission(free)
-    assert unguarded.column("q_m7").max() > upper[6] + 0.2           # crosses the limit by > 0.2 rad
+    with pytest.raises(MissionError, match=r"actual q_m7 = \S+ is beyond its limits"):
+        run_mission(free)
     for switching in ("smooth", "abrupt"):
         guarded = run(name, switching)
         q = guarded.q[:, [guarded.variables.index(v) for v in columns]]
         margin = np.minimum(q - lower, upper - q).min()
-        print(f"{name} ({switching}): smallest joint-limit margin {margin:.3f} rad, "
-              f"unguarded q_m7 max {unguarded.column('q_m7').max():.3f} rad (limit {upper[6]})")
+        print(f"{name} ({switching}): smallest joint-limit margin {margin:.3f} rad")
         assert margin >= 0.1
         assert [(e.system, e.state) for e in guarded.episodes()] == [("uvms1", "mobile")]

@@ -38,6 +38,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from uvms_core.kinematics import ClikIntegrator, DaviesSolver, KinematicsError, Scene
+from uvms_core.kinematics.integration import StepResult
 from uvms_core.lockstep import LockstepError, Reference, require_finite_values
 from uvms_core.messages import (FLAG_DAMPED, FLAG_GUARD_CROSSING, FLAG_HOLD, FLAG_INVALID_INPUT,  # noqa: F401 (the
                                 FLAG_NONFINITE_INPUT, FLAG_RANK_DEFICIENT, FLAG_STALE_INPUT)  # flags guidance sets)
@@ -87,7 +88,9 @@ class WeightBlend:
     final: dict[str, float]
 
     def at(self, t: float) -> dict[str, float]:
-        """Weights at time ``t`` (s): ``initial`` before the start, ``final`` after the end."""
+        """Weights at time ``t`` (s): ``initial`` before the start, exactly ``final`` from the end on."""
+        if self.done(t):
+            return dict(self.final)
         s = smoothstep((t - self.start) / self.duration)
         return {v: math.exp((1.0 - s) * math.log(self.initial[v]) + s * math.log(w)) for v, w in self.final.items()}
 
@@ -225,6 +228,7 @@ class TickOutcome:
     message: str = ""
     held: bool = field(default=False)
     crossed: tuple[str, ...] = ()   # guards whose protected value the planned reference reaches
+    step: StepResult | None = None  # the integrator's step (solve at t_k, e_d over the primaries); None on a hold
 
 
 class GuidanceCore:
@@ -260,10 +264,18 @@ class GuidanceCore:
         self._last_safe: np.ndarray = scene.positions[self._published].copy()
 
     @classmethod
-    def from_built(cls, built: BuiltScene, max_rate: float = DEFAULT_MAX_RATE) -> "GuidanceCore":
-        """Guidance of a built scenario scene, checking the values its scenario protects."""
-        return cls(built.scene, built.variables, built.scene_name, built.scenario.spec.time.integrator, max_rate,
-                   protected_values(built.scenario), SignalEvaluator(built.scenario, built.scene, built.scene_name))
+    def from_built(cls, built: BuiltScene, max_rate: float = DEFAULT_MAX_RATE,
+                   method: str | None = None) -> "GuidanceCore":
+        """Guidance of a built scenario scene, checking the values its scenario protects; ``method``
+        (``euler`` or ``rk4``) defaults to the scenario's integrator."""
+        return cls(built.scene, built.variables, built.scene_name, method or built.scenario.spec.time.integrator,
+                   max_rate, protected_values(built.scenario),
+                   SignalEvaluator(built.scenario, built.scene, built.scene_name))
+
+    @property
+    def integrator(self) -> ClikIntegrator | None:
+        """The CLIK integrator of the partition in force (None before the first active chain)."""
+        return self._integrator
 
     def _set_variables(self) -> None:
         """Column bookkeeping after the scene's chains changed."""
@@ -385,7 +397,7 @@ class GuidanceCore:
             solve.condition, solve.rank,
             float(np.max(np.abs(closure))) if closure.size else 0.0, solve.residual,
             float(math.sqrt(step.error @ step.error)), solve.damping, flags, message,
-            crossed=tuple(value.guard for value, _ in crossings),
+            crossed=tuple(value.guard for value, _ in crossings), step=step,
         )
 
     def hold(self, reason: str, extra_flags: int = 0) -> TickOutcome:

@@ -1,19 +1,24 @@
 """Library-only mission run: thesis Algorithm 5 (``Intervention.execute``, §6.3) without DDS.
 
-Per tick ``t_k = k Δt`` (:class:`MissionStepper.tick`):
+Per tick ``t_k = k Δt`` (:class:`MissionStepper.tick`), the same library calls
+the mission and guidance nodes make, with a plant that follows the reference
+exactly (Algorithm 3: ``a = system.execute(t, qr)``):
 
-1. ``mission.verifyState()`` -- :meth:`MissionSupervisor.verify_state
-   <uvms_mission.mission_core.MissionSupervisor.verify_state>`: the
-   operating-state machine on the guard signals and, if the model changed at
-   this tick boundary, the chain changes (reconfiguration, §4.3), the task's
+1. ``mission.verifyState()`` -- :meth:`MissionSupervisor.observe
+   <uvms_mission.mission_core.MissionSupervisor.observe>` of the hardware
+   joints ``q_a(t_k)`` and :meth:`~uvms_mission.mission_core.MissionSupervisor.verify_state`:
+   the operating-state machine on the guard signals and, if the model changed
+   at this tick boundary, the chain changes (reconfiguration, §4.3), the task's
    new primaries (:meth:`Task.set_primary`) from their current position and
-   velocity and the weights of Eq. 6.1 -- the same code the mission node runs;
-2. repartition the Davies solver and set the weights in force;
-3. ``guidance.execute`` -- one :class:`ClikIntegrator` step t_k → t_k + Δt
-   (CLIK, Eqs. 7.2–7.3; Euler with the secant q̇_d, or RK4), the primaries at
-   the task reference.
-
-The plant is the kinematic model itself (Algorithm 3: ``a = system.execute(t, qr)``).
+   velocity and the weights of Eq. 6.1;
+2. a new model's active chain configures guidance
+   (:meth:`GuidanceCore.configure <uvms_core.guidance_core.GuidanceCore.configure>`:
+   repartition, weights, run-time chains);
+3. ``guidance.execute`` -- :meth:`GuidanceCore.step
+   <uvms_core.guidance_core.GuidanceCore.step>`: one CLIK step t_k → t_k + Δt
+   (Eqs. 7.2–7.3; Euler with the secant q̇_d, or RK4), the primaries at the
+   task reference the mission tabulates; the step's positions are the plant's
+   ``q_a(t_{k+1})``.
 
 Switching, beyond the thesis's §3.3 limitation:
 
@@ -36,7 +41,7 @@ planned for ``t_{k+1}``, as the mission and guidance nodes do; a crossing is
 in :attr:`TickResult.crossings`.
 
 The stepper is deterministic (no clocks, no randomness) and is the per-tick
-reference the DDS mission node is compared against.
+reference the DDS runs are compared against.
 """
 
 from __future__ import annotations
@@ -47,10 +52,10 @@ from typing import Mapping
 
 import numpy as np
 
-from uvms_core.guidance_core import euler_secant
-from uvms_core.kinematics.errors import KinematicsError
-from uvms_core.kinematics.integration import ClikIntegrator
-from uvms_core.kinematics.solver import DaviesSolver, SolveResult
+from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
+from uvms_core.kinematics import ClikIntegrator, DaviesSolver, Scene
+from uvms_core.kinematics.solver import SolveResult
+from uvms_core.scene_builder import build_scene
 from uvms_mission.mission_core import (
     DEFAULT_TRANSITION_TIME,
     DEFAULT_WEIGHT_BLEND_TIME,
@@ -60,6 +65,7 @@ from uvms_mission.mission_core import (
 from uvms_mission.operating_states import ModelUpdate
 from uvms_core.scenario import Scenario
 from uvms_mission.task import SwitchingMode
+
 
 @dataclass(frozen=True)
 class TickResult:
@@ -83,7 +89,7 @@ class TickResult:
 
 
 class MissionStepper:
-    """A :class:`MissionSupervisor` and the solver and integrator on its scene, advanced tick by tick.
+    """A :class:`MissionSupervisor` and a :class:`~uvms_core.guidance_core.GuidanceCore`, advanced tick by tick.
 
     :meth:`tick` is one guidance period; :meth:`positions` and
     :meth:`velocities` are the state to publish. A plant-reported joint lock
@@ -108,31 +114,35 @@ class MissionStepper:
         self.dt = spec.time.step if step is None else float(step)
         if not (math.isfinite(self.dt) and self.dt > 0.0):
             raise MissionError(f"step must be a positive number of seconds, got {step!r}")
-        method = spec.time.integrator if integrator is None else integrator
         self.supervisor = MissionSupervisor(scenario, switching, transition_time, weight_blend_time, step=self.dt)
         self.switching = switching
-        self.built = self.supervisor.built
-        self.scene = self.built.scene
         self.machine = self.supervisor.machine
         self.task = self.supervisor.task
-        self.solver = DaviesSolver(self.scene, self.built.scene_names(self.supervisor.primary))
-        self._weights = self.supervisor.weights_at(0.0)
-        self.solver.set_weights(self._scene_keyed(self._weights))
-        try:
-            self.integrator = ClikIntegrator(self.solver, self._gains(), method)
-        except KinematicsError as error:
-            raise MissionError(str(error)) from None
+        self.guidance = GuidanceCore.from_built(build_scene(scenario), method=integrator)
+        self.scene: Scene = self.guidance.scene
+        self._hardware = scenario.hardware_variables()
         virtual = {v for c in scenario.chains if c.virtual for v in c.spec.variables}
         self._task_variables = [v for v in spec.primary if v in virtual]
         self._qdot = np.zeros(self.scene.dof)
-        self._layout()
+        self._configure(0.0)
 
     # ------------------------------------------------------------------ state
 
     @property
     def variables(self) -> list[str]:
         """Scenario names of the scene's variables in column order (grows/shrinks with chain changes)."""
-        return self.built.variables
+        return self.guidance.variables
+
+    @property
+    def integrator(self) -> ClikIntegrator:
+        """Guidance's CLIK integrator of the partition in force."""
+        assert self.guidance.integrator is not None  # configured in __init__
+        return self.guidance.integrator
+
+    @property
+    def solver(self) -> DaviesSolver:
+        """Guidance's Davies solver of the partition in force."""
+        return self.integrator.solver
 
     def positions(self) -> np.ndarray:
         """Positions of :attr:`variables` (m, rad) now."""
@@ -146,42 +156,18 @@ class MissionStepper:
         """Guard signals now (:meth:`MissionSupervisor.signals`)."""
         return self.supervisor.signals()
 
-    def _gains(self) -> dict[str, float]:
-        """CLIK gains of the scenario's variables in the scene now (scene names; a joining grasp's
-        gains apply once its chain is added)."""
-        names = self.built.scene_name
-        return {names[v]: k for v, k in self.scenario.spec.clik_gains.items() if v in names}
-
-    def _scene_keyed(self, weights: Mapping[str, float]) -> dict[str, float]:
-        return {self.built.scene_name[v]: w for v, w in weights.items()}
-
-    def _layout(self) -> None:
-        """Index arrays of the partition in force: primary names, task-error positions, and the
-        rows of the supervisor's tabulated task in partition order."""
-        names = self.variables
-        part = self.solver.partition
-        self._primary_names = [names[i] for i in part.primary]
-        row = {v: k for k, v in enumerate(self.supervisor.table.names)}
-        self._table_rows = np.array([row[v] for v in self._primary_names], dtype=int)
-        position = {v: k for k, v in enumerate(self._primary_names)}
-        revolute = self.scene.revolute_mask
-        rows = [(position[v], bool(revolute[self.scene.indices([self.built.scene_name[v]])[0]]))
-                for v in self._task_variables]
-        self._error_m = np.array([k for k, rev in rows if not rev], dtype=int)
-        self._error_rad = np.array([k for k, rev in rows if rev], dtype=int)
-
-    def _samples(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Task positions and velocities of the primaries at ``t`` in partition order
-        (:class:`~uvms_mission.task.TickTable`)."""
-        positions, velocities = self.supervisor.table.at(t)
-        return positions[self._table_rows], velocities[self._table_rows]
-
-    def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """(q_d, q̇_d) of the primaries in partition order (``Reference`` of the integrator);
-        with Euler the secant velocity of :func:`~uvms_core.guidance_core.euler_secant`."""
-        if self.integrator.method == "euler":
-            return euler_secant(self._samples, t, self.dt)(t)
-        return self._samples(t)
+    def _configure(self, t: float) -> None:
+        """Guidance adopts the supervisor's active chain; index the task-error rows of its partition."""
+        try:
+            self.guidance.configure(ChainConfig.from_message(self.supervisor.active_chain()))
+        except GuidanceInputError as error:  # the new model is not solvable (or a chain does not fit)
+            raise MissionError(f"t = {t:.3f} s, revision {self.supervisor.revision}: {error}") from None
+        assert self.guidance.config is not None
+        position = {v: k for k, v in enumerate(self.guidance.config.primary)}
+        column = {v: k for k, v in enumerate(self.variables)}
+        revolute = {v: bool(self.scene.revolute_mask[column[v]]) for v in self._task_variables}
+        self._error_m = np.array([position[v] for v in self._task_variables if not revolute[v]], dtype=int)
+        self._error_rad = np.array([position[v] for v in self._task_variables if revolute[v]], dtype=int)
 
     # ------------------------------------------------------------------ the tick
 
@@ -193,34 +179,27 @@ class MissionStepper:
     def tick(self, t: float) -> TickResult:
         """verifyState, apply any change at this boundary, and integrate from ``t`` to ``t + dt`` (s)."""
         before = list(self.variables)
-        try:
-            update = self.supervisor.verify_state(t, dict(zip(before, self._qdot.tolist())))
-            if update.changed:
-                self._resize_rates(before)
-                self.solver.repartition(self.built.scene_names(update.primary))
-                if update.chain_changes:
-                    self.integrator.set_gains(self._gains())
-        except KinematicsError as error:  # the new model is not solvable (or a chain does not fit)
-            raise MissionError(f"t = {t:.3f} s, revision {self.supervisor.revision}: {error}") from None
-        weights = self.supervisor.weights_at(t)
-        if weights != self._weights:
-            self._weights = weights
-            self.solver.set_weights(self._scene_keyed(weights))
+        positions = dict(zip(before, self.scene.positions.tolist()))
+        measured = [positions[v] for v in self._hardware]
+        self.supervisor.observe(self._hardware, measured, t)
+        update = self.supervisor.verify_state(t, dict(zip(before, self._qdot.tolist())))
         if update.changed:
-            self._layout()
-        result = self.integrator.step(t, self.dt, self._reference)
-        if self.supervisor.monitors:  # measured, not integrated: their values are those that close the circuit
-            self.scene.close_virtual_chains(self.supervisor.monitors)
-        self._qdot = result.solve.qdot.copy()
-        error = np.abs(result.error)
+            self._configure(t)
+            self._resize_rates(before)
+        outcome = self.guidance.step(t, self.dt, self._hardware, measured, self.supervisor.table.at)
+        if outcome.step is None:
+            raise MissionError(f"t = {t:.3f} s, revision {self.supervisor.revision}: guidance held: "
+                               f"{outcome.message}")
+        solve = outcome.step.solve
+        self._qdot = solve.qdot.copy()
+        error = np.abs(outcome.step.error)
         crossings = [*(update.planned_crossings if update.changed else ()),
                      *(f"measured {value.describe(now)}" for value, now in self.supervisor.measured_crossings),
-                     *(f"planned {value.describe(now)}"
-                       for value, now in self.supervisor.evaluator.crossings(self.machine.protected))]
-        return TickResult(t, update, result.solve,
+                     *(f"planned {guard}" for guard in outcome.crossed)]
+        return TickResult(t, update, solve,
                           float(error[self._error_m].max(initial=0.0)),
                           float(error[self._error_rad].max(initial=0.0)),
-                          result.solve.residual, tuple(crossings))
+                          solve.residual, tuple(crossings))
 
 
 # --------------------------------------------------------------------------- whole runs
