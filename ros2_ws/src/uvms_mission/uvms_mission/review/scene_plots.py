@@ -1,0 +1,223 @@
+"""Pictures of the scene: paths, the scene at several instants, and the animation of the run (GIF)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from PIL import Image
+
+from uvms_core.scene_builder import BuiltScene
+from uvms_ros.topics import TASK_REFERENCE
+from uvms_mission.review.data import Run
+from uvms_mission.review.figures import FIGURE_DPI, ROW_LEGEND_WIDTH, save_figure, set_margins
+from uvms_mission.review.kinematics import Kinematics, matched_rows, scene_columns, scene_geometry, set_row
+
+SCENE_SNAPSHOTS = 6
+SNAPSHOT_COLOURS = "viridis"  # colour map of the scene picture's instants (early: dark blue, late: yellow)
+SCENE_START_GREY, SCENE_END_GREY = "0.7", "0.35"   # the scene under the paths, at the start and at the end
+ANIMATION_FRAMES = 60
+ANIMATION_FPS = 10
+ANIMATION_DPI = 80
+ANIMATION_WIDTH = 8.0         # inches (640 pixels at ANIMATION_DPI)
+
+
+def _task_chain(built: BuiltScene) -> str | None:
+    """The scene's task chain (the imposed pose of the end effector or object), if any."""
+    return next((c.name for c in built.scenario.chains if built.scene.chain(c.name).role.value == "task"), None)
+
+
+def desired_task_path(run: Run, kinematics: Kinematics, rows: Sequence[int]) -> np.ndarray | None:
+    """(len(rows), 3) position of the task frame (end of the task chain) with the task chain at q_d (m).
+
+    NaN where the task reference lacks the instant; None without a task chain or task reference.
+    """
+    built, desired = run.built, run.series.get(TASK_REFERENCE)
+    name = _task_chain(built) if built is not None else None
+    if name is None or desired is None:
+        return None
+    scene_cols, series_cols = scene_columns(built, desired.names)
+    matched = matched_rows(kinematics.times[list(rows)], desired.stamps)
+    out = np.full((len(rows), 3), np.nan)
+    start = built.scene.positions.copy()
+    try:
+        for k, (row, source) in enumerate(zip(rows, matched)):
+            if source < 0:
+                continue
+            q = kinematics.positions[row].copy()
+            set_row(q, scene_cols, desired.positions[source, series_cols])
+            built.scene.set_positions(q)
+            out[k] = built.scene.end_pose(name)[:3, 3]
+    finally:
+        built.scene.set_positions(start)
+    return out
+
+
+def plot_trajectories(run: Run, kinematics: Kinematics | None, path: Path) -> Path | None:
+    """Vehicle, end-effector and desired task-frame paths (plane, or a 3D view for spatial scenes)."""
+    if kinematics is None or run.built is None:
+        return None
+    built = run.built
+    spatial = built.scenario.spec.screw_system == "spatial"
+    rows = _subsample(kinematics.times.size, 400)
+    geometry = [scene_geometry(built, q) for q in kinematics.positions[rows]]
+    figure = plt.figure(figsize=(8 + ROW_LEGEND_WIDTH, 7))
+    ax = figure.add_subplot(projection="3d" if spatial else None)
+    dims = 3 if spatial else 2
+    _draw_scene(ax, geometry[0], dims, 0.5, SCENE_START_GREY, label="scene at start")
+    _draw_scene(ax, geometry[-1], dims, 0.8, SCENE_END_GREY, label="scene at end")
+    colours = iter(plt.get_cmap("tab10")(np.arange(10)))
+    for name, poses in kinematics.vehicles.items():
+        colour = next(colours, None)
+        ax.plot(*poses[rows, :3, 3].T[:dims], lw=2.5, color=colour, label=f"vehicle {name} reference point")
+        ax.plot(*poses[rows[-1], :3, 3, None][:dims], "o", color=colour, ms=6)
+    arms = [c.name for c in built.scenario.chains if built.scene.chain(c.name).role.value == "arm"]
+    for k, arm in enumerate(arms):
+        ends = np.array([g["arms"][k][-1] for g in geometry])
+        ax.plot(*ends.T[:dims], lw=1.4, color=next(colours, None), label=f"end effector of {arm}")
+    wanted = desired_task_path(run, kinematics, rows)
+    if wanted is not None:
+        task = _task_chain(built)
+        label = "task frame, desired q_d" if task in kinematics.closing else "object, desired q_d (imposed)"
+        ax.plot(*wanted.T[:dims], ":", color="k", lw=1.5, label=label)
+    _draw_obstacles(ax, built, dims)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if spatial:
+        ax.set_zlabel("z [m]")
+    else:
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    ax.set_title(f"paths over {kinematics.times[0]:.1f}–{kinematics.times[-1]:.1f} s (dot: vehicle at the end)",
+                 fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    set_margins(figure, top=0.4, right=ROW_LEGEND_WIDTH + 0.3)
+    return save_figure(figure, path)
+
+
+def _subsample(count: int, wanted: int) -> list[int]:
+    """At most ``wanted`` evenly spread row indices of ``count`` rows, first and last included."""
+    if count <= wanted:
+        return list(range(count))
+    return sorted(set(np.linspace(0, count - 1, wanted).round().astype(int).tolist()))
+
+
+def _draw_scene(ax: Axes, geometry: dict[str, Any], dims: int, alpha: float, colour: Any = None,
+                label: str | None = None) -> list[Any]:
+    """Draw one configuration; returns the artists (for animation).
+
+    Vehicles are outlines, arms lines with joint dots, the object (task frame) a square with its grasps;
+    by default each kind in its own colour, with ``colour`` everything in that colour (one instant of several).
+    """
+    artists = []
+    vehicle, arm_colour, grasp_colour = ("tab:blue", "tab:orange", "tab:green") if colour is None else (colour,) * 3
+    for hull in geometry["vehicles"]:
+        artists += ax.plot(*hull.T[:dims], color=vehicle, lw=1.5, alpha=alpha)
+    for arm in geometry["arms"]:
+        artists += ax.plot(*arm.T[:dims], "-o", color=arm_colour, lw=2, ms=3, alpha=alpha)
+    if geometry["object"] is not None:
+        artists += ax.plot(*geometry["object"][:dims, None], "s", color=grasp_colour, ms=6, alpha=alpha)
+        for grasp in geometry["grasps"]:
+            segment = np.array([geometry["object"], grasp])
+            artists += ax.plot(*segment.T[:dims], color=grasp_colour, lw=1.5, alpha=alpha)
+    if label and artists:
+        artists[0].set_label(label)
+    return artists
+
+
+def _draw_obstacles(ax: Axes, built: BuiltScene, dims: int) -> None:
+    for obstacle in built.scenario.spec.obstacles:
+        centre = np.array(list(obstacle.position) + [0.0] * (3 - len(obstacle.position)))
+        angle = np.linspace(0, 2 * np.pi, 60)
+        ring = centre + obstacle.safe_distance * np.stack([np.cos(angle), np.sin(angle), 0 * angle], axis=1)
+        ax.plot(*centre[:dims, None], "x", color="tab:red")
+        ax.plot(*ring.T[:dims], ":", color="tab:red", lw=1)
+
+
+def _scene_figure(run: Run, geometry: list[dict[str, Any]], width: float, title_room: float,
+                  dpi: int = FIGURE_DPI) -> tuple[Figure, Axes, int]:
+    """A figure ``width`` inches wide whose axes fit every configuration and obstacle (equal scales in the plane)."""
+    assert run.built is not None
+    spatial = run.built.scenario.spec.screw_system == "spatial"
+    dims = 3 if spatial else 2
+    parts = [np.concatenate(g["arms"] + g["vehicles"] + [np.reshape(g["grasps"], (-1, 3))] +
+                            [np.reshape(g["object"] if g["object"] is not None else [], (-1, 3))]) for g in geometry]
+    for obstacle in run.built.scenario.spec.obstacles:
+        centre = np.array(list(obstacle.position) + [0.0] * (3 - len(obstacle.position)))
+        parts.append(np.array([centre - obstacle.safe_distance, centre + obstacle.safe_distance]))
+    points = np.concatenate(parts)
+    low, high = points.min(axis=0) - 0.5, points.max(axis=0) + 0.5
+    ratio = (high[1] - low[1]) / (high[0] - low[0])
+    height = width * 0.8 if spatial else min(max(width * ratio, 0.35 * width), 1.2 * width) + title_room
+    figure = plt.figure(figsize=(width, height), dpi=dpi)
+    ax = figure.add_subplot(projection="3d" if spatial else None)
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if spatial:
+        ax.set_zlim(low[2], high[2])
+        ax.set_zlabel("z [m]")
+        ax.set_box_aspect(high - low)   # equal scales on the three axes
+    else:
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+    _draw_obstacles(ax, run.built, dims)
+    return figure, ax, dims
+
+
+def plot_scene(run: Run, kinematics: Kinematics | None, path: Path, count: int = SCENE_SNAPSHOTS) -> Path | None:
+    """The scene at ``count`` evenly spread instants in one picture, one colour per instant."""
+    if run.built is None or kinematics is None:
+        return None
+    rows = _subsample(kinematics.times.size, count)
+    geometry = [scene_geometry(run.built, q) for q in kinematics.positions[rows]]
+    figure, ax, dims = _scene_figure(run, geometry, 9.0, title_room=0.9)
+    colours = plt.get_cmap(SNAPSHOT_COLOURS)(np.linspace(0.0, 0.85, len(rows)))
+    for row, g, colour in zip(rows, geometry, colours):
+        _draw_scene(ax, g, dims, 0.9, colour, label=f"t = {kinematics.times[row]:.1f} s")
+    ax.set_title("scene at several instants\nvehicle outlines, arms with joints, square: task frame / object "
+                 "(lines to it: grasps)", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="sim time", title_fontsize=8,
+              frameon=False)
+    set_margins(figure, top=0.75, right=1.3)
+    return save_figure(figure, path)
+
+
+def animate(run: Run, kinematics: Kinematics | None, path: Path, frames: int = ANIMATION_FRAMES) -> Path | None:
+    """A GIF of the whole run: ``frames`` subsampled instants at ANIMATION_FPS.
+
+    The axes are drawn once; each frame blits the scene onto that background (Pillow writes the GIF).
+    """
+    if run.built is None or kinematics is None:
+        return None
+    rows = _subsample(kinematics.times.size, frames)
+    geometry = [scene_geometry(run.built, q) for q in kinematics.positions[rows]]
+    figure, ax, dims = _scene_figure(run, geometry, ANIMATION_WIDTH, title_room=0.4, dpi=ANIMATION_DPI)
+    set_margins(figure, top=0.4, bottom=0.5, left=0.7)
+    clock = figure.text(0.5, 1 - 0.25 / figure.get_size_inches()[1], "", ha="center", va="center")
+    canvas = figure.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(figure.bbox)
+    images: list[Image.Image] = []
+    palette: Image.Image | None = None   # the first frame's colours, shared by every frame
+    for row, g in zip(rows, geometry):
+        canvas.restore_region(background)
+        artists = _draw_scene(ax, g, dims, 1.0)
+        clock.set_text(f"sim time {kinematics.times[row]:.2f} s")
+        for artist in artists + [clock]:
+            ax.draw_artist(artist)
+        width, height = canvas.get_width_height()
+        frame = Image.frombuffer("RGBA", (width, height), bytes(canvas.buffer_rgba()), "raw", "RGBA", 0, 1)
+        frame = frame.convert("RGB")
+        palette = palette or frame.quantize(colors=64, method=Image.Quantize.FASTOCTREE)
+        images.append(frame.quantize(palette=palette, dither=Image.Dither.NONE))
+        for artist in artists:
+            artist.remove()
+    plt.close(figure)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=1000 // ANIMATION_FPS, loop=0)
+    return path
