@@ -8,7 +8,7 @@ import pytest
 
 from uvms_core.scenario import ScenarioError, load_scenario, parse_scenario
 from uvms_mission.task import Task, TickTable, generator_from_spec
-from uvms_mission.trajectories import Const, Handoff, LinearPoly, Sample
+from uvms_mission.trajectories import Const, Handoff, LinearPoly, TrajectorySample
 
 REPO = Path(__file__).resolve().parents[2]
 INITIAL = {"q_v1": 0.0, "q_v2": 0.0, "q_v3": 0.0, "q_m1": -0.17, "q_m2": 2.09, "q_m3": -0.35,
@@ -31,7 +31,7 @@ def test_file_generators_drive_the_initial_primaries(spec) -> None:
     assert set(reference) == {"q_t1", "q_t2", "q_t3", "q_v1", "q_v2", "q_v3"}
     # q_t1 is relative: 2.2 m out in 8 s (quintic), so at 4 s it is half way.
     assert reference["q_t1"].position == pytest.approx(INITIAL["q_t1"] + 1.1)
-    assert reference["q_t2"] == Sample(INITIAL["q_t2"], 0.0, 0.0)
+    assert reference["q_t2"] == TrajectorySample(INITIAL["q_t2"], 0.0, 0.0)
     tau = 0.4  # 4 s into the 10 s yaw segment
     assert reference["q_v3"].position == pytest.approx(0.78 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5))
 
@@ -39,7 +39,7 @@ def test_file_generators_drive_the_initial_primaries(spec) -> None:
 def test_repartition_keeps_drops_and_enters_smoothly(spec) -> None:
     task = _task(spec)
     kept = task.generator("q_t1")
-    current = {"q_m2": Sample(0.099, -0.4, 0.0)}
+    current = {"q_m2": TrajectorySample(0.099, -0.4, 0.0)}
     ramp = LinearPoly([7.0, 8.0], [0.099, 0.78])
     new = task.set_primary(["q_t1", "q_t2", "q_t3", "q_v3", "q_m2"], 7.0, current, {"q_m2": ramp})
     assert new == ["q_m2"]
@@ -57,7 +57,8 @@ def test_repartition_keeps_drops_and_enters_smoothly(spec) -> None:
 def test_abrupt_switching_starts_the_new_generator_as_is(spec) -> None:
     task = _task(spec, switching="abrupt")
     ramp = LinearPoly([7.0, 8.0], [0.099, 0.78])
-    task.set_primary(["q_t1", "q_t2", "q_t3", "q_v3", "q_m2"], 7.0, {"q_m2": Sample(0.099, -0.4)}, {"q_m2": ramp})
+    task.set_primary(["q_t1", "q_t2", "q_t3", "q_v3", "q_m2"], 7.0, {"q_m2": TrajectorySample(0.099, -0.4)},
+                     {"q_m2": ramp})
     at_switch = task.reference(7.0)["q_m2"]
     assert (at_switch.position, at_switch.velocity) == (0.099, 0.0)  # the velocity jumps from -0.4 to 0
 
@@ -65,7 +66,7 @@ def test_abrupt_switching_starts_the_new_generator_as_is(spec) -> None:
 def test_variable_back_to_primary_holds_where_it_is_and_comes_to_rest(spec) -> None:
     task = _task(spec)
     task.set_primary(["q_t1", "q_t2", "q_t3", "q_v3"], 7.0, {})
-    state = Sample(0.42, 0.05, 0.0)
+    state = TrajectorySample(0.42, 0.05, 0.0)
     task.set_primary(["q_t1", "q_t2", "q_t3", "q_v3", "q_v1"], 7.8, {"q_v1": state})
     start, settled = task.reference(7.8)["q_v1"], task.reference(8.3)["q_v1"]
     assert (start.position, start.velocity) == pytest.approx((0.42, 0.05))

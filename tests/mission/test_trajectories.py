@@ -12,15 +12,15 @@ from uvms_mission.trajectories import (
     Const,
     Handoff,
     LinearPoly,
-    Sample,
-    Sequence,
+    SequenceGenerator,
     Spline,
     TrajectoryError,
     TrajectoryGenerator,
+    TrajectorySample,
     Transition,
     transition_duration,
 )
-from uvms_mission.trajectories import _solve_tridiagonal
+from uvms_mission.trajectories.spline import _solve_tridiagonal
 
 # Path of the thesis's Listing 4: x = 0, 1, -0.5, 0 at t = 0, 1.5, 3.5, 4 s.
 LISTING4_TIMES = [0.0, 1.5, 3.5, 4.0]
@@ -60,16 +60,20 @@ def generators() -> dict[str, TrajectoryGenerator]:
         [0.0, 1.0, 2.5, 4.0], [0.0, 1.0, 0.5, 2.0], start_velocity=0.3, end_velocity=-0.2
     )
     natural = Spline([0.0, 1.0, 2.5, 4.0], [0.0, 1.0, 0.5, 2.0], boundary="natural")
-    smooth = Sequence.through_waypoints([0.0, 1.0, 2.0, 4.0, 5.0], [0.0, 1.0, 3.0, 2.0, 2.5])
-    mixed = Sequence(
+    smooth = SequenceGenerator.through_waypoints(
+        [0.0, 1.0, 2.0, 4.0, 5.0], [0.0, 1.0, 3.0, 2.0, 2.5]
+    )
+    mixed = SequenceGenerator(
         [
             Spline([0.0, 2.0, 4.0], [0.0, 1.0, 1.5]),
             LinearPoly([4.0, 6.0], [1.5, 2.5]),
             Const(2.5, 6.0, 8.0),
         ]
     )
-    transition = Transition(Sample(0.2, -0.5, 0.3), 1.0, 2.0, Sample(1.0, 0.4, -0.1))
-    handoff = Handoff(Sample(0.3, 0.8, -0.2), 1.0, linear, 0.7)
+    transition = Transition(
+        TrajectorySample(0.2, -0.5, 0.3), 1.0, 2.0, TrajectorySample(1.0, 0.4, -0.1)
+    )
+    handoff = Handoff(TrajectorySample(0.3, 0.8, -0.2), 1.0, linear, 0.7)
     return {
         "linear": linear,
         "spline": spline,
@@ -262,7 +266,7 @@ def test_vectorised_sample_equals_at_pointwise(name):
     )
     p, v, a = g.sample(t.reshape(4, 8))
     for ti, pi, vi, ai in zip(t, p.ravel(), v.ravel(), a.ravel()):
-        assert g.at(ti) == Sample(pi, vi, ai)
+        assert g.at(ti) == TrajectorySample(pi, vi, ai)
 
 
 @pytest.mark.parametrize("name", sorted(GENERATORS))
@@ -278,13 +282,13 @@ def test_position_velocity_and_acceleration_are_continuous_inside(name):
 
 
 # --------------------------------------------------------------------------- #
-# Sequence
+# SequenceGenerator
 # --------------------------------------------------------------------------- #
 
 
 def test_continuous_sequence_has_no_velocity_jump_at_its_joins():
     times, positions = [0.0, 1.0, 2.0, 4.0, 5.0], [0.0, 1.0, 3.0, 2.0, 2.5]
-    g = Sequence.through_waypoints(times, positions)
+    g = SequenceGenerator.through_waypoints(times, positions)
     for j, t in enumerate(times[1:-1]):
         before = one_sided(g, t, -1)
         after = one_sided(g, t, +1)
@@ -304,7 +308,7 @@ def test_continuous_sequence_has_no_velocity_jump_at_its_joins():
 
 
 def test_sequence_pieces_have_equal_left_and_right_limits_exactly():
-    g = Sequence.through_waypoints([0.0, 1.0, 2.5, 3.0], [0.0, 1.0, 2.0, 4.0])
+    g = SequenceGenerator.through_waypoints([0.0, 1.0, 2.5, 3.0], [0.0, 1.0, 2.0, 4.0])
     for j in range(2):
         t = np.array([g.generators[j + 1].start_time])
         # Left piece j evaluated at its end, right piece j+1 at its start.
@@ -314,7 +318,7 @@ def test_sequence_pieces_have_equal_left_and_right_limits_exactly():
         assert abs(left[1]) > 0.5  # moving through the join
 
 
-def _correction_on_piece(g: Sequence, piece: int, t: np.ndarray) -> np.ndarray:
+def _correction_on_piece(g: SequenceGenerator, piece: int, t: np.ndarray) -> np.ndarray:
     """The sequence's correction polynomial of one piece, evaluated at t (no dispatch)."""
     poly = g._correction
     u = t - poly.knots[piece]
@@ -329,7 +333,7 @@ def _correction_on_piece(g: Sequence, piece: int, t: np.ndarray) -> np.ndarray:
 
 def test_continuous_segments_are_quintic_hermite_between_the_join_states():
     times, positions = [0.0, 1.0, 3.0], [0.0, 1.0, 2.0]
-    g = Sequence.through_waypoints(times, positions)
+    g = SequenceGenerator.through_waypoints(times, positions)
     v = g.join_velocities[0]
     # Secants 1 (1 s) and 0.5 (2 s): w_L = 1 + 4 = 5, w_R = 2 + 2 = 4 -> 9 / (5 + 8) = 9/13.
     assert v == pytest.approx(9.0 / 13.0)
@@ -341,14 +345,14 @@ def test_continuous_segments_are_quintic_hermite_between_the_join_states():
 
 def test_stop_join_gives_zero_velocity_and_acceleration():
     times, positions = [0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 2.0, 3.0]
-    g = Sequence.through_waypoints(times, positions, stops=[False, True])
+    g = SequenceGenerator.through_waypoints(times, positions, stops=[False, True])
     np.testing.assert_allclose(state(g, 2.0), [2.0, 0.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(one_sided(g, 2.0, -1), [2.0, 0.0, 0.0], atol=1e-6)
     assert g.at(1.0).velocity == pytest.approx(1.0)  # the other join keeps moving
 
 
 def test_all_stop_sequence_equals_linear_poly():
-    g = Sequence.through_waypoints(LISTING4_TIMES, LISTING4_POSITIONS, stops=True)
+    g = SequenceGenerator.through_waypoints(LISTING4_TIMES, LISTING4_POSITIONS, stops=True)
     reference = LinearPoly(LISTING4_TIMES, LISTING4_POSITIONS)
     t = np.linspace(-1.0, 5.0, 301)
     for ours, theirs in zip(g.sample(t), reference.sample(t)):
@@ -369,7 +373,7 @@ def test_mixed_sequence_spline_linear_const_is_smooth_at_joins():
 def test_join_into_a_bending_spline_is_continuous_in_acceleration():
     spline = Spline([1.0, 2.0, 3.0], [1.0, 3.0, 2.0])
     assert abs(spline.at(1.0).acceleration) > 1.0  # the spline's own start bends
-    g = Sequence([LinearPoly([0.0, 1.0], [0.0, 1.0]), spline])
+    g = SequenceGenerator([LinearPoly([0.0, 1.0], [0.0, 1.0]), spline])
     before, after = one_sided(g, 1.0, -1), one_sided(g, 1.0, +1)
     assert np.all(np.abs(before[:2] - after[:2]) < 1e-9)
     np.testing.assert_allclose([before[2], after[2], g.at(1.0).acceleration], 0.0, atol=1e-6)
@@ -377,9 +381,9 @@ def test_join_into_a_bending_spline_is_continuous_in_acceleration():
 
 
 def test_sequence_of_sequences_stays_smooth():
-    first = Sequence.through_waypoints([0.0, 1.0, 2.0], [0.0, 1.0, 2.0])
-    second = Sequence.through_waypoints([2.0, 3.0, 4.0], [2.0, 3.0, 4.0])
-    g = Sequence([first, second])
+    first = SequenceGenerator.through_waypoints([0.0, 1.0, 2.0], [0.0, 1.0, 2.0])
+    second = SequenceGenerator.through_waypoints([2.0, 3.0, 4.0], [2.0, 3.0, 4.0])
+    g = SequenceGenerator([first, second])
     assert g.join_velocities == (pytest.approx(1.0),)
     before, after = one_sided(g, 2.0, -1), one_sided(g, 2.0, +1)
     assert np.all(np.abs(before[:2] - after[:2]) < 1e-9)
@@ -391,7 +395,7 @@ def test_sequence_of_sequences_stays_smooth():
 
 
 def test_transition_starts_at_the_given_state_and_ends_at_the_target():
-    start, target = Sample(0.2, -0.5, 0.3), Sample(1.0, 0.4, -0.1)
+    start, target = TrajectorySample(0.2, -0.5, 0.3), TrajectorySample(1.0, 0.4, -0.1)
     g = Transition(start, 1.0, 2.0, target)
     np.testing.assert_allclose(state(g, 1.0), [0.2, -0.5, 0.3], atol=1e-12)
     np.testing.assert_allclose(state(g, 3.0), [1.0, 0.4, -0.1], atol=1e-12)
@@ -399,21 +403,21 @@ def test_transition_starts_at_the_given_state_and_ends_at_the_target():
 
 
 def test_transition_acceleration_defaults_to_zero():
-    g = Transition(Sample(1.0, 2.0), 0.0, 1.0, Sample(3.0))
+    g = Transition(TrajectorySample(1.0, 2.0), 0.0, 1.0, TrajectorySample(3.0))
     np.testing.assert_allclose(state(g, 0.0), [1.0, 2.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(state(g, 1.0), [3.0, 0.0, 0.0], atol=1e-12)
 
 
 def test_transition_to_a_generator_reaches_its_state_at_the_end_time():
     ramp = LinearPoly([0.0, 10.0], [0.0, 0.78])  # the section 7.1.2 yaw ramp
-    g = Transition(Sample(0.1, 0.2), 3.0, 1.0, ramp)
+    g = Transition(TrajectorySample(0.1, 0.2), 3.0, 1.0, ramp)
     np.testing.assert_allclose(state(g, 4.0), state(ramp, 4.0), atol=1e-12)
     assert abs(ramp.at(4.0).velocity) > 0.05
 
 
 def test_handoff_is_continuous_in_position_velocity_and_acceleration():
     ramp = LinearPoly([0.0, 10.0], [0.0, 0.78])
-    current = Sample(0.3, -0.4, 0.1)
+    current = TrajectorySample(0.3, -0.4, 0.1)
     g = Handoff(current, 2.0, ramp, 1.5)
     np.testing.assert_allclose(state(g, 2.0), [0.3, -0.4, 0.1], atol=1e-12)
     before, after = one_sided(g, 3.5, -1), one_sided(g, 3.5, +1)
@@ -427,7 +431,7 @@ def test_handoff_is_continuous_in_position_velocity_and_acceleration():
 
 
 def test_handoff_past_the_generator_end_lands_on_its_held_position():
-    g = Handoff(Sample(0.0, 1.0), 5.0, Const(2.0, 0.0, 1.0), 2.0)
+    g = Handoff(TrajectorySample(0.0, 1.0), 5.0, Const(2.0, 0.0, 1.0), 2.0)
     np.testing.assert_allclose(state(g, 7.0), [2.0, 0.0, 0.0], atol=1e-12)
     assert g.end_time == 7.0
 
@@ -435,7 +439,10 @@ def test_handoff_past_the_generator_end_lands_on_its_held_position():
 def test_transition_duration_rest_to_rest_is_the_analytic_bound():
     for distance, v_max, a_max in ((1.0, 1.0, 1.0), (2.2, 0.5, 2.0), (-0.78, 2.0, 0.3)):
         T = transition_duration(
-            Sample(0.5), Sample(0.5 + distance), max_velocity=v_max, max_acceleration=a_max
+            TrajectorySample(0.5),
+            TrajectorySample(0.5 + distance),
+            max_velocity=v_max,
+            max_acceleration=a_max,
         )
         by_velocity = 15 * abs(distance) / (8 * v_max)
         by_acceleration = math.sqrt(10 * abs(distance) / (math.sqrt(3) * a_max))
@@ -443,7 +450,7 @@ def test_transition_duration_rest_to_rest_is_the_analytic_bound():
 
 
 def test_transition_duration_respects_limits_and_is_tight():
-    start, target = Sample(0.0, 0.6, 0.2), Sample(2.0, -0.3, 0.0)
+    start, target = TrajectorySample(0.0, 0.6, 0.2), TrajectorySample(2.0, -0.3, 0.0)
     T = transition_duration(start, target, max_velocity=1.0, max_acceleration=0.8)
     t = np.linspace(0.0, T, 20001)
     _, v, a = Transition(start, 0.0, T, target).sample(t)
@@ -454,14 +461,16 @@ def test_transition_duration_respects_limits_and_is_tight():
 
 def test_transition_duration_with_a_generator_target():
     ramp = LinearPoly([0.0, 10.0], [0.0, 0.78])
-    T = transition_duration(Sample(0.5, 0.0), ramp, max_velocity=0.5, max_acceleration=0.5, t0=2.0)
-    v, a = Transition(Sample(0.5, 0.0), 2.0, T, ramp).peaks()
+    T = transition_duration(
+        TrajectorySample(0.5, 0.0), ramp, max_velocity=0.5, max_acceleration=0.5, t0=2.0
+    )
+    v, a = Transition(TrajectorySample(0.5, 0.0), 2.0, T, ramp).peaks()
     assert v <= 0.5 and a <= 0.5
     assert max(v / 0.5, a / 0.5) == pytest.approx(1.0, rel=1e-6)
 
 
 def test_transition_peaks_are_exact():
-    g = Transition(Sample(0.0), 0.0, 2.0, Sample(3.0))
+    g = Transition(TrajectorySample(0.0), 0.0, 2.0, TrajectorySample(3.0))
     v, a = g.peaks()
     assert v == pytest.approx(15 * 3.0 / (8 * 2.0))
     assert a == pytest.approx(10 * 3.0 / (math.sqrt(3) * 4.0))
@@ -476,7 +485,7 @@ W = ([0.0, 1.0, 2.0], [0.0, 1.0, 2.0])  # three waypoints: two segments, one joi
 
 def _limits(**overrides):
     arguments = {"max_velocity": 1.0, "max_acceleration": 1.0, **overrides}
-    return lambda: transition_duration(Sample(0.0), Sample(1.0), **arguments)
+    return lambda: transition_duration(TrajectorySample(0.0), TrajectorySample(1.0), **arguments)
 
 
 ERROR_CASES = [
@@ -493,7 +502,7 @@ ERROR_CASES = [
     ("one waypoint", lambda: LinearPoly([0.0], [1.0]),
      r"positions: at least 2 waypoints are needed, got 1"),
     ("one spline waypoint", lambda: Spline([0.0], [1.0]), r"positions: at least 2 waypoints"),
-    ("one sequence waypoint", lambda: Sequence.through_waypoints([0.0], [1.0]),
+    ("one sequence waypoint", lambda: SequenceGenerator.through_waypoints([0.0], [1.0]),
      r"positions: at least 2 waypoints"),
     ("mismatched lengths", lambda: Spline([0.0, 1.0, 2.0], [0.0, 1.0]),
      r"times and positions must have the same length, got 3 and 2"),
@@ -510,51 +519,60 @@ ERROR_CASES = [
     ("const nan value", lambda: Const(math.nan, 0.0, 1.0), r"value must be finite"),
     ("const inf end", lambda: Const(1.0, 0.0, math.inf), r"end_time must be finite"),
     ("const boolean value", lambda: Const(True, 0.0, 1.0), r"value must be a real number"),
-    ("transition zero duration", lambda: Transition(Sample(0.0), 0.0, 0.0, Sample(1.0)),
+    ("transition zero duration",
+     lambda: Transition(TrajectorySample(0.0), 0.0, 0.0, TrajectorySample(1.0)),
      r"duration must be positive, got 0.0"),
-    ("transition negative duration", lambda: Transition(Sample(0.0), 0.0, -1.0, Sample(1.0)),
+    ("transition negative duration",
+     lambda: Transition(TrajectorySample(0.0), 0.0, -1.0, TrajectorySample(1.0)),
      r"duration must be positive, got -1.0"),
-    ("transition nan t0", lambda: Transition(Sample(0.0), math.nan, 1.0, Sample(1.0)),
+    ("transition nan t0",
+     lambda: Transition(TrajectorySample(0.0), math.nan, 1.0, TrajectorySample(1.0)),
      r"t0 must be finite"),
-    ("transition bad start", lambda: Transition((0.0, 0.0), 0.0, 1.0, Sample(1.0)),
-     r"start must be a Sample, got tuple"),
-    ("transition bad target", lambda: Transition(Sample(0.0), 0.0, 1.0, 3.0),
-     r"target must be a Sample or a TrajectoryGenerator, got float"),
-    ("sample nan velocity", lambda: Sample(0.0, math.nan), r"Sample.velocity must be finite"),
-    ("sample inf position", lambda: Sample(math.inf), r"Sample.position must be finite"),
-    ("sample text acceleration", lambda: Sample(0.0, 0.0, "fast"),
-     r"Sample.acceleration must be a real number"),
+    ("transition bad start", lambda: Transition((0.0, 0.0), 0.0, 1.0, TrajectorySample(1.0)),
+     r"start must be a TrajectorySample, got tuple"),
+    ("transition bad target", lambda: Transition(TrajectorySample(0.0), 0.0, 1.0, 3.0),
+     r"target must be a TrajectorySample or a TrajectoryGenerator, got float"),
+    ("sample nan velocity", lambda: TrajectorySample(0.0, math.nan),
+     r"TrajectorySample.velocity must be finite"),
+    ("sample inf position", lambda: TrajectorySample(math.inf),
+     r"TrajectorySample.position must be finite"),
+    ("sample text acceleration", lambda: TrajectorySample(0.0, 0.0, "fast"),
+     r"TrajectorySample.acceleration must be a real number"),
     ("at nan", lambda: Const(1.0, 0.0, 1.0).at(math.nan), r"\bt must be finite"),
     ("sample nan time", lambda: Const(1.0, 0.0, 1.0).sample([0.0, math.nan]),
      r"times\[1\] must be finite"),
     ("steps zero dt", lambda: list(Const(1.0, 0.0, 1.0).steps(0.0)), r"dt must be positive"),
     ("steps negative dt", lambda: Const(1.0, 0.0, 1.0).step_times(-0.1), r"dt must be positive"),
-    ("empty sequence", lambda: Sequence([]), r"generators must contain at least one generator"),
-    ("sequence of numbers", lambda: Sequence([Const(1.0, 0.0, 1.0), 2.0]),
+    ("empty sequence", lambda: SequenceGenerator([]),
+     r"generators must contain at least one generator"),
+    ("sequence of numbers", lambda: SequenceGenerator([Const(1.0, 0.0, 1.0), 2.0]),
      r"generators\[1\] must be a TrajectoryGenerator, got float"),
-    ("sequence not iterable", lambda: Sequence(5), r"generators must be an iterable"),
-    ("sequence gap", lambda: Sequence([Const(1.0, 0.0, 1.0), Const(1.0, 1.5, 2.0)]),
+    ("sequence not iterable", lambda: SequenceGenerator(5), r"generators must be an iterable"),
+    ("sequence gap", lambda: SequenceGenerator([Const(1.0, 0.0, 1.0), Const(1.0, 1.5, 2.0)]),
      r"join 0 does not abut in time: generator 0 ends at t=1.0 s but generator 1 starts at t=1.5"),
     ("sequence overlap",
-     lambda: Sequence([Const(0.0, 0.0, 1.0), Const(0.0, 1.0, 2.0), Const(0.0, 1.9, 3.0)]),
+     lambda: SequenceGenerator([Const(0.0, 0.0, 1.0), Const(0.0, 1.0, 2.0), Const(0.0, 1.9, 3.0)]),
      r"join 1 does not abut in time"),
     ("sequence position mismatch",
-     lambda: Sequence([LinearPoly(*W), Const(2.5, 2.0, 3.0)]),
+     lambda: SequenceGenerator([LinearPoly(*W), Const(2.5, 2.0, 3.0)]),
      r"position mismatch at join 0 .*generator 0 ends at 2.0 but generator 1 starts at 2.5"),
-    ("sequence bad tolerance", lambda: Sequence([Const(0.0, 0.0, 1.0)], time_tolerance=math.nan),
+    ("sequence bad tolerance",
+     lambda: SequenceGenerator([Const(0.0, 0.0, 1.0)], time_tolerance=math.nan),
      r"time_tolerance must be finite"),
     ("sequence negative tolerance",
-     lambda: Sequence([Const(0.0, 0.0, 1.0)], position_tolerance=-1e-9),
+     lambda: SequenceGenerator([Const(0.0, 0.0, 1.0)], position_tolerance=-1e-9),
      r"position_tolerance must not be negative"),
-    ("stops length", lambda: Sequence.through_waypoints(*W, stops=[True, False]),
+    ("stops length", lambda: SequenceGenerator.through_waypoints(*W, stops=[True, False]),
      r"stops must have one flag per join \(1 for 2 generators\), got 2"),
-    ("stops not flags", lambda: Sequence.through_waypoints(*W, stops=["no"]),
+    ("stops not flags", lambda: SequenceGenerator.through_waypoints(*W, stops=["no"]),
      r"stops\[0\] must be True or False"),
-    ("stops not iterable", lambda: Sequence.through_waypoints(*W, stops=1),
+    ("stops not iterable", lambda: SequenceGenerator.through_waypoints(*W, stops=1),
      r"stops must be True, False or one flag per join"),
-    ("handoff bad generator", lambda: Handoff(Sample(0.0), 0.0, Sample(1.0), 1.0),
-     r"generator must be a TrajectoryGenerator, got Sample"),
-    ("handoff zero duration", lambda: Handoff(Sample(0.0), 0.0, Const(1.0, 0.0, 2.0), 0.0),
+    ("handoff bad generator",
+     lambda: Handoff(TrajectorySample(0.0), 0.0, TrajectorySample(1.0), 1.0),
+     r"generator must be a TrajectoryGenerator, got TrajectorySample"),
+    ("handoff zero duration",
+     lambda: Handoff(TrajectorySample(0.0), 0.0, Const(1.0, 0.0, 2.0), 0.0),
      r"duration must be positive"),
     ("negative velocity limit", _limits(max_velocity=-1.0), r"max_velocity must be positive"),
     ("nan acceleration limit", _limits(max_acceleration=math.nan),
@@ -562,18 +580,19 @@ ERROR_CASES = [
     ("duration bounds", _limits(min_duration=2.0, max_duration=1.0),
      r"max_duration must be larger than min_duration=2.0 s"),
     ("start too fast",
-     lambda: transition_duration(Sample(0.0, 2.0), Sample(1.0), max_velocity=1.0,
-                                 max_acceleration=1.0),
+     lambda: transition_duration(TrajectorySample(0.0, 2.0), TrajectorySample(1.0),
+                                 max_velocity=1.0, max_acceleration=1.0),
      r"max_velocity=1.0 is below \|start.velocity\|=2.0"),
     ("target accelerating too much",
-     lambda: transition_duration(Sample(0.0), Sample(1.0, 0.0, -3.0), max_velocity=1.0,
-                                 max_acceleration=1.0),
+     lambda: transition_duration(TrajectorySample(0.0), TrajectorySample(1.0, 0.0, -3.0),
+                                 max_velocity=1.0, max_acceleration=1.0),
      r"max_acceleration=1.0 is below \|target.acceleration\|=3.0"),
     ("duration bad target",
-     lambda: transition_duration(Sample(0.0), 1.0, max_velocity=1.0, max_acceleration=1.0),
-     r"target must be a Sample or a TrajectoryGenerator"),
+     lambda: transition_duration(TrajectorySample(0.0), 1.0, max_velocity=1.0,
+                                 max_acceleration=1.0),
+     r"target must be a TrajectorySample or a TrajectoryGenerator"),
     ("infeasible within max_duration",
-     lambda: transition_duration(Sample(0.0), Sample(100.0), max_velocity=1.0,
+     lambda: transition_duration(TrajectorySample(0.0), TrajectorySample(100.0), max_velocity=1.0,
                                  max_acceleration=1.0, max_duration=10.0),
      r"no duration in \[min_duration=0.001, max_duration=10.0\] s keeps"),
 ]

@@ -16,7 +16,7 @@ from uvms_core import guidance_core
 from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
 from uvms_core.lockstep import ReferenceBuffer
 from uvms_mission.mission_core import MissionSupervisor, tick_sample_stamps
-from uvms_mission.trajectories import Sample
+from uvms_mission.trajectories import TrajectorySample
 from uvms_core.scene_builder import load_and_build
 
 SCENARIO = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
@@ -246,7 +246,8 @@ def test_a_mission_joining_mid_run_holds_the_vehicle_where_it_is_measured() -> N
     assert "q_v1" in plan.primary  # stationary: the vehicle is imposed
     start = dict(zip(plan.variables, plan.scene.positions.tolist()))
     k = 1166
-    measured = {name: Sample(start[name] + (0.4 if name == "q_v1" else 0.0)) for name in ("q_v1", "q_v2", "q_v3")}
+    measured = {name: TrajectorySample(start[name] + (0.4 if name == "q_v1" else 0.0))
+                for name in ("q_v1", "q_v2", "q_v3")}
     plan.join_at(k, measured)
     for tick in (k, k + 1, k + 500):
         (sample,) = plan.samples([tick * STEP])

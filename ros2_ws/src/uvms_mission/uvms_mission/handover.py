@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import math
 
-from uvms_mission.trajectories import Const, Handoff, LinearPoly, Sample, TrajectoryGenerator
+from uvms_mission.trajectories import Const, Handoff, LinearPoly, TrajectoryGenerator, TrajectorySample
 
 DEFAULT_MAX_ACCELERATION = 10.0
 """Acceleration bound (m/s² or rad/s²) of a stop when the scenario gives none."""
@@ -83,7 +83,8 @@ def anticipated_value(value: float, rate: float, duration: float) -> float:
     return value + 0.5 * rate * duration
 
 
-def safe_stop_duration(state: Sample, max_acceleration: float, longest: float, limit: float | None) -> float:
+def safe_stop_duration(state: TrajectorySample, max_acceleration: float, longest: float,
+                       limit: float | None) -> float:
     """Stop duration (s) within ``max_acceleration`` and ``longest``, shortened so that the stop ends no
     further than half way from ``state.position`` to ``limit`` (the protected value, when moving towards it)."""
     duration = stop_duration(state.velocity, max_acceleration, longest)
@@ -92,8 +93,8 @@ def safe_stop_duration(state: Sample, max_acceleration: float, longest: float, l
     return duration
 
 
-def stop_then_ramp(state: Sample, t0: float, target: float, ramp_duration: float, max_acceleration: float,
-                   limit: float | None = None) -> TrajectoryGenerator:
+def stop_then_ramp(state: TrajectorySample, t0: float, target: float, ramp_duration: float,
+                   max_acceleration: float, limit: float | None = None) -> TrajectoryGenerator:
     """The entry handover of an event's ramped variable (see the module doc).
 
     Args:
@@ -109,10 +110,11 @@ def stop_then_ramp(state: Sample, t0: float, target: float, ramp_duration: float
         return LinearPoly([t0, t0 + ramp_duration], [state.position, target])
     rest = stopping_point(state.position, state.velocity, duration)
     ramp = LinearPoly([t0 + duration, t0 + ramp_duration], [rest, target])
-    return Handoff(Sample(state.position, state.velocity), t0, ramp, duration)
+    return Handoff(TrajectorySample(state.position, state.velocity), t0, ramp, duration)
 
 
-def stop_and_hold(state: Sample, t0: float, end_time: float, max_acceleration: float = DEFAULT_MAX_ACCELERATION,
+def stop_and_hold(state: TrajectorySample, t0: float, end_time: float,
+                  max_acceleration: float = DEFAULT_MAX_ACCELERATION,
                   longest: float = DEFAULT_LONGEST_STOP) -> TrajectoryGenerator:
     """A hold entered from ``state`` at ``t0`` (s): stop within ``longest`` s, then hold to ``end_time``."""
     duration = stop_duration(state.velocity, max_acceleration, longest)
@@ -120,4 +122,4 @@ def stop_and_hold(state: Sample, t0: float, end_time: float, max_acceleration: f
     hold = Const(rest, t0 + duration, max(end_time, t0 + duration + 1e-9))
     if duration < SHORTEST_STOP:
         return hold
-    return Handoff(Sample(state.position, state.velocity), t0, hold, duration)
+    return Handoff(TrajectorySample(state.position, state.velocity), t0, hold, duration)

@@ -49,7 +49,7 @@ from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, SignalEr
 from uvms_core.scenario import MEASURES, WORLD, Scenario, ScenarioError
 from uvms_core.scene_builder import BuiltScene, build_scene
 from uvms_mission.task import SwitchingMode, Task, TickTable
-from uvms_mission.trajectories import Sample
+from uvms_mission.trajectories import TrajectorySample
 from uvms_core.errors import UvmsError
 
 STIFF_WEIGHT = 1.0e4
@@ -181,7 +181,7 @@ class MissionSupervisor:
         predecessor after :meth:`join_at`."""
         return self.update.revision + 1 + self._revision_offset
 
-    def join_at(self, k: int, measured: Mapping[str, Sample]) -> None:
+    def join_at(self, k: int, measured: Mapping[str, TrajectorySample]) -> None:
         """Join a run in progress at tick ``k``, whose measured variables are in ``measured`` (scenario names).
 
         A mission restarted mid-run cannot read the model its predecessor was in
@@ -314,7 +314,7 @@ class MissionSupervisor:
         was_secondary = set(self.variables) - set(self.update.primary)
         for change in update.chain_changes:
             self._apply_chain_change(change)
-        current = {v: Sample(self.scene.positions[k], float(velocities.get(v, 0.0)))
+        current = {v: TrajectorySample(self.scene.positions[k], float(velocities.get(v, 0.0)))
                    for k, v in enumerate(self.variables)}
         current.update(update.current)
         self.task.set_primary(update.primary, t, current, update.generators, update.entered)

@@ -51,7 +51,7 @@ from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, 
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
-from uvms_mission.trajectories import Sample
+from uvms_mission.trajectories import TrajectorySample
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 
@@ -207,7 +207,7 @@ class MissionNode(CountingNode):
         now; the guards then run on the measured joints as at every tick.
         """
         velocities = dict(zip(msg.name, msg.velocity))
-        self._mission.join_at(k, {name: Sample(position, velocities.get(name, 0.0))
+        self._mission.join_at(k, {name: TrajectorySample(position, velocities.get(name, 0.0))
                                   for name, position in zip(msg.name, msg.position)})
         self._publish_model(k * self._step_ns)
         self.diagnostics.report(

@@ -35,10 +35,10 @@ from uvms_mission.trajectories import (
     Const,
     Handoff,
     LinearPoly,
-    Sample,
-    Sequence,
+    SequenceGenerator,
     Spline,
     TrajectoryGenerator,
+    TrajectorySample,
 )
 
 SwitchingMode = Literal["smooth", "abrupt"]
@@ -48,14 +48,15 @@ def generator_from_spec(spec: ConstGenerator | WaypointGenerator | SegmentsGener
                         end_time: float) -> TrajectoryGenerator:
     """The generator a scenario file describes, for a variable starting at ``initial`` (m or rad).
 
-    ``segments`` is a :class:`~uvms_mission.trajectories.Sequence` stopping at every join: each
-    segment starts and ends at rest at its waypoint's time.
+    ``segments`` is a :class:`~uvms_mission.trajectories.SequenceGenerator` stopping at every
+    join: each segment starts and ends at rest at its waypoint's time.
     """
     if isinstance(spec, ConstGenerator):
         return Const(initial if spec.value is None else spec.value, 0.0, end_time)
     offset = initial if spec.relative else 0.0
     if isinstance(spec, SegmentsGenerator):
-        return Sequence([_waypoint_generator(segment, offset) for segment in spec.segments], stops=True)
+        segments = [_waypoint_generator(segment, offset) for segment in spec.segments]
+        return SequenceGenerator(segments, stops=True)
     return _waypoint_generator(spec, offset)
 
 
@@ -66,7 +67,7 @@ def _waypoint_generator(spec: WaypointGenerator, offset: float) -> TrajectoryGen
         return LinearPoly(spec.times, positions)
     if spec.generator == "spline":
         return Spline(spec.times, positions, boundary=spec.boundary)
-    return Sequence.through_waypoints(spec.times, positions, stops=spec.stops)
+    return SequenceGenerator.through_waypoints(spec.times, positions, stops=spec.stops)
 
 
 def hold(position: float, start_time: float, end_time: float) -> Const:
@@ -119,7 +120,7 @@ class Task:
         self,
         primary: Iterable[str],
         t: float,
-        current: Mapping[str, Sample],
+        current: Mapping[str, TrajectorySample],
         given: Mapping[str, TrajectoryGenerator] | None = None,
         entered: Iterable[str] = (),
     ) -> list[str]:
@@ -148,7 +149,7 @@ class Task:
         self._active = {v: kept[v] for v in primary}
         return new
 
-    def rejoin(self, t: float, measured: Mapping[str, Sample]) -> None:
+    def rejoin(self, t: float, measured: Mapping[str, TrajectorySample]) -> None:
         """Enter the generators of the primaries in ``measured`` again at ``t`` (s), from their measured state.
 
         For a task built at the start of a run that joins it at ``t`` (a restarted
@@ -160,7 +161,7 @@ class Task:
             if variable in measured:
                 self._active[variable] = self._resume(variable, t, measured[variable])
 
-    def _resume(self, variable: str, t: float, state: Sample) -> TrajectoryGenerator:
+    def _resume(self, variable: str, t: float, state: TrajectorySample) -> TrajectoryGenerator:
         """Generator of a variable that becomes primary at ``t`` (s) without one given: its scenario
         generator while that still runs, entered from ``state``; else a hold, where a smooth stop from
         ``state`` ends (at ``state`` itself when abrupt)."""
@@ -171,7 +172,7 @@ class Task:
             return hold(state.position, t, self._end_time)
         return stop_and_hold(state, t, self._end_time, self.stop_acceleration, self.longest_stop)
 
-    def _enter(self, state: Sample, t: float, generator: TrajectoryGenerator,
+    def _enter(self, state: TrajectorySample, t: float, generator: TrajectoryGenerator,
                entered: bool = False) -> TrajectoryGenerator:
         """The generator entered at ``t`` from ``state``: through a handoff (smooth, unless already
         ``entered``) or directly."""
@@ -179,7 +180,7 @@ class Task:
             return generator
         return Handoff(state, t, generator, self.transition_time)
 
-    def reference(self, t: float) -> dict[str, Sample]:
+    def reference(self, t: float) -> dict[str, TrajectorySample]:
         """Position, velocity and acceleration of every primary variable at ``t``."""
         return {variable: generator.at(t) for variable, generator in self._active.items()}
 

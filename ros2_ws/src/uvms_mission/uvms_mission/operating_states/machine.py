@@ -1,250 +1,31 @@
-"""Hybrid operating-state model of the mission (thesis §4.3, §6.3 ``Mission.verifyState``, §7.1.2–§7.3.2).
+"""The per-system hybrid operating-state machine (thesis §4.3, §6.3 ``Mission.verifyState``).
 
-The thesis changes the kinematic model while the task runs: near the arm
-singularity q_m2 = 0 the vehicle becomes secondary and q_m2 primary with a
-polynomial ramp (§7.1.2: to 0.78 rad in 1 s; §7.3.2: in 3 s); a locked joint
-becomes primary at its lock value (§7.1.3); an obstacle adds a virtual chain
-(§4.1.4, reconfiguration). It wrote one ``Mission`` subclass per simulation;
-here one pure-Python machine reads everything from the scenario file.
-
-Conditions
-    Every reason for a system to leave its ``initial_state`` is a *condition*:
-
-    * ``fault`` -- a joint lock, scheduled by the scenario (``faults[].at``) or
-      reported from the plant (:meth:`OperatingStateMachine.report_fault`).
-      Permanent: a locked joint stays locked for the rest of the run.
-    * ``obstacle`` -- the distance from a link to an obstacle (signal
-      ``distance:<obstacle>``) below ``safe_distance``; cleared above
-      ``clear_distance``.
-    * ``event`` -- a guard on a signal (a variable position, m or rad, or a
-      measure ``<measure>:<of>``: arm manipulability, smallest singular value,
-      joint-limit margin), entered below (above) ``enter`` and left above
-      (below) ``leave``.
-
-    Each guard has hysteresis: between the two thresholds the guard keeps its
-    value, so a signal oscillating inside the band cannot make it chatter
-    (:class:`Hysteresis`).
-
-Composition and precedence
-    Several conditions may hold at once on one system. The *state* of the
-    system is the state of its dominant condition, by precedence
-    ``fault > obstacle > event`` (ties: the earlier one, then declaration
-    order); with none it is ``initial_state``. The partition is composed so
-    that no condition undoes another:
-
-    * primary = scenario ``primary`` ∪ primary variables of every system's
-      state ∪ every variable *held* by an active condition (a locked joint, an
-      event's ramped variable); a held variable is never made secondary by a
-      weaker condition;
-    * a variable held by two conditions takes the generator of the stronger
-      one (a locked joint cannot follow a singularity ramp);
-    * weights are those of the states, restricted to secondary variables.
-
-Output
-    :meth:`OperatingStateMachine.update` is called once per tick boundary
-    with the current signals and returns a :class:`ModelUpdate`: the state of
-    every system with its reason, the partition (primary list in scenario
-    column order and weights), which variables changed role, the generators
-    the changed variables need, the chain changes to apply (reconfiguration)
-    and a revision counter incremented at every change of the model.
-
-Reconfiguration
-    :meth:`OperatingStateMachine.add_chain` / :meth:`~OperatingStateMachine.remove_chain`
-    queue a :class:`ChainChange` (e.g. the virtual obstacle chain o between a
-    point and the link that may collide, §4.1.4, Eqs. 4.13–4.15; or the
-    circuit of a UVMS joining, Eqs. 4.22–4.23). It is reported at the next tick
-    boundary with a new revision; its primary variables join the partition.
-
-Nothing here touches ROS or the kinematics; the caller applies the update
-(:mod:`uvms_mission.mission_run` for library runs, the mission node over DDS).
+The composition rules it follows are described in :mod:`uvms_mission.operating_states`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
-from enum import IntEnum
-from typing import Iterable, Literal, Mapping
+from dataclasses import replace
+from typing import Iterable, Mapping
 
 import numpy as np
 
-from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, protected_values
-from uvms_core.scenario import WORLD, ObstacleSpec, Scenario, Threshold
+from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, protected_values
+from uvms_core.scenario import WORLD, ObstacleSpec, Scenario
 from uvms_mission.handover import anticipated_value, safe_stop_duration, stop_then_ramp
-from uvms_mission.trajectories import Const, LinearPoly, Sample, TrajectoryGenerator
-from uvms_core.errors import UvmsError
+from uvms_mission.operating_states.guards import (
+    Hysteresis,
+    OperatingStateError,
+    Precedence,
+    _Guard,
+    _guard_reason,
+)
+from uvms_mission.operating_states.model import ChainChange, Condition, ModelUpdate, SystemState
+from uvms_mission.trajectories import Const, LinearPoly, TrajectoryGenerator, TrajectorySample
 
 PLAN_CHECK_STEP = 1e-3
 """Sampling step (s) of the check that a new generator keeps its variable clear of a protected value."""
-
-
-class OperatingStateError(UvmsError, ValueError):
-    """Bad input to the operating-state model (unknown variable, system or state, missing signal)."""
-
-
-class Precedence(IntEnum):
-    """Strength of a condition kind: a lower value dominates the system's state."""
-
-    FAULT = 0
-    OBSTACLE = 1
-    EVENT = 2
-
-
-# --------------------------------------------------------------------------- guards
-
-
-@dataclass(frozen=True)
-class Hysteresis:
-    """A two-threshold guard on a scalar signal.
-
-    With ``enter_below`` the guard becomes active when the signal drops below
-    ``enter`` and inactive when it rises above ``leave`` (``leave > enter``);
-    otherwise the converse (``leave < enter``). Inside the band the guard keeps
-    its value, so the number of switches of a signal oscillating around one
-    threshold is bounded by the number of times it crosses the whole band.
-    """
-
-    enter: float
-    leave: float
-    enter_below: bool
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.enter) and math.isfinite(self.leave)):
-            raise OperatingStateError(f"guard thresholds must be finite, got {self.enter}, {self.leave}")
-        if (self.leave <= self.enter) if self.enter_below else (self.leave >= self.enter):
-            side = "above" if self.enter_below else "below"
-            raise OperatingStateError(f"a guard entered at {self.enter} must leave {side} it (hysteresis), "
-                                      f"got leave = {self.leave}")
-
-    @classmethod
-    def from_thresholds(cls, enter: Threshold, leave: Threshold) -> "Hysteresis":
-        """The guard of a scenario event (``enter: {below|above}``, ``leave: {above|below}``)."""
-        if enter.below is not None:
-            return cls(enter.below, float(leave.above), True)
-        return cls(float(enter.above), float(leave.below), False)
-
-    def next(self, active: bool, value: float) -> bool:
-        """Guard value after seeing ``value`` (m, rad, ...) while it was ``active``."""
-        if not math.isfinite(value):
-            raise OperatingStateError(f"guard signal is not finite: {value}")
-        if self.enter_below:
-            return value <= self.leave if active else value < self.enter
-        return value >= self.leave if active else value > self.enter
-
-
-# --------------------------------------------------------------------------- model data
-
-
-@dataclass(frozen=True)
-class Condition:
-    """One active reason for a system's state.
-
-    ``held`` are the variables the condition keeps primary and ``generators``
-    their references (a ramp, a lock's constant).
-    """
-
-    kind: Precedence
-    name: str
-    system: str
-    state: str
-    since: float
-    reason: str
-    held: Mapping[str, TrajectoryGenerator] = field(default_factory=dict)
-    order: int = 0  # declaration order, the last tie-break of the precedence
-
-
-@dataclass(frozen=True)
-class SystemState:
-    """Current operating state of one system, why, since when (s), and every condition holding."""
-
-    system: str
-    state: str
-    reason: str
-    since: float
-    conditions: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class ChainChange:
-    """A reconfiguration (thesis §4.3, Fig. 29): add or remove a sub-chain at a tick boundary.
-
-    For ``add``: ``kind`` names the virtual chain type (``obstacle``, ``task``,
-    ``grasp``) built by the caller, with its base/end link specs (``world``,
-    ``<chain>``, ``<chain>:<k>``), ``mount`` (4×4, m and rad), the scenario
-    names of its variables and those of them that are primary (with a hold at
-    their closed value as generator). ``remove`` needs only ``chain``.
-    """
-
-    action: Literal["add", "remove"]
-    chain: str
-    reason: str
-    kind: str = "obstacle"
-    base: str = "world"
-    end: str | None = None
-    mount: np.ndarray | None = None
-    variables: tuple[str, ...] = ()
-    primary: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class ModelUpdate:
-    """What changed at one tick boundary, and the model now in force.
-
-    Attributes:
-        t: tick time, s.
-        revision: incremented at every change of the model (state, partition, chains).
-        changed: whether this tick changed the model.
-        states: current state of every system.
-        primary: primary variables (scenario column order, then added chains').
-        weights: pseudo-inverse weights of secondary variables (Eq. 6.1; default 1).
-        became_primary, became_secondary: the variables that changed role now.
-        generators: references the changed variables need (ramps, lock constants),
-            including held variables whose holder changed.
-        current: state overrides for variables entering their generator: a locked
-            joint is at rest at its lock value whatever it did before.
-        entered: variables of ``generators`` that already start from the variable's
-            state now (a smooth handover): the task uses them as they are.
-        chain_changes: reconfigurations to apply before repartitioning.
-        switched_systems: systems whose state changed now.
-        planned_crossings: one line per new generator that reaches a protected value
-            (empty when every plan stays clear).
-    """
-
-    t: float
-    revision: int
-    changed: bool
-    states: Mapping[str, SystemState]
-    primary: tuple[str, ...]
-    weights: Mapping[str, float]
-    became_primary: tuple[str, ...] = ()
-    became_secondary: tuple[str, ...] = ()
-    generators: Mapping[str, TrajectoryGenerator] = field(default_factory=dict)
-    current: Mapping[str, Sample] = field(default_factory=dict)
-    entered: tuple[str, ...] = ()
-    chain_changes: tuple[ChainChange, ...] = ()
-    switched_systems: tuple[str, ...] = ()
-    planned_crossings: tuple[str, ...] = ()
-
-
-# --------------------------------------------------------------------------- the machine
-
-
-@dataclass
-class _Guard:
-    """A scenario event or obstacle guard with its current value."""
-
-    kind: Precedence
-    name: str
-    system: str
-    state: str
-    signal: str
-    hysteresis: Hysteresis
-    order: int
-    ramp: tuple[str, float, float] | None = None  # (variable, target, duration s)
-    obstacle: ObstacleSpec | None = None  # an obstacle that adds its chain o while the guard holds
-    max_acceleration: float = 0.0  # bound of the smooth handover's stop (m/s² or rad/s² of the ramped variable)
-    protect: ProtectedValue | None = None
-    active: bool = False
 
 
 class OperatingStateMachine:
@@ -388,7 +169,7 @@ class OperatingStateMachine:
         if missing:
             raise OperatingStateError(f"signals missing at t = {t} s: {missing}")
         rates = rates or {}
-        current: dict[str, Sample] = {}
+        current: dict[str, TrajectorySample] = {}
         entered: list[tuple[str, TrajectoryGenerator]] = []  # handovers built from the state now
         crossings: list[str] = []
         for _, fault in [item for item in self._scheduled if item[1].at <= t + 1e-9]:
@@ -401,7 +182,7 @@ class OperatingStateMachine:
                     Precedence.FAULT, f"lock_{variable}", system, state, t,
                     f"joint {variable} locked at {position:.4f} (fault at {when:.2f} s)",
                     {variable: Const(position, t, max(self._end_time, t + 1e-9))}, len(self._conditions))
-                current[variable] = Sample(position, 0.0)
+                current[variable] = TrajectorySample(position, 0.0)
         self._reported.clear()
         for guard in self._guards:
             value = float(signals[guard.signal])
@@ -412,7 +193,7 @@ class OperatingStateMachine:
                 held = {}
                 if guard.ramp is not None:
                     variable, target, duration = guard.ramp
-                    held[variable] = self._ramp(guard, t, Sample(float(signals[variable]),
+                    held[variable] = self._ramp(guard, t, TrajectorySample(float(signals[variable]),
                                                                  float(rates.get(variable, 0.0))))
                     entered += [(variable, held[variable])] if self.anticipate else []
                     crossings += self._plan_crossings(guard, variable, held[variable], t, duration)
@@ -449,12 +230,12 @@ class OperatingStateMachine:
         if not self.anticipate or guard.ramp is None:
             return value
         variable, _, duration = guard.ramp
-        state = Sample(float(signals[variable]), float(rates.get(variable, 0.0)))
+        state = TrajectorySample(float(signals[variable]), float(rates.get(variable, 0.0)))
         stop = safe_stop_duration(state, guard.max_acceleration, 0.5 * duration, self._stop_limit(guard, variable))
         predicted = anticipated_value(value, float(rates.get(guard.signal, 0.0)), stop)
         return min(value, predicted) if guard.hysteresis.enter_below else max(value, predicted)
 
-    def _ramp(self, guard: _Guard, t: float, state: Sample) -> TrajectoryGenerator:
+    def _ramp(self, guard: _Guard, t: float, state: TrajectorySample) -> TrajectoryGenerator:
         """The generator of an event's ramped variable entered at ``t`` (s) from ``state``: a stop, then
         the ramp (``anticipate``), or the thesis's rest-to-rest ramp from the current position."""
         variable, target, duration = guard.ramp  # type: ignore[misc]
@@ -534,7 +315,7 @@ class OperatingStateMachine:
         primary = tuple(v for v in order if v in chosen)
         return primary, {v: w for v, w in weights.items() if v not in chosen}, holder
 
-    def _publish(self, t: float, current: dict[str, Sample], chain_changes: tuple[ChainChange, ...],
+    def _publish(self, t: float, current: dict[str, TrajectorySample], chain_changes: tuple[ChainChange, ...],
                  entered: tuple[tuple[str, TrajectoryGenerator], ...] = (),
                  planned_crossings: tuple[str, ...] = ()) -> ModelUpdate:
         switched = []
@@ -567,19 +348,3 @@ class OperatingStateMachine:
                                  tuple(v for v, g in entered if generators.get(v) is g), chain_changes,
                                  tuple(switched), planned_crossings)
         return self._last
-
-
-def _guard_reason(guard: _Guard, value: float) -> str:
-    """Why a guard fired, for the published state."""
-    side = "below" if guard.hysteresis.enter_below else "above"
-    return f"{guard.name}: {guard.signal} = {value:.4f} {side} {guard.hysteresis.enter}"
-
-
-def count_switches(hysteresis: Hysteresis, values: Iterable[float]) -> int:
-    """Number of guard changes over a signal (for tests and diagnostics of the hysteresis)."""
-    active, switches = False, 0
-    for value in values:
-        new = hysteresis.next(active, value)
-        switches += new != active
-        active = new
-    return switches
