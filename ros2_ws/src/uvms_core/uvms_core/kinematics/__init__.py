@@ -16,11 +16,12 @@ from .errors import (ChainDefinitionError, CircuitError, DisconnectedGraphError,
                      SingularPartitionError, UnknownVariableError, VirtualChainError)
 from .integration import ClikIntegrator, ErrorChainClosure, StepResult
 from .joints import Joint, JointKind
+from .layout import ROOT, Connection, VariableInfo
 from .motion_graph import MotionGraph
 from .network import mobility, network_matrix_dense
 from .partition import Partition
 from .reference import QuinticPath
-from .scene import ROOT, Connection, Scene, VariableInfo
+from .scene import Scene
 from .screws import (PLANAR, SPATIAL, ScrewSystem, homogeneous, planar_pose, pose_error, prismatic_screw,
                      revolute_screw, rodrigues, screw_displacement, screw_transform, transform_screws, translation,
                      wrap_angle)
