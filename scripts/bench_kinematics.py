@@ -25,8 +25,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros2_ws" / "src" / "uvms_core"))
 
 from uvms_core.kinematics import Scene, network_matrix_dense  # noqa: E402
-from uvms_core.kinematics.scenarios import (Scenario, spatial_uvms, two_uvms_two_arms,  # noqa: E402
-                                                uvms_one_arm)
+from uvms_core.kinematics.scenarios import (PartitionedScene, spatial_uvms, two_uvms_two_arms,  # noqa: E402
+                                            uvms_one_arm)
 
 
 def percentiles(samples: list[float]) -> tuple[float, float]:
@@ -34,7 +34,7 @@ def percentiles(samples: list[float]) -> tuple[float, float]:
     return float(np.median(a)), float(np.percentile(a, 90))
 
 
-def bench_fast(sc: Scenario, reps: int) -> tuple[float, float, float]:
+def bench_fast(sc: PartitionedScene, reps: int) -> tuple[float, float, float]:
     s = sc.scene
     solver = sc.solver()
     part = solver.partition
@@ -54,7 +54,7 @@ def bench_fast(sc: Scenario, reps: int) -> tuple[float, float, float]:
     return (*percentiles(times), residual)
 
 
-def bench_naive(sc: Scenario, reps: int) -> tuple[float, float]:
+def bench_naive(sc: PartitionedScene, reps: int) -> tuple[float, float]:
     s = sc.scene
     connections = s.connections
     part = sc.solver().partition

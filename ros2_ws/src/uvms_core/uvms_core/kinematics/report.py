@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scenarios import Scenario, planar_scenarios, run_section_711, spatial_uvms
+from .scenarios import PartitionedScene, planar_scenarios, run_section_711, spatial_uvms
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class ScenarioReport:
     condition_ns: float
 
 
-def analyse(sc: Scenario) -> ScenarioReport:
+def analyse(sc: PartitionedScene) -> ScenarioReport:
     """Compute the report row of a scenario at its configuration."""
     s = sc.scene
     solver = sc.solver()
@@ -44,7 +44,7 @@ def analyse(sc: Scenario) -> ScenarioReport:
                           res.rank, res.condition)
 
 
-def all_scenarios() -> list[Scenario]:
+def all_scenarios() -> list[PartitionedScene]:
     """Planar thesis scenes, the obstacle scene, and the spatial UVMS scenes."""
     return planar_scenarios() + [spatial_uvms(1, 1), spatial_uvms(1, 2), spatial_uvms(2, 1), spatial_uvms(2, 2)]
 

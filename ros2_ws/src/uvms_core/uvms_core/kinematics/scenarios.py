@@ -1,7 +1,7 @@
 """Thesis scenes (App. C, ch. 7) and spatial UVMS scenes built with the library.
 
-Every builder returns a :class:`Scenario`: the scene (positions set and virtual chains
-closed), the partition the thesis uses, and a description.  Dimensions follow DIGEST §5:
+Every builder returns a :class:`PartitionedScene`: the scene (positions set and virtual
+chains closed), the partition the thesis uses, and a description.  Dimensions follow DIGEST §5:
 l_v3 = 2.65 m, arm links 2.0, 2.0, 2.15 m (§5.1, the value consistent with Eq. 7.1).
 Values the thesis does not give (two-arm mounts y_m, §7.4 dimensions, initial joints) are
 chosen here and flagged in the docstrings.
@@ -26,8 +26,8 @@ Q_M0 = (-0.1745, 2.0944, -0.3491)  # Listing 2 initial arm joints (−10°, 120�
 
 
 @dataclass
-class Scenario:
-    """A scene with the thesis partition."""
+class PartitionedScene:
+    """A scene with its partition (primary variables, pseudo-inverse weights) and where in the thesis it is."""
 
     name: str
     reference: str
@@ -37,7 +37,7 @@ class Scenario:
     weights: dict[str, float] = field(default_factory=dict)
 
     def solver(self, **kwargs) -> DaviesSolver:
-        """A Davies solver with this scenario's partition and weights."""
+        """A Davies solver with this scene's partition and weights."""
         return DaviesSolver(self.scene, self.primary, weights=self.weights or None, **kwargs)
 
 
@@ -63,17 +63,18 @@ def _arm(scene: Scene, name: str, vehicle: str, y_m: float = 0.0, links: Sequenc
     scene.add_chain(name, planar_serial(links), base=vehicle, mount=translation(L_V3, y_m), positions=q)
 
 
-def uvms_one_arm(q_v: Sequence[float] = (0.0, 0.0, 0.0), q_m: Sequence[float] = Q_M0) -> Scenario:
+def uvms_one_arm(q_v: Sequence[float] = (0.0, 0.0, 0.0), q_m: Sequence[float] = Q_M0) -> PartitionedScene:
     """C.3.1 / §7.1: one UVMS, one RRR arm, task chain t closing on the end-effector (C.45–C.52)."""
     s = Scene("planar")
     s.add_chain("v", vehicle_planar(), positions=q_v)
     _arm(s, "m", "v", q=q_m)
     s.add_chain("t", planar_cartesian(), end="m")
     s.close_virtual_chains()
-    return Scenario("one UVMS, one arm", "C.3.1 / §7.1", s, ["v", "t"], "stationary vehicle: secondary m (C.52)")
+    return PartitionedScene("one UVMS, one arm", "C.3.1 / §7.1", s, ["v", "t"],
+                            "stationary vehicle: secondary m (C.52)")
 
 
-def uvms_one_arm_obstacle(obstacle: Sequence[float] = (3.0, -1.0), link: str = "m:1") -> Scenario:
+def uvms_one_arm_obstacle(obstacle: Sequence[float] = (3.0, -1.0), link: str = "m:1") -> PartitionedScene:
     """§4.1.4 / Eq. 4.21: C.3.1 plus an RPR obstacle-distance chain from an obstacle point to arm link 1
     (its frame is at the elbow, joint 2; link 2's frame is the wrist, which the task already fixes).
 
@@ -84,13 +85,13 @@ def uvms_one_arm_obstacle(obstacle: Sequence[float] = (3.0, -1.0), link: str = "
     s = sc.scene
     s.add_chain("o", planar_polar(ChainRole.OBSTACLE), base="world", end=link, mount=translation(*obstacle))
     s.close_virtual_chains(["o"])
-    return Scenario("one UVMS, one arm, obstacle", "§4.1.4 (4.13, 4.21)", s, ["t", "o.rho"],
-                    "obstacle chain o on link 1 (elbow); vehicle secondary")
+    return PartitionedScene("one UVMS, one arm, obstacle", "§4.1.4 (4.13, 4.21)", s, ["t", "o.rho"],
+                            "obstacle chain o on link 1 (elbow); vehicle secondary")
 
 
 def uvms_two_arms(q_v: Sequence[float] = (-6.3, 0.0, 0.0), y_m: Sequence[float] = (-1.0, 1.0),
                   grasps: Sequence[Sequence[float]] = ((-0.326, -1.011, 0.0), (-0.326, 1.011, 0.0)),
-                  piece: Sequence[float] = (0.0, 0.0, 0.0)) -> Scenario:
+                  piece: Sequence[float] = (0.0, 0.0, 0.0)) -> PartitionedScene:
     """C.3.2 / §7.2.1: one UVMS, two cooperating arms holding a piece (C.53–C.62).
 
     Vehicle pose, piece pose and grasps are §7.2.1's; y_m = ∓1.0 is chosen (not given).
@@ -108,8 +109,8 @@ def uvms_two_arms(q_v: Sequence[float] = (-6.3, 0.0, 0.0), y_m: Sequence[float] 
     for i in range(1, len(y_m) + 1):
         s.add_chain(f"r{i}", planar_cartesian(ChainRole.GRASP), base="t", end=f"m{i}")
     s.close_virtual_chains()
-    return Scenario("one UVMS, two arms", "C.3.2 / §7.2.1", s, ["v", "t", "r1", "r2"],
-                    "stationary vehicle, imposed piece and grasps: secondary m1, m2 (C.62)")
+    return PartitionedScene("one UVMS, two arms", "C.3.2 / §7.2.1", s, ["v", "t", "r1", "r2"],
+                            "stationary vehicle, imposed piece and grasps: secondary m1, m2 (C.62)")
 
 
 def _uvms_fleet(vehicles: Sequence[Sequence[float]], arms: Sequence[Sequence[float]], piece: Sequence[float],
@@ -137,7 +138,7 @@ def _uvms_fleet(vehicles: Sequence[Sequence[float]], arms: Sequence[Sequence[flo
     return s, grasp_names
 
 
-def two_uvms_one_arm() -> Scenario:
+def two_uvms_one_arm() -> PartitionedScene:
     """C.3.3 / §7.3.1: two UVMS with one arm each moving a piece (C.63–C.83).
 
     Vehicle poses, piece pose and grasps are §7.3.1's, with the digest's sign correction of
@@ -145,11 +146,11 @@ def two_uvms_one_arm() -> Scenario:
     """
     s, grasps = _uvms_fleet([(-8.25, 0.45, -0.349), (7.45, 2.05, -2.618)], [(0.0,), (0.0,)], (0.0, 0.0, 0.524),
                             [[(-2.03, 0.0, 0.0)], [(2.015, 0.0, -3.142)]])
-    return Scenario("two UVMS, one arm each", "C.3.3 / §7.3", s, ["v1", "v2", "t", *grasps],
-                    "stationary vehicles: secondary m1, m2")
+    return PartitionedScene("two UVMS, one arm each", "C.3.3 / §7.3", s, ["v1", "v2", "t", *grasps],
+                            "stationary vehicles: secondary m1, m2")
 
 
-def two_uvms_two_arms() -> Scenario:
+def two_uvms_two_arms() -> PartitionedScene:
     """C.3.4 / §7.4.1: two UVMS with two arms each holding a structure (C.84–C.126).
 
     §7.4's UVMS dimensions are not given and its grasps are unreachable with §7.1's
@@ -159,11 +160,11 @@ def two_uvms_two_arms() -> Scenario:
     vehicles = [(-6.4, 1.5, -0.1), (6.4, 1.5, -3.04)]
     grasps = [[(-1.75, -0.6, 0.0), (-1.75, 0.6, 0.0)], [(1.75, 0.6, np.pi), (1.75, -0.6, np.pi)]]
     s, names = _uvms_fleet(vehicles, [(-1.0, 1.0), (-1.0, 1.0)], (0.0, 0.0, 0.0), grasps)
-    return Scenario("two UVMS, two arms each", "C.3.4 / §7.4.1", s, ["v1", "v2", "t", *names],
-                    "stationary vehicles: secondary m11, m12, m21, m22 (C.126)")
+    return PartitionedScene("two UVMS, two arms each", "C.3.4 / §7.4.1", s, ["v1", "v2", "t", *names],
+                            "stationary vehicles: secondary m11, m12, m21, m22 (C.126)")
 
 
-def planar_scenarios() -> list[Scenario]:
+def planar_scenarios() -> list[PartitionedScene]:
     """All planar thesis scenes (C.3.1–C.3.4 = §7.1, §7.2.1, §7.3, §7.4.1) plus the obstacle scene."""
     return [uvms_one_arm(), uvms_two_arms(), two_uvms_one_arm(), two_uvms_two_arms(), uvms_one_arm_obstacle()]
 
@@ -199,7 +200,7 @@ def ur5_arm() -> SubChain:
 UR5_Q0 = (0.3, -1.2, 1.4, -1.6, -1.4, 0.2)
 
 
-def spatial_uvms(n_vehicles: int = 1, arms_per_vehicle: int = 1, arm: SubChain | None = None) -> Scenario:
+def spatial_uvms(n_vehicles: int = 1, arms_per_vehicle: int = 1, arm: SubChain | None = None) -> PartitionedScene:
     """Spatial scene: ``n_vehicles`` 6-DOF vehicles (PPPS, SNAME) on a 3 m circle facing the origin,
     each with ``arms_per_vehicle`` arms (UR5 by default) mounted under the bow.
 
@@ -224,7 +225,7 @@ def spatial_uvms(n_vehicles: int = 1, arms_per_vehicle: int = 1, arm: SubChain |
     if n_vehicles == 1 and arms_per_vehicle == 1:
         s.add_chain("t", spatial_cartesian_rpy(), end=arms[0])
         s.close_virtual_chains()
-        return Scenario("spatial UVMS, one arm", "spatial C.3.1", s, ["v1", "t"], "secondary m1")
+        return PartitionedScene("spatial UVMS, one arm", "spatial C.3.1", s, ["v1", "t"], "secondary m1")
     s.add_chain("t", spatial_cartesian_rpy(), positions=(0.0, 0.0, -0.5, 0.2, 0.0, 0.0))
     grasps = []
     for name in arms:
@@ -233,8 +234,8 @@ def spatial_uvms(n_vehicles: int = 1, arms_per_vehicle: int = 1, arm: SubChain |
         grasps.append(r)
     s.close_virtual_chains()
     vehicles = [f"v{i}" for i in range(1, n_vehicles + 1)]
-    return Scenario(f"spatial {n_vehicles} UVMS x {arms_per_vehicle} arms", "spatial C.3.2-C.3.4", s,
-                    vehicles + ["t"] + grasps, "stationary vehicles: secondary arms")
+    return PartitionedScene(f"spatial {n_vehicles} UVMS x {arms_per_vehicle} arms", "spatial C.3.2-C.3.4", s,
+                            vehicles + ["t"] + grasps, "stationary vehicles: secondary arms")
 
 
 @dataclass(frozen=True)
