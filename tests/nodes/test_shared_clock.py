@@ -11,7 +11,7 @@ from rclpy.time_source import CLOCK_TOPIC
 
 from support.ros_env import REPO
 from uvms_ros.node_support import NodeConfigurationError
-from uvms_mission.recorder_node import SUITE_TOPIC_TYPES, message_class, suite_qos
+from uvms_mission.recorder_node import LATCHED_TOPICS, SUITE_TOPIC_TYPES, message_class, suite_qos
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
 STEP_NS = 10_000_000
@@ -35,7 +35,8 @@ def test_mission_and_guidance_run_on_the_sims_ticks(ros: None) -> None:
         def record(data: bytes, topic: str = topic) -> None:
             if topic == CLOCK_TOPIC:
                 clocks.append(len(clocks) * STEP_NS)  # /clock = t_k arrives once per tick, k = 0, 1, ...
-        listener.create_subscription(message_class(type_name), topic, record, suite_qos(topic), raw=True)
+        listener.create_subscription(message_class(type_name), topic, record, suite_qos(topic in LATCHED_TOPICS),
+                                     raw=True)
     executor = EventsExecutor()
     for node in (mission, guidance, sim, listener):
         executor.add_node(node)

@@ -13,6 +13,7 @@ from support.ros_env import INSTALL, REPO, require_built_workspace
 from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages
 from uvms_mission.mission_run import MissionHistory, MissionStepper
+from uvms_ros import topics
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
@@ -70,10 +71,12 @@ def joint_states(bag: Path) -> dict[int, np.ndarray]:
     return out
 
 
-def recorded_joints(bag: Path) -> dict[int, dict[str, float]]:
-    """Recorded actual joints of any scenario by stamp (ns), by name (a tick sent again appears once)."""
+def recorded_joints(bag: Path, namespace: str = "") -> dict[int, dict[str, float]]:
+    """Recorded actual joints of any scenario run in ``namespace`` by stamp (ns), by name (a tick sent
+    again appears once)."""
+    topic = topics.qualified(topics.JOINT_STATES, namespace)
     return {decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec: dict(zip(decoded.name, decoded.position))
-            for message, decoded in decode_messages(bag) if message.topic == "/uvms/joint_states"}
+            for message, decoded in decode_messages(bag) if message.topic == topic}
 
 
 def deviation_from_library(joints: dict[int, dict[str, float]], history: MissionHistory, step_ns: int) -> float:

@@ -152,22 +152,25 @@ class RunSummary:
         return out
 
 
-def summarise_bag(summary: RunSummary, bag_dir: Path) -> None:
-    """Fill ``summary`` from the recorded bag (works on a truncated bag)."""
+def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> None:
+    """Fill ``summary`` from the bag of a run in ``namespace`` (works on a truncated bag)."""
     info = bag_info(bag_dir)
     summary.bag, summary.bag_complete = str(info.path), info.complete
     summary.topic_counts = {topic.name: topic.message_count for topic in info.topics}
+    status_topic, state_topic, diagnostics_topic = (
+        topics.qualified(topic, namespace) for topic in (topics.GUIDANCE_STATUS, topics.OPERATING_STATE,
+                                                          topics.DIAGNOSTICS))
     task_errors, residuals = [], []
     for message, decoded in decode_messages(bag_dir):
-        if message.topic == topics.GUIDANCE_STATUS:
+        if message.topic == status_topic:
             task_errors.append(decoded.task_error)
             residuals.append(decoded.closure_residual)
             summary.held_ticks += bool(decoded.flags & FLAG_HOLD)
             summary.guard_crossing_ticks += bool(decoded.flags & FLAG_GUARD_CROSSING)
-        elif message.topic == topics.OPERATING_STATE:
+        elif message.topic == state_topic:
             states = ", ".join(f"{s.system}: {s.state_name}" for s in decoded.systems)
             summary.operating_state_changes.append(f"revision {decoded.chain_revision}: {states}")
-        elif message.topic == topics.DIAGNOSTICS:
+        elif message.topic == diagnostics_topic:
             for status in decoded.status:
                 values = {kv.key: kv.value for kv in status.values}
                 if status.message == CountingNode.PUBLISHED:
@@ -238,11 +241,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--restart", action="store_true",
                         help="restart mission or guidance when it dies mid-run (at most 3 times each); "
                              "the run resumes at the tick it was on (separate processes only: not with --compose)")
+    parser.add_argument("--namespace", default="",
+                        help="ROS namespace of every node of the run, e.g. rov1: topics /rov1/uvms/..., "
+                             "/rov1/clock and /rov1/diagnostics, so that suites run side by side on one domain")
     parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
     parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
     if not args.timeout > 0:
         parser.error(f"--timeout must be positive, got {args.timeout}")
+    try:
+        namespace = topics.normalise_namespace(args.namespace)
+    except ValueError as error:
+        parser.error(str(error))
     if args.compose and args.restart:
         parser.error("--restart cannot be combined with --compose: mission and guidance then share the "
                      "container's process, whose death ends the run; there is no process of theirs to restart")
@@ -253,12 +263,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
         run_dir = args.output if args.output is not None else Path("runs") / f"{scenario.stem}-{stamp}"
         bag_dir = run_dir / "bag"
-        commands = {node.name: node_command(node)
+        commands = {node.name: [*node_command(node), *topics.namespace_arguments(namespace)]
                     for node in suite_nodes(str(scenario), str(bag_dir), args.executor, args.switching, args.plant,
                                             restarts=args.restart)}
         recorder = {RECORDER: commands.pop(RECORDER)}
         if args.compose:
-            commands = {CONTAINER: container_command(str(scenario), args.executor, args.switching, args.plant)}
+            commands = {CONTAINER: [*container_command(str(scenario), args.executor, args.switching, args.plant),
+                                    *(["--ros-args", *topics.namespace_arguments(namespace)] if namespace else [])]}
         ends_run = CONTAINER if args.compose else SIM
         restart = {name: command for name, command in commands.items() if args.restart and name in RESTARTABLE}
     except PackageNotFoundError as error:
@@ -285,7 +296,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _stop(recording, timeout=RECORDER_STOP_WITHIN + 1.0)  # it first takes what is still on its way
     summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started, restarts=restarts)
     try:
-        summarise_bag(summary, bag_dir)
+        summarise_bag(summary, bag_dir, namespace)
     except BagError as error:
         summary.ok, summary.outcome = False, f"{outcome}; bag {bag_dir} unreadable: {error}"
     uncounted = sorted(set(COUNTING_NODES) - set(summary.counted_nodes))

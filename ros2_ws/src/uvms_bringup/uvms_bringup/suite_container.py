@@ -70,7 +70,8 @@ def share_sim_clock(nodes: Sequence[Node]) -> None:
     for node in nodes:
         if node is sims[0] or not node.get_parameter("use_sim_time").value:
             continue
-        for subscription in [s for s in node.subscriptions if s.topic_name == CLOCK_TOPIC]:
+        clock_topic = node.resolve_topic_name(CLOCK_TOPIC)  # remapped in a namespaced suite
+        for subscription in [s for s in node.subscriptions if s.topic_name == clock_topic]:
             node.destroy_subscription(subscription)
         sims[0].follow_clock(node.get_clock())
 

@@ -1,5 +1,5 @@
 # Parameters of the mission node.
-uvms_mission:
+/**/uvms_mission:  # the node in any namespace (run_suite --namespace)
   ros__parameters:
     scenario: package://uvms_core/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: true

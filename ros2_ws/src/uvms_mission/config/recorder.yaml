@@ -1,18 +1,18 @@
 # Parameters of the recorder node (uvms_mission recorder_node).
-uvms_recorder:
+/**/uvms_recorder:  # the node in any namespace (run_suite --namespace)
   ros__parameters:
-    # Topics to record; the suite's topics by default. Suite topics with a fixed
+    # Topics to record (relative ones in the node's namespace); the suite's topics by default. Suite topics with a fixed
     # type are subscribed at start, the others once a publisher appears.
     topics:
       - /clock
       - /diagnostics
-      - /uvms/joint_states
-      - /uvms/task_reference
-      - /uvms/reference_joint_states
-      - /uvms/active_chain
-      - /uvms/operating_state
-      - /uvms/guidance_status
-      - /uvms/environment
+      - uvms/joint_states
+      - uvms/task_reference
+      - uvms/reference_joint_states
+      - uvms/active_chain
+      - uvms/operating_state
+      - uvms/guidance_status
+      - uvms/environment
     # Bag folder (rosbag2 layout: metadata.yaml + <folder>_0.mcap); empty: runs/<UTC timestamp>.
     output: ""
     # Bytes of messages per MCAP chunk; a killed recorder loses at most the open chunk.

@@ -135,9 +135,9 @@ def describe_qos(profile: QoSProfile) -> str:
     return f"{profile.reliability.name.lower()}, {profile.durability.name.lower()}"
 
 
-def suite_qos(topic: str) -> QoSProfile:
-    """The QoS the suite publishes ``topic`` with, with the recorder's :data:`RECORD_HISTORY`."""
-    profile = topics.latched_qos() if topic in LATCHED_TOPICS else topics.stream_qos()
+def suite_qos(latched: bool) -> QoSProfile:
+    """The QoS the suite publishes a latched topic or a stream with, with the recorder's :data:`RECORD_HISTORY`."""
+    profile = topics.latched_qos() if latched else topics.stream_qos()
     profile.history = RECORD_HISTORY
     return profile
 
@@ -181,8 +181,9 @@ class RecorderNode(Node):
         self._recorded: dict[str, tuple[Subscription, QoSProfile]] = {}
         self._offered: dict[str, list[QosProfileRecord]] = {}
         self._waiting = [topic for topic in resolved if topic not in subscribe_now]
+        latched = {self._resolve(topic) for topic in LATCHED_TOPICS}
         for topic, type_name in subscribe_now.items():
-            self._subscribe(topic, type_name, suite_qos(topic))
+            self._subscribe(topic, type_name, suite_qos(topic in latched))
         # Wall-time timers: under use_sim_time a node timer follows /clock, which may stall or never start.
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(GRAPH_POLL_PERIOD, self._poll_graph, clock=wall)

@@ -22,15 +22,21 @@ written reliable, transient_local, keep last :data:`STREAM_DEPTH`
 
 from __future__ import annotations
 
+from typing import Iterable
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-JOINT_STATES = "/uvms/joint_states"
-TASK_REFERENCE = "/uvms/task_reference"
-REFERENCE_JOINT_STATES = "/uvms/reference_joint_states"
-ACTIVE_CHAIN = "/uvms/active_chain"
-OPERATING_STATE = "/uvms/operating_state"
-GUIDANCE_STATUS = "/uvms/guidance_status"
-ENVIRONMENT = "/uvms/environment"
+# The suite's own topics are relative: a node resolves them in its namespace, so ``-r __ns:=/rov1``
+# moves a whole suite to /rov1/uvms/... and two suites run side by side on one domain.
+JOINT_STATES = "uvms/joint_states"
+TASK_REFERENCE = "uvms/task_reference"
+REFERENCE_JOINT_STATES = "uvms/reference_joint_states"
+ACTIVE_CHAIN = "uvms/active_chain"
+OPERATING_STATE = "uvms/operating_state"
+GUIDANCE_STATUS = "uvms/guidance_status"
+ENVIRONMENT = "uvms/environment"
+# ROS's own conventions are absolute: rclpy's sim time reads /clock, diagnostic tools /diagnostics.
+# A namespaced suite remaps both into its namespace (:func:`namespace_arguments`).
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
 
@@ -68,3 +74,49 @@ def live_stream_qos() -> QoSProfile:
     profile = stream_qos()
     profile.durability = DurabilityPolicy.VOLATILE
     return profile
+
+
+def normalise_namespace(namespace: str) -> str:
+    """``namespace`` as ROS writes it: ``""`` for none, else ``/a/b`` (a leading slash, no trailing one).
+
+    Raises ValueError for a name ROS would refuse (each part: letters, digits and underscores, not
+    starting with a digit).
+    """
+    parts = [part for part in namespace.strip().strip("/").split("/")]
+    if parts == [""]:
+        return ""
+    for part in parts:
+        if not part or not (part[0].isalpha() or part[0] == "_") or not all(c.isalnum() or c == "_" for c in part):
+            raise ValueError(f"namespace {namespace!r} is not a ROS namespace (parts of letters, digits and "
+                             "underscores, not starting with a digit)")
+    return "/" + "/".join(parts)
+
+
+def namespace_arguments(namespace: str) -> list[str]:
+    """ROS arguments that put a node in ``namespace`` with the clock and diagnostics of that namespace
+    (``-r __ns:=/rov1 -r /clock:=/rov1/clock -r /diagnostics:=/rov1/diagnostics``); none for ``""``."""
+    ns = normalise_namespace(namespace)
+    if not ns:
+        return []
+    return ["-r", f"__ns:={ns}", "-r", f"{CLOCK}:={ns}{CLOCK}", "-r", f"{DIAGNOSTICS}:={ns}{DIAGNOSTICS}"]
+
+
+def qualified(topic: str, namespace: str) -> str:
+    """The fully qualified name of a suite topic in ``namespace`` (what a bag of that run records).
+
+    Every suite topic is under the namespace, the absolute ones too (:func:`namespace_arguments`).
+    """
+    return normalise_namespace(namespace) + "/" + topic.lstrip("/")
+
+
+def recorded_namespace(recorded: Iterable[str]) -> str:
+    """The namespace of the run whose fully qualified topic names are ``recorded`` (e.g. a bag's channels).
+
+    It is found from the joint-state stream, ``<ns>/uvms/joint_states``; ``""`` when that is at the
+    root or absent. Raises ValueError when the names hold the stream of more than one namespace.
+    """
+    suffix = "/" + JOINT_STATES
+    found = sorted({name[: -len(suffix)] for name in recorded if name.endswith(suffix)})
+    if len(found) > 1:
+        raise ValueError(f"topics of more than one suite namespace: {found}")
+    return found[0] if found else ""

@@ -1,6 +1,6 @@
 # Parameters of the simulated-vehicle node (ros2 run uvms_sim sim_node
 #   --ros-args --params-file <share>/uvms_sim/config/sim.yaml).
-uvms_sim:
+/**/uvms_sim:  # the node in any namespace (run_suite --namespace)
   ros__parameters:
     # Scenario file: a path, or package://uvms_core/scenarios/<name>.yaml (installed copies).
     # The plant holds the variables of its non-virtual chains; step, duration and faults come from it.

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import importlib
 import os
-from collections import Counter
+from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -44,8 +44,8 @@ from uvms_mission.bag import (
 from uvms_core.errors import UvmsError
 from uvms_core.messages import STATE_NAMES
 from uvms_core.scenario import ScenarioError, load_scenario
-from uvms_ros.topics import (ACTIVE_CHAIN, DIAGNOSTICS, GUIDANCE_STATUS, JOINT_STATES,
-                             OPERATING_STATE, REFERENCE_JOINT_STATES, TASK_REFERENCE)
+from uvms_ros.topics import (ACTIVE_CHAIN, DIAGNOSTICS, GUIDANCE_STATUS, JOINT_STATES, OPERATING_STATE,
+                             REFERENCE_JOINT_STATES, TASK_REFERENCE, qualified, recorded_namespace)
 from uvms_core.scene_builder import BuiltScene, build_scene
 
 SUITE_TOPICS = (JOINT_STATES, REFERENCE_JOINT_STATES, TASK_REFERENCE, ACTIVE_CHAIN, OPERATING_STATE, GUIDANCE_STATUS)
@@ -106,6 +106,7 @@ class Run:
     run_complete: dict[str, str] | None             # key-values of the sim's "run complete" diagnostic
     warnings: list[str] = field(default_factory=list)   # what makes the bag suspect (shown in the report)
     built: BuiltScene | None = None                 # the scenario's scene, None without a scenario
+    namespace: str = ""                             # the run's ROS namespace ("" at the root), from its topics
 
     @property
     def joints(self) -> JointSeries | None:
@@ -122,9 +123,13 @@ class Run:
             return None
         return float(np.median(np.diff(joints.stamps)))
 
+    def topic(self, name: str) -> str:
+        """The recorded name of the suite topic ``name`` (qualified in the run's namespace)."""
+        return qualified(name, self.namespace)
+
     def recorded(self, topic: str) -> bool:
-        """Whether the bag holds messages of ``topic``."""
-        return self.topic_counts.get(topic, 0) > 0
+        """Whether the bag holds messages of the suite topic ``topic`` in the run's namespace."""
+        return self.topic_counts.get(self.topic(topic), 0) > 0
 
 
 def resolve_bag(path: str | Path) -> Path:
@@ -233,15 +238,20 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
     Raises :class:`ReviewError` for a missing or unreadable bag or one without any suite topic.
     """
     file = resolve_bag(path)
+    suffixes = tuple("/" + topic.lstrip("/") for topic in (*SUITE_TOPICS, DIAGNOSTICS))
     try:
         counts: Counter[str] = Counter()
-        rows: dict[str, list[tuple[float, float, Any]]] = {topic: [] for topic in (*SUITE_TOPICS, DIAGNOSTICS)}
-        for record, message in _decode(file, set(rows), counts):
+        recorded: dict[str, list[tuple[float, float, Any]]] = defaultdict(list)
+        for record, message in _decode(file, lambda topic: topic.endswith(suffixes), counts):
             log = record.log_time * NANOSECONDS
-            rows[record.topic].append((_stamp(message, log), log, message))
+            recorded[record.topic].append((_stamp(message, log), log, message))
+        namespace = recorded_namespace(counts)
     except BagError as error:
         raise ReviewError(f"{file}: {error}") from None
-    rows = {topic: found for topic, found in rows.items() if found}
+    except ValueError as error:
+        raise ReviewError(f"{file}: {error}") from None
+    rows = {topic: recorded[qualified(topic, namespace)] for topic in (*SUITE_TOPICS, DIAGNOSTICS)
+            if recorded.get(qualified(topic, namespace))}
     if not any(topic in rows for topic in SUITE_TOPICS):
         raise ReviewError(f"{file}: no message on any suite topic ({', '.join(SUITE_TOPICS)}); "
                           f"the bag holds {sorted(counts) or 'no messages'}")
@@ -270,7 +280,7 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
                         "(a corrupt chunk ends the reading)")
     run = Run(file, summary_count == read_count, dict(counts), series, status, state_times, state_labels,
               _switches(state_times, state_labels), subchain_of, hint,
-              _run_complete(m for _s, _l, m in rows.get(DIAGNOSTICS, [])), warnings)
+              _run_complete(m for _s, _l, m in rows.get(DIAGNOSTICS, [])), warnings, namespace=namespace)
     chosen = scenario if scenario is not None else _find_scenario(hint)
     if chosen is not None:
         run.built = open_scenario(chosen)
@@ -278,10 +288,10 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
         real = run.built.scenario.hardware_variables()
         absent = [v for v in real if joints is not None and v not in joints.names]
         if absent:
-            raise ReviewError(f"scenario {chosen} does not match {file}: {JOINT_STATES} lacks its joints "
+            raise ReviewError(f"scenario {chosen} does not match {file}: {run.topic(JOINT_STATES)} lacks its joints "
                               f"{', '.join(absent[:6])}{' ...' if len(absent) > 6 else ''} (pass the right --scenario)")
     elif hint:
-        run.warnings.append(f"scenario file {hint} (named by {ACTIVE_CHAIN}) not found: pass --scenario")
+        run.warnings.append(f"scenario file {hint} (named by {run.topic(ACTIVE_CHAIN)}) not found: pass --scenario")
     return run
 
 
@@ -295,8 +305,8 @@ def _summary_count(file: Path) -> int | None:
     return summary.statistics.message_count if summary is not None and summary.statistics is not None else None
 
 
-def _decode(file: Path, topics: set[str], counts: Counter[str]) -> Iterable[tuple[Any, Any]]:
-    """Decoded messages of ``topics`` (other topics are only counted into ``counts``, not decoded).
+def _decode(file: Path, wanted: Callable[[str], bool], counts: Counter[str]) -> Iterable[tuple[Any, Any]]:
+    """Decoded messages of the topics ``wanted`` accepts (others are only counted into ``counts``, not decoded).
 
     A topic whose recorded schema equals the installed definition of its type
     is decoded by rclpy (C, fast); any other (a bag recorded before a message
@@ -308,7 +318,7 @@ def _decode(file: Path, topics: set[str], counts: Counter[str]) -> Iterable[tupl
     decoders: dict[str, Callable[[bytes], Any]] = {}
     for record, schema in messages_with_schemas(file):
         counts[record.topic] += 1
-        if record.topic not in topics:
+        if not wanted(record.topic):
             continue
         if record.topic not in decoders:
             decoders[record.topic] = _decoder(factory, schema, file, record.topic)

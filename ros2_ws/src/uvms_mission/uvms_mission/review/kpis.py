@@ -107,7 +107,8 @@ def task_errors(run: Run, kinematics: Kinematics | None) -> TaskErrors | None:
         else:
             unmeasured[name] = ("imposed, not measured: its chain closes no circuit (its error shows in the "
                                 "grasp variables)" if name in virtual else
-                                f"not in {JOINT_STATES}; a virtual variable's actual value needs the scenario")
+                                f"not in {run.topic(JOINT_STATES)}; a virtual variable's actual value needs the "
+                                "scenario")
             continue
         actual[valid, column] = source[rows[valid]]
         if built is not None:
@@ -132,7 +133,7 @@ def compute_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
     """Every KPI of a run (see the module docstring and each KPI's description)."""
     kpis: list[Kpi] = []
     kpis += _task_kpis(run, kinematics)
-    kpis += _kinematic_kpis(kinematics)
+    kpis += _kinematic_kpis(run, kinematics)
     kpis += _switch_kpis(run)
     kpis += _status_kpis(run)
     kpis.append(_real_time_factor(run))
@@ -141,10 +142,10 @@ def compute_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
 
 def _task_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
     result = task_errors(run, kinematics)
-    description = (f"norm over the primary variables of q_d ({TASK_REFERENCE}) − q_a (hardware joints as "
+    description = (f"norm over the primary variables of q_d ({run.topic(TASK_REFERENCE)}) − q_a (hardware joints as "
                    f"recorded, virtual variables by closure of the scene), angles wrapped")
     if result is None:
-        note = _missing(f"{TASK_REFERENCE} or {JOINT_STATES}")
+        note = _missing(f"{run.topic(TASK_REFERENCE)} or {run.topic(JOINT_STATES)}")
         return [Kpi("task_error_max", None, "m or rad", description, note),
                 Kpi("task_error_rms", None, "m or rad", description, note)]
     norm = error_norm(result.errors)
@@ -163,7 +164,7 @@ def _grouped(reasons: dict[str, str]) -> dict[str, str]:
     return {", ".join(members): reason for reason, members in names.items()}
 
 
-def _kinematic_kpis(kinematics: Kinematics | None) -> list[Kpi]:
+def _kinematic_kpis(run: Run, kinematics: Kinematics | None) -> list[Kpi]:
     names = [("ee_position_error_max", "m"), ("ee_position_error_rms", "m"), ("ee_orientation_error_max", "rad"),
              ("grasp_position_error_max", "m"), ("grasp_orientation_error_max", "rad"),
              ("closure_residual_fk_max", "m or rad"), ("vehicle_travel", "m"), ("vehicle_time_moving", "s")]
@@ -175,13 +176,14 @@ def _kinematic_kpis(kinematics: Kinematics | None) -> list[Kpi]:
         "grasp_position_error_max": "max position closure error of the grasp circuits (desired virtual chains)",
         "grasp_orientation_error_max": "max orientation closure error of the grasp circuits (desired virtual chains)",
         "closure_residual_fk_max": f"max |closure error| of every circuit with the recorded joints and the virtual "
-                                   f"chains at guidance's reference q_r of the same instant ({REFERENCE_JOINT_STATES})",
+                                   "chains at guidance's reference q_r of the same instant "
+                                   f"({run.topic(REFERENCE_JOINT_STATES)})",
         "vehicle_travel": "path length of the vehicle reference points (sum over vehicles)",
         "vehicle_time_moving": f"sim time during which any vehicle moves faster than {MOVING_SPEED} m/s "
                                f"or turns faster than {MOVING_RATE} rad/s",
     }
     if kinematics is None:
-        note = f"needs the scenario (--scenario) and {JOINT_STATES}"
+        note = f"needs the scenario (--scenario) and {run.topic(JOINT_STATES)}"
         return [Kpi(name, None, unit, descriptions[name], note) for name, unit in names]
     ee = [k for k, c in enumerate(kinematics.closing) if kinematics.roles[c] in ("task", "grasp")]
     grasp = [k for k, c in enumerate(kinematics.closing) if kinematics.roles[c] == "grasp"]
@@ -202,9 +204,9 @@ def _kinematic_kpis(kinematics: Kinematics | None) -> list[Kpi]:
     notes["ee_position_error_rms"] = notes["ee_orientation_error_max"] = notes["ee_position_error_max"]
     notes["grasp_orientation_error_max"] = notes["grasp_position_error_max"]
     if values["ee_position_error_max"] is None and ee:
-        notes["ee_position_error_max"] = notes["ee_position_error_rms"] = _missing(TASK_REFERENCE)
+        notes["ee_position_error_max"] = notes["ee_position_error_rms"] = _missing(run.topic(TASK_REFERENCE))
     if values["closure_residual_fk_max"] is None and kinematics.closing:
-        notes["closure_residual_fk_max"] = _missing(REFERENCE_JOINT_STATES)
+        notes["closure_residual_fk_max"] = _missing(run.topic(REFERENCE_JOINT_STATES))
     travel, moving, per_vehicle = vehicle_motion(kinematics)
     values["vehicle_travel"], values["vehicle_time_moving"] = travel, moving
     kpis = [Kpi(name, values[name], unit, descriptions[name], notes.get(name, "")) for name, unit in names]
@@ -246,10 +248,10 @@ def velocity_jump(joints: JointSeries, time: float) -> float | None:
 
 
 def _switch_kpis(run: Run) -> list[Kpi]:
-    jump_description = (f"max |Δ joint velocity| between consecutive {JOINT_STATES} samples within "
+    jump_description = (f"max |Δ joint velocity| between consecutive {run.topic(JOINT_STATES)} samples within "
                         f"±{SWITCH_WINDOW} s of a switch")
     if not run.recorded(OPERATING_STATE):
-        note = _missing(OPERATING_STATE)
+        note = _missing(run.topic(OPERATING_STATE))
         return [Kpi("state_switches", None, "", "operating-state changes", note),
                 Kpi("velocity_jump_at_switch_max", None, "m/s or rad/s", jump_description, note)]
     switches = [{"time": s.time, "system": s.system, "from": s.before, "to": s.after} for s in run.switches]
@@ -259,7 +261,7 @@ def _switch_kpis(run: Run) -> list[Kpi]:
     known = [j for j in jumps if j is not None]
     note = "" if run.switches else "no switch"
     if run.switches and run.joints is None:
-        note = _missing(JOINT_STATES)
+        note = _missing(run.topic(JOINT_STATES))
     return [Kpi("state_switches", len(run.switches), "", "operating-state changes (times in detail)", detail=switches),
             Kpi("velocity_jump_at_switch_max", max(known) if known else None, "m/s or rad/s", jump_description, note)]
 
@@ -281,19 +283,19 @@ def _status_kpis(run: Run) -> list[Kpi]:
     for name, unit, source, reduce, description in specs:
         values = status.get(source, np.array([]))
         values = _finite(values[solved] if name.startswith("solve_time") and values.size else values)
-        note = "" if values.size else _missing(f"{GUIDANCE_STATUS}.{source}")
+        note = "" if values.size else _missing(f"{run.topic(GUIDANCE_STATUS)}.{source}")
         if not values.size and source in status:
             note = "guidance held every tick"
         kpis.append(Kpi(name, reduce(values) if values.size else None, unit, description, note))
     kpis.append(Kpi("guidance_held_ticks", int(np.sum(held)) if held is not None else None, "",
                     "ticks on which guidance held the last safe reference (FLAG_HOLD)",
-                    "" if held is not None else _missing(f"{GUIDANCE_STATUS}.flags")))
+                    "" if held is not None else _missing(f"{run.topic(GUIDANCE_STATUS)}.flags")))
     return kpis
 
 
 def _real_time_factor(run: Run) -> Kpi:
     description = ("simulated time / wall time of the sim's stepping, from its final OK 'run complete' "
-                   f"diagnostic on {DIAGNOSTICS}")
+                   f"diagnostic on {run.topic(DIAGNOSTICS)}")
     values = run.run_complete
     if values is None:
         reason = "not available: no 'run complete' diagnostic in the bag"

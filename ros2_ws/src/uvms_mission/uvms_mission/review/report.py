@@ -38,7 +38,7 @@ def kpis_json(run: Run, kpis: Sequence[Kpi]) -> dict[str, Any]:
         "complete": run.complete,
         "scenario": run.built.scenario.file if run.built is not None else None,
         "topics": run.topic_counts,
-        "not_recorded": [t for t in SUITE_TOPICS if not run.recorded(t)],
+        "not_recorded": [run.topic(t) for t in SUITE_TOPICS if not run.recorded(t)],
         "warnings": run.warnings,
         "kpis": {kpi.name: kpi.to_json() for kpi in kpis},
     }
@@ -104,7 +104,7 @@ def review(path: str | Path, output: str | Path | None = None, scenario: str | P
             written = make(out / name)
             if written is not None:
                 result.images[caption] = written
-    missing = [t for t in SUITE_TOPICS if not run.recorded(t)]
+    missing = [run.topic(t) for t in SUITE_TOPICS if not run.recorded(t)]
     summary = (f"<p>bag <code>{html.escape(str(run.bag))}</code> ({'complete' if run.complete else 'truncated'}), "
                f"scenario: {html.escape(run.built.scenario.file) if run.built else 'unknown (no scene pictures)'}"
                f"</p><p>not recorded: {html.escape(', '.join(missing) or 'nothing')}</p>")
