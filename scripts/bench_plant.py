@@ -28,7 +28,7 @@ from uvms_core.scenario import load_scenario  # noqa: E402
 from uvms_core.scene_builder import BuiltScene, build_scene  # noqa: E402
 from uvms_sim.dynamics.parameters import plant_parameters  # noqa: E402
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
-from uvms_sim.plant import KinematicPlant  # noqa: E402
+from uvms_sim.kinematic_plant import KinematicPlant  # noqa: E402
 
 DEFAULT_SCENARIOS = ("7.1.1", "3d-ur5-mobile", "3d-panda-limits")
 BASELINE_FACTOR = 50

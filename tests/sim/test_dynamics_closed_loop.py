@@ -29,7 +29,7 @@ from uvms_core.scenario import load_scenario  # noqa: E402
 from uvms_bringup.closed_loop import ClosedLoopHistory, run_closed_loop  # noqa: E402
 from uvms_sim.dynamics.parameters import plant_parameters  # noqa: E402
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
-from uvms_sim.plant import KinematicPlant  # noqa: E402
+from uvms_sim.kinematic_plant import KinematicPlant  # noqa: E402
 
 SCENARIOS = REPO / "config" / "scenarios"
 CURRENT = {"environment": {"current": {"velocity": [0.2, 0.0, 0.0], "ramp_time": 2.0}}}

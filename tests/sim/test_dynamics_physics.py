@@ -19,7 +19,7 @@ from uvms_sim.dynamics.parameters import (  # noqa: E402
     PlantParameterError, plant_parameters, read_plant_file, scenario_plant_parameters)
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
 from uvms_sim.dynamics.thrusters import ThrusterBank, allocation_matrix  # noqa: E402
-from uvms_sim.plant import PlantInputError  # noqa: E402
+from uvms_sim.kinematic_plant import PlantInputError  # noqa: E402
 
 SCENARIOS = REPO / "config" / "scenarios"
 VEHICLE_ONLY = """

@@ -3,7 +3,7 @@
 Per tick t_k = k Δt the same library objects as the nodes, combined as the lockstep nodes
 combine them (:mod:`uvms_core.lockstep`):
 
-1. sim: scheduled joint locks due at t_k (:class:`~uvms_sim.plant.FaultSchedule`);
+1. sim: scheduled joint locks due at t_k (:class:`~uvms_sim.kinematic_plant.FaultSchedule`);
    q_a(t_k) = the plant's positions and rates;
 2. mission (``mission_node``): ``observe(q_a, t_k)`` then ``verify_state`` on the measured
    state (:class:`~uvms_mission.mission_core.MissionSupervisor`); a new revision's active chain
@@ -41,7 +41,7 @@ from uvms_mission.mission_core import MissionSupervisor
 from uvms_mission.task import SwitchingMode
 from uvms_sim.dynamics.parameters import read_plant_file, scenario_plant_parameters
 from uvms_sim.dynamics.plant import DynamicPlant
-from uvms_sim.plant import FaultSchedule, ReferenceReport
+from uvms_sim.kinematic_plant import FaultSchedule, ReferenceReport
 
 
 class Plant(Protocol):

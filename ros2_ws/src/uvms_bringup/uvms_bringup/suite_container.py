@@ -41,7 +41,7 @@ from uvms_ros.node_support import NodeConfigurationError, run_nodes
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_mission.mission_node import MissionNode
 from uvms_bringup.suite import RECORDER, node_arguments, suite_nodes
-from uvms_sim.plant import PlantInputError
+from uvms_sim.kinematic_plant import PlantInputError
 from uvms_sim.sim_node import SimNode
 
 NODE_CLASSES: dict[str, Callable[..., Node]] = {

@@ -5,7 +5,7 @@ non-virtual chains, scenario names) at their initial positions; faults of the
 scenario lock joints at their time. Parameter ``plant`` (default: the
 scenario's ``plant.model``) picks it:
 
-- ``kinematic``: :class:`~uvms_sim.plant.KinematicPlant`, the joints follow
+- ``kinematic``: :class:`~uvms_sim.kinematic_plant.KinematicPlant`, the joints follow
   their references, optionally with first-order lags (``lag_joints``,
   ``lag_time_constants``) and rate limits (``rate_limit_joints``, ``rate_limits``);
 - ``dynamic``: :class:`~uvms_sim.dynamics.plant.DynamicPlant`, vehicle and arm
@@ -52,7 +52,7 @@ from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
 from uvms_sim.dynamics.plant import DynamicPlant
-from uvms_sim.plant import FaultSchedule, KinematicPlant, PlantInputError
+from uvms_sim.kinematic_plant import FaultSchedule, KinematicPlant, PlantInputError
 
 EXIT_REFERENCE_TIMEOUT = 3
 EXIT_START_TIMEOUT = 4

@@ -1,6 +1,6 @@
 """Dynamic plant: the vehicle and arm joints move under thrust, joint torque and water loads.
 
-Same interface as :class:`uvms_sim.plant.KinematicPlant` (``names``, ``positions``,
+Same interface as :class:`uvms_sim.kinematic_plant.KinematicPlant` (``names``, ``positions``,
 ``velocities``, ``locked``, ``lock``, ``apply_reference``), so the sim node can swap it in.
 :meth:`DynamicPlant.apply_reference` receives q_r(t_{k+1}) once per guidance step Δt and
 integrates the physics over Δt in ``internal_step`` substeps h (default 1 ms):
@@ -38,7 +38,7 @@ from uvms_sim.dynamics.hydrodynamics import PLANAR_DOFS, hydrodynamic_wrench, re
 from uvms_sim.dynamics.parameters import PlantParameters, plant_parameters
 from uvms_sim.dynamics.rigid_body import UvmsModel, build_uvms_model
 from uvms_sim.dynamics.thrusters import ThrusterBank
-from uvms_sim.plant import PlantInputError, ReferenceReport
+from uvms_sim.kinematic_plant import PlantInputError, ReferenceReport
 
 SPATIAL_DOFS = np.arange(6)
 

@@ -39,7 +39,7 @@ from uvms_core.kinematics.vehicle import body_rotation, euler_rate_matrix, eta_r
 from uvms_core.scenario import PlanarSerialParams, UrdfParams
 from uvms_core.scene_builder import BuiltScene, mount_transform, resolve_urdf_path
 from uvms_sim.dynamics.parameters import PlantParameters
-from uvms_sim.plant import PlantInputError
+from uvms_sim.kinematic_plant import PlantInputError
 
 ROD_RADIUS = 0.05
 """m, radius of the slender-rod links of planar arms (only their axial inertia m r²/2 uses it)."""
@@ -241,7 +241,7 @@ def _add_urdf_arm(model: pin.Model, parent: int, mount: pin.SE3, name: str, para
 def build_uvms_model(built: BuiltScene, plant: PlantParameters) -> UvmsModel:
     """Pinocchio model of every vehicle and arm chain of ``built``'s scenario (module docstring).
 
-    :class:`~uvms_sim.plant.PlantInputError` for chains the dynamic plant cannot model (DH arms,
+    :class:`~uvms_sim.kinematic_plant.PlantInputError` for chains the dynamic plant cannot model (DH arms,
     arms not mounted on a vehicle's body).
     """
     scenario = built.scenario

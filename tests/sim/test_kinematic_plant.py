@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from uvms_sim.plant import FaultSchedule, KinematicPlant, PlantInputError
+from uvms_sim.kinematic_plant import FaultSchedule, KinematicPlant, PlantInputError
 
 
 def test_follows_named_references_and_reports_velocity() -> None:
