@@ -42,7 +42,7 @@ class Status:
 
 
 @dataclass
-class Sample:
+class ReceivedJointState:
     """One JointState as received: arrival (monotonic s), stamp (ns), names, positions, velocities."""
 
     arrival: float
@@ -57,9 +57,9 @@ class RunRecord:
     """What the probe saw, plus the processes' output."""
 
     statuses: list[Status] = field(default_factory=list)
-    actual: list[Sample] = field(default_factory=list)
-    references: list[Sample] = field(default_factory=list)
-    guidance_input: list[Sample] = field(default_factory=list)   # the sequenced q_a guidance reads (if any)
+    actual: list[ReceivedJointState] = field(default_factory=list)
+    references: list[ReceivedJointState] = field(default_factory=list)
+    guidance_input: list[ReceivedJointState] = field(default_factory=list)   # the sequenced q_a guidance reads (if any)
     stop_time: float | None = None       # monotonic s when the feedback was cut
     restart_time: float | None = None    # monotonic s when the bridge was killed and started again
     outputs: dict[str, str] = field(default_factory=dict)
@@ -69,7 +69,7 @@ class RunRecord:
         """The first status arriving after ``t`` with all of ``flags``."""
         return next((s for s in self.statuses if s.arrival > t and s.flags & flags == flags), None)
 
-    def periods(self, samples: Sequence[Status | Sample], start: float, end: float) -> np.ndarray:
+    def periods(self, samples: Sequence[Status | ReceivedJointState], start: float, end: float) -> np.ndarray:
         """Arrival intervals (s) of the samples arriving in [start, end]."""
         t = np.array([s.arrival for s in samples if start <= s.arrival <= end])
         return np.diff(t)
@@ -189,10 +189,10 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
         with lock:
             record.statuses.append(Status(time.monotonic(), stamp(msg), msg.flags, msg.task_error, msg.message))
 
-    def joint_recorder(target: list[Sample]):
+    def joint_recorder(target: list[ReceivedJointState]):
         def on_joint_state(msg: JointState) -> None:
             with lock:
-                target.append(Sample(time.monotonic(), stamp(msg), list(msg.name), list(msg.position),
+                target.append(ReceivedJointState(time.monotonic(), stamp(msg), list(msg.name), list(msg.position),
                                      list(msg.velocity)))
         return on_joint_state
 
