@@ -65,21 +65,20 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from builtin_interfaces.msg import Duration as DurationMsg
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from uvms_msgs.msg import TaskReference
 
-from uvms_bridge.config import (BridgeConfigError, ParameterSource, hardware_chains, parse_bridge_config,
-                                read_params_file)
+from uvms_bridge.config import (BridgeConfigError, CommandLineSource, hardware_chains, parameter_sources,
+                                parse_bridge_config, read_params_file)
+from uvms_bridge.controller_side import FeedbackStream, command_qos, feedback_qos
 from uvms_bridge.mapping import (ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping)
 from uvms_ros import topics
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
@@ -93,66 +92,6 @@ MISSION_SILENCE = 1.0  # s of wall time without the mission's answer before a WA
 def stamp_seconds(msg: JointState) -> float:
     """The header stamp of ``msg`` in s."""
     return msg.header.stamp.sec + msg.header.stamp.nanosec / NANOSECONDS_PER_SECOND
-
-
-def command_qos(depth: int) -> QoSProfile:
-    """QoS of the controller commands: reliable, volatile, keep last ``depth`` (ros2_control, MAVROS defaults)."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-
-
-def feedback_qos(reliability: str) -> QoSProfile:
-    """QoS of the feedback subscriptions: keep last 10, volatile, best effort (matches any publisher) or reliable."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                      reliability=ReliabilityPolicy.BEST_EFFORT if reliability == "best_effort"
-                      else ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-
-
-def parameter_sources(argv: Sequence[str]) -> tuple[list[str], set[str]]:
-    """The ``--params-file`` paths and ``-p`` parameter names of a ROS command line, in order."""
-    files, cli, ros_args = [], set(), False
-    tokens = list(argv)
-    for i, token in enumerate(tokens):
-        if token == "--ros-args":
-            ros_args = True
-        elif token == "--":
-            ros_args = False
-        elif ros_args and token == "--params-file" and i + 1 < len(tokens):
-            files.append(tokens[i + 1])
-        elif ros_args and token in ("-p", "--param") and i + 1 < len(tokens):
-            cli.add(tokens[i + 1].split(":=")[0].split(":")[-1])
-    return files, cli
-
-
-class CommandLineSource(ParameterSource):
-    """A :class:`ParameterSource` that knows which parameters ``-p`` set (those win over files)."""
-
-    def __init__(self, files: list, cli: set[str]) -> None:
-        super().__init__(files)
-        self.cli = cli
-
-    def locate(self, key: str) -> tuple[str, int | None]:
-        """``command line (-p key:=...)`` for a ``-p`` parameter, else the file and line."""
-        if key in self.cli:
-            return f"command line (-p {key}:=...)", None
-        return super().locate(key)
-
-
-@dataclass
-class FeedbackStream:
-    """Latest converted feedback of one chain (suite units) and when it arrived (monotonic s)."""
-
-    topic: str
-    timeout: float
-    positions: list[float]
-    velocities: list[float]
-    arrival: float | None = None
-    problem: str = ""
-    count: int = field(default=0)
-
-    def age(self, now: float) -> float:
-        """Seconds since the last good message (infinite before the first)."""
-        return float("inf") if self.arrival is None else now - self.arrival
 
 
 class BridgeNode(Node):

@@ -1,65 +1,23 @@
-"""The bridge's configuration: ROS parameters of node ``uvms_bridge``, validated at start (no rclpy).
+"""Validation of the bridge's parameters against the scenario's hardware chains (:func:`parse_bridge_config`).
 
-The mapping lives in ordinary ROS 2 parameters (nested keys in a
-``--params-file``, dotted names for ``-p``), e.g. ``vehicles.v1.world``.
-Nothing is evaluated: every value is data of a fixed type. Every problem is a
-:class:`BridgeConfigError` naming the file and line where the parameter was
-set (found in the ``--params-file`` files), the parameter name and the
-reason, e.g.::
-
-    config/bluerov2_5fn_arm.yaml:31: vehicles.v1.world: 'nwu' is not a world frame convention (use one of: enu, ned)
-
-Parameters (units and frames; defaults in brackets):
-
-- ``suite.world`` [enu], ``suite.body`` [flu]: axes of the suite's own world
-  and vehicle-body frames (the scenario's x, y, z, yaw, pitch, roll are in
-  them, ``R = Rz(yaw) Ry(pitch) Rx(roll)``);
-- ``vehicles.<chain>``, one per vehicle chain of the scenario:
-  ``world`` / ``body`` (controller axis conventions, required),
-  ``world_frame_id`` / ``body_frame_id`` (header frame names, required),
-  ``origin.{x,y,z}`` (m) and ``origin.{roll,pitch,yaw}`` (``angle_unit``):
-  pose of the suite world frame in the controller world frame [0],
-  ``angle_unit`` [rad] (``rad`` | ``deg``), ``planar_z`` (m, suite world) for
-  planar vehicles [0], ``pose_topic``, ``twist_topic`` (empty: not published),
-  ``twist_frame`` [world] (``world`` | ``body``: axes of the twist setpoint),
-  ``odometry_topic`` (required), ``feedback_timeout`` (s) [0.1];
-- ``arms.<chain>``, one per arm chain of the scenario: ``joint_names`` (the
-  controller's joint order, required), ``joints.<controller joint>`` with
-  ``variable`` (scenario variable), ``unit`` [rad] (``rad`` | ``deg`` | ``m`` |
-  ``mm``), ``sign`` [1] (±1) and ``offset`` [0] (controller value, in
-  ``unit``, at variable 0), or ``fixed`` (a constant command in ``unit``, for
-  joints the scenario does not model, e.g. a jaw); ``trajectory_topic``,
-  ``forward_topic`` (empty: not published), ``time_from_start`` (s) [0.05],
-  ``trajectory_velocities`` [true], ``joint_states_topic`` (required),
-  ``feedback_timeout`` (s) [0.05];
-- ``expected_subscribers`` [2], ``start_delay`` (s) [0.5]: the bridge's
-  clock starts once ``/uvms/joint_states`` has that many subscriptions
-  (mission, guidance) and every feedback stream is fresh;
-- ``command_rate`` [0]: Hz of command rounds at most (0: one per reference);
-- ``qos.command_depth`` [10], ``qos.feedback_reliability`` [best_effort]
-  (``best_effort`` | ``reliable``).
-
-Every hardware chain of the scenario must be mapped, and every one of its
-variables must appear exactly once in its map.
+The parameters are the flat dotted names of :mod:`uvms_bridge.config`; every
+problem is a :class:`~uvms_bridge.config.sources.BridgeConfigError` located by
+the :class:`~uvms_bridge.config.sources.ParameterSource`.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-import yaml
-
+from uvms_bridge.config.model import UNITS, ArmConfig, BridgeConfig, HardwareChain, JointMap, VehicleConfig
+from uvms_bridge.config.sources import ParameterSource, read_params_file
 from uvms_bridge.frames import BODY_CONVENTIONS, WORLD_CONVENTIONS
-from uvms_core.errors import UvmsError
 
-NODE_NAME = "uvms_bridge"
 TOPIC_PATTERN = re.compile(r"^/?[A-Za-z~][A-Za-z0-9_/~{}]*$")
 FRAME_ID_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_./-]*$")
-UNITS = {"rad": 1.0, "deg": 180.0 / math.pi, "m": 1.0, "mm": 1000.0}  # controller units per suite unit
 ANGLE_UNITS = ("rad", "deg")
 REVOLUTE_UNITS = ("rad", "deg")
 PRISMATIC_UNITS = ("m", "mm")
@@ -67,191 +25,6 @@ PRISMATIC_UNITS = ("m", "mm")
 NODE_PARAMETERS = {"scenario", "executor", "use_sim_time", "start_type_description_service",
                    "expected_subscribers", "start_delay", "guidance_topic", "command_rate"}
 IGNORED_PREFIXES = ("qos_overrides.",)
-
-
-class BridgeConfigError(UvmsError, ValueError):
-    """A bridge parameter is missing or wrong: says where (file, line), which parameter and why."""
-
-    def __init__(self, where: str, key: str, reason: str, line: int | None = None) -> None:
-        self.file, self.key, self.reason, self.line = where, key, reason, line
-        location = f"{where}:{line}" if line is not None else where
-        super().__init__(f"{location}: {key or '<parameters>'}: {reason}")
-
-
-# --------------------------------------------------------------------------- where a parameter was set
-
-
-@dataclass(frozen=True)
-class ParamsFile:
-    """The parameters a ``--params-file`` sets for this node: dotted name → value and line."""
-
-    path: str
-    values: dict[str, Any]
-    lines: dict[str, int]
-
-
-def _flatten(node: yaml.Node, prefix: str, values: dict[str, Any], lines: dict[str, int],
-             loader: yaml.SafeLoader) -> None:
-    for key_node, value_node in node.value:
-        name = f"{prefix}.{key_node.value}" if prefix else str(key_node.value)
-        lines[name] = key_node.start_mark.line + 1
-        if isinstance(value_node, yaml.MappingNode):
-            _flatten(value_node, name, values, lines, loader)
-        else:
-            values[name] = loader.construct_object(value_node, deep=True)
-
-
-def _node_section_matches(key: str, node_name: str) -> bool:
-    return key in ("/**", "**") or key.strip("/").split("/")[-1] == node_name
-
-
-def read_params_file(path: str | Path, node_name: str = NODE_NAME) -> ParamsFile:
-    """Read the ``ros__parameters`` of ``node_name`` (or ``/**``) from a ROS 2 parameter file (safe YAML)."""
-    text = Path(path).read_text(encoding="utf-8")
-    loader = yaml.SafeLoader(text)
-    try:
-        root = loader.get_single_node()
-    except yaml.YAMLError as error:
-        raise BridgeConfigError(str(path), "", f"not valid YAML: {error}") from None
-    finally:
-        loader.dispose()
-    values: dict[str, Any] = {}
-    lines: dict[str, int] = {}
-    try:
-        _sections(root, node_name, values, lines)
-    except yaml.YAMLError as error:
-        raise BridgeConfigError(str(path), "", f"not valid YAML: {error}") from None
-    return ParamsFile(str(path), values, lines)
-
-
-def _sections(root: yaml.Node | None, node_name: str, values: dict[str, Any], lines: dict[str, int]) -> None:
-    if isinstance(root, yaml.MappingNode):
-        for key_node, section in root.value:
-            if not (_node_section_matches(str(key_node.value), node_name) and isinstance(section, yaml.MappingNode)):
-                continue
-            for inner_key, params in section.value:
-                if inner_key.value == "ros__parameters" and isinstance(params, yaml.MappingNode):
-                    _flatten(params, "", values, lines, yaml.SafeLoader(""))
-
-
-class ParameterSource:
-    """Locates a parameter in the parameter files it was read from (the last file setting it wins)."""
-
-    def __init__(self, files: Sequence[ParamsFile] = (), fallback: str = "parameters of uvms_bridge") -> None:
-        self.files = list(files)
-        self.fallback = fallback
-
-    def locate(self, key: str) -> tuple[str, int | None]:
-        """File and line that set ``key``, else of its closest parent; else the last file (or ``fallback``)."""
-        candidate = key
-        while candidate:
-            for params in reversed(self.files):
-                if candidate in params.lines:
-                    return params.path, params.lines[candidate]
-            candidate = candidate.rpartition(".")[0]
-        return (self.files[-1].path, None) if self.files else (self.fallback, None)
-
-    def error(self, key: str, reason: str) -> BridgeConfigError:
-        """A :class:`BridgeConfigError` for ``key``, located."""
-        where, line = self.locate(key)
-        return BridgeConfigError(where, key, reason, line)
-
-
-# --------------------------------------------------------------------------- what the scenario provides
-
-
-@dataclass(frozen=True)
-class HardwareChain:
-    """A non-virtual chain of the scenario: name, type, variables (column order), initial values, joint kinds."""
-
-    name: str
-    type: str                    # vehicle_planar | vehicle_spatial | planar_serial | dh_serial | urdf
-    variables: tuple[str, ...]
-    initial: tuple[float, ...]   # m, rad
-    joint_kinds: str = ""        # one R/P per variable when known (serial arms), else ""
-
-    @property
-    def is_vehicle(self) -> bool:
-        """Vehicle chains are mapped to pose/twist setpoints and odometry."""
-        return self.type in ("vehicle_planar", "vehicle_spatial")
-
-
-# --------------------------------------------------------------------------- validated configuration
-
-
-@dataclass(frozen=True)
-class VehicleConfig:
-    """How one vehicle chain maps to a controller (poses in m, angles in rad after validation)."""
-
-    chain: str
-    variables: tuple[str, ...]            # x, y, z, yaw, pitch, roll (spatial) | x, y, yaw (planar)
-    spatial: bool
-    initial: tuple[float, ...]
-    suite_world: str
-    suite_body: str
-    world: str                            # controller world axes: enu | ned
-    body: str                             # controller body axes: flu | frd
-    world_frame_id: str
-    body_frame_id: str
-    origin_position: tuple[float, float, float]   # m, controller world axes
-    origin_rpy: tuple[float, float, float]        # rad, roll, pitch, yaw: R = Rz Ry Rx
-    planar_z: float                       # m, suite world z of a planar vehicle
-    pose_topic: str
-    twist_topic: str
-    twist_frame: str                      # world | body
-    odometry_topic: str
-    feedback_timeout: float               # s
-
-
-@dataclass(frozen=True)
-class JointMap:
-    """One controller joint: ``c = offset + sign · factor · q`` (``c`` in ``unit``, q in m or rad), or fixed."""
-
-    joint: str
-    variable: str | None
-    unit: str
-    sign: float
-    offset: float
-    fixed: float | None
-
-    @property
-    def factor(self) -> float:
-        """Controller units per suite unit (180/π for deg, 1000 for mm)."""
-        return UNITS[self.unit]
-
-
-@dataclass(frozen=True)
-class ArmConfig:
-    """How one arm chain maps to ros2_control controllers."""
-
-    chain: str
-    variables: tuple[str, ...]
-    initial: tuple[float, ...]
-    joints: tuple[JointMap, ...]          # controller order
-    trajectory_topic: str
-    forward_topic: str
-    time_from_start: float                # s
-    trajectory_velocities: bool
-    joint_states_topic: str
-    feedback_timeout: float               # s
-
-
-@dataclass(frozen=True)
-class BridgeConfig:
-    """The whole validated mapping."""
-
-    vehicles: tuple[VehicleConfig, ...]
-    arms: tuple[ArmConfig, ...]
-    command_depth: int
-    feedback_reliability: str
-
-    @property
-    def variables(self) -> list[str]:
-        """Every mapped scenario variable, vehicles first, in chain order."""
-        return [v for c in (*self.vehicles, *self.arms) for v in c.variables]
-
-
-# --------------------------------------------------------------------------- validation
 
 
 class _Reader:
@@ -460,18 +233,3 @@ def load_bridge_config(files: Sequence[str | Path], chains: Iterable[HardwareCha
         params.update(params_file.values)
     params.update(overrides or {})
     return parse_bridge_config(params, chains, ParameterSource(read))
-
-
-def hardware_chains(scenario: Any, initial: Mapping[str, float]) -> list[HardwareChain]:
-    """The hardware chains of a loaded ``uvms_mission`` scenario with initial positions (duck-typed)."""
-    chains = []
-    for chain in scenario.chains:
-        if chain.virtual:
-            continue
-        variables = tuple(chain.spec.variables)
-        kinds = getattr(chain.params, "joints", "") or ""
-        if not kinds and chain.type in ("planar_serial", "dh_serial"):
-            kinds = "R" * len(variables)  # serial arms default to all revolute
-        chains.append(HardwareChain(chain.name, chain.type, variables, tuple(float(initial[v]) for v in variables),
-                                    kinds if isinstance(kinds, str) and len(kinds) == len(variables) else ""))
-    return chains
