@@ -82,7 +82,8 @@ from uvms_bridge.controller_side import FeedbackStream, command_qos, feedback_qo
 from uvms_bridge.mapping import (ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping)
 from uvms_ros import topics
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
-from uvms_ros.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_ros.node_support import DiagnosticsReporter, run_node
+from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 
 
 NODE = "uvms_bridge"
@@ -102,19 +103,20 @@ class BridgeNode(Node):
         from uvms_core.scenario import DEFAULT_SCENARIO
         from uvms_core.scene_builder import load_and_build
 
-        if self.has_parameter("executor"):
-            self.undeclare_parameter("executor")  # run_node declares it (with the same override)
         params = {name: p.value for name, p in self.get_parameters_by_prefix("").items()}
         files, cli = parameter_sources(sys.argv if argv is None else argv)
         source = CommandLineSource([read_params_file(f) for f in files], cli)
-        scenario = self._declared("scenario", DEFAULT_SCENARIO)
-        self._expected_subscribers = int(self._declared("expected_subscribers", 2))
-        self._start_delay = float(self._declared("start_delay", 0.5))
-        guidance_topic = str(self._declared("guidance_topic", ""))
-        command_rate = float(self._declared("command_rate", 0.0))
-        if not command_rate >= 0.0:
-            raise NodeConfigurationError(f"command_rate must be 0 (every reference) or a rate in Hz, "
-                                         f"got {command_rate}")
+        # The node's own parameters: one that is set is declared already (as every override), declare() describes it.
+        scenario = declare(self, "scenario", DEFAULT_SCENARIO, SCENARIO)
+        self._expected_subscribers = int(declare(self, "expected_subscribers", 2, "the clock starts once "
+                                                 "/uvms/joint_states has this many subscriptions (mission, guidance)",
+                                                 NON_NEGATIVE))
+        self._start_delay = float(declare(self, "start_delay", 0.5, "s between everything ready (subscribers, "
+                                          "fresh feedback) and t = 0", NON_NEGATIVE))
+        guidance_topic = str(declare(self, "guidance_topic", "", "topic where guidance gets q_a(t_k) once the "
+                                     "mission answered the tick; empty: guidance reads /uvms/joint_states"))
+        command_rate = float(declare(self, "command_rate", 0.0, "Hz: command rounds per second at most; 0: one per "
+                                     "reference", Bounds("0 (every reference) or a rate in Hz")))
         self._command_period = 1.0 / command_rate if command_rate > 0 else 0.0
         self._last_command = -float("inf")
         built = load_and_build(scenario)
@@ -179,11 +181,6 @@ class BridgeNode(Node):
             f"subscription(s) on {topics.JOINT_STATES}"
             + (f" and guidance on {guidance_topic} (run it with -r {topics.JOINT_STATES}:={guidance_topic})"
                if guidance_topic else ""))
-
-    def _declared(self, name: str, default: Any) -> Any:
-        if not self.has_parameter(name):
-            self.declare_parameter(name, default)
-        return self.get_parameter(name).value
 
     # ------------------------------------------------------------------ feedback
     def _odometry_callback(self, vehicle: VehicleMapping, stream: FeedbackStream) -> Callable[[Odometry], None]:

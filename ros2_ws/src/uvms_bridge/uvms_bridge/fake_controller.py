@@ -40,7 +40,8 @@ from trajectory_msgs.msg import JointTrajectory
 from uvms_bridge.config import BridgeConfigError, hardware_chains, load_bridge_config, read_params_file
 from uvms_bridge.frames import rotation_from_quaternion, quaternion_from_rotation
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, VehicleMapping
-from uvms_ros.node_support import NodeConfigurationError, run_node
+from uvms_ros.node_support import run_node
+from uvms_ros.parameters import NON_NEGATIVE, POSITIVE, NodeConfigurationError, declare
 
 MAX_SUBSTEP = 0.004  # s: longest Euler step of the plant between events
 
@@ -100,25 +101,34 @@ class FakeController(Node):
         from uvms_core.scenario import resolve_scenario_file
         from uvms_core.scene_builder import load_and_build
 
-        params_file = self.declare_parameter("bridge_params_file", "").value
+        params_file = declare(self, "bridge_params_file", "", "the bridge's parameter file (a path or "
+                              "package://<pkg>/<path>): its topics, frames, joints and units")
         if not params_file:
             raise NodeConfigurationError("bridge_params_file must name the bridge's parameter file")
         params_file = str(resolve_scenario_file(params_file))  # a path or package://<pkg>/<path>
-        scenario = self.declare_parameter("scenario", "").value or \
-            read_params_file(params_file).values.get("scenario", "")
+        scenario = declare(self, "scenario", "", "scenario file (a path or package://<pkg>/<path>); empty: the "
+                           "bridge_params_file's") or read_params_file(params_file).values.get("scenario", "")
         if not scenario:
             raise NodeConfigurationError(f"no scenario: set 'scenario' here or in {params_file}")
-        self._tau_vehicle = self._positive("vehicle_time_constant", 0.3)
-        self._tau_arm = self._positive("arm_time_constant", 0.05)
-        self._ff_timeout = self._positive("feedforward_timeout", 0.2)
-        odometry_rate = self._positive("odometry_rate", 50.0)
-        joint_state_rate = self._positive("joint_state_rate", 100.0)
-        self._odometry_delay = float(self.declare_parameter("odometry_delay", 0.02).value)
-        self._joint_state_delay = float(self.declare_parameter("joint_state_delay", 0.005).value)
-        self._position_noise = float(self.declare_parameter("position_noise", 0.002).value)
-        self._angle_noise = float(self.declare_parameter("angle_noise", 0.002).value)
-        self._joint_noise = float(self.declare_parameter("joint_noise", 0.001).value)
-        self._rng = np.random.default_rng(int(self.declare_parameter("seed", 1).value))
+        self._tau_vehicle = float(declare(self, "vehicle_time_constant", 0.3, "s: first-order lag of a vehicle "
+                                          "towards its pose setpoint", POSITIVE))
+        self._tau_arm = float(declare(self, "arm_time_constant", 0.05, "s: first-order lag of an arm joint towards "
+                                      "its command", POSITIVE))
+        self._ff_timeout = float(declare(self, "feedforward_timeout", 0.2, "s: age after which a twist setpoint no "
+                                         "longer feeds forward", POSITIVE))
+        odometry_rate = float(declare(self, "odometry_rate", 50.0, "Hz of the odometry", POSITIVE))
+        joint_state_rate = float(declare(self, "joint_state_rate", 100.0, "Hz of the joint states", POSITIVE))
+        self._odometry_delay = float(declare(self, "odometry_delay", 0.02, "s: age of the state an odometry "
+                                             "message shows", NON_NEGATIVE))
+        self._joint_state_delay = float(declare(self, "joint_state_delay", 0.005, "s: age of the state a joint "
+                                                "state message shows", NON_NEGATIVE))
+        self._position_noise = float(declare(self, "position_noise", 0.002, "m: standard deviation of the Gaussian "
+                                             "noise on odometry positions", NON_NEGATIVE))
+        self._angle_noise = float(declare(self, "angle_noise", 0.002, "rad: standard deviation of the Gaussian noise "
+                                          "on odometry angles", NON_NEGATIVE))
+        self._joint_noise = float(declare(self, "joint_noise", 0.001, "rad or m: standard deviation of the Gaussian "
+                                          "noise on joint positions", NON_NEGATIVE))
+        self._rng = np.random.default_rng(int(declare(self, "seed", 1, "seed of the noise", NON_NEGATIVE)))
         built = load_and_build(scenario)
         initial = built.positions()
         config = load_bridge_config([params_file], hardware_chains(built.scenario, initial),
@@ -164,12 +174,6 @@ class FakeController(Node):
         self.get_logger().info(f"fake controller for {params_file}: odometry {odometry_rate} Hz "
                                f"(+{self._odometry_delay} s), joint states {joint_state_rate} Hz "
                                f"(+{self._joint_state_delay} s)")
-
-    def _positive(self, name: str, default: float) -> float:
-        value = float(self.declare_parameter(name, default).value)
-        if not value > 0:
-            raise NodeConfigurationError(f"{name} must be positive, got {value}")
-        return value
 
     # ------------------------------------------------------------------ plant
     def _advance(self) -> None:

@@ -37,7 +37,8 @@ from rclpy.utilities import remove_ros_args
 
 from uvms_guidance.guidance_node import GuidanceNode
 from uvms_core.lockstep import LockstepError
-from uvms_ros.node_support import NodeConfigurationError, run_nodes
+from uvms_ros.node_support import run_nodes
+from uvms_ros.parameters import NodeConfigurationError
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_mission.mission_node import MissionNode
 from uvms_bringup.suite import RECORDER, node_arguments, suite_nodes

@@ -44,7 +44,8 @@ from uvms_ros import topics
 from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
 from uvms_core.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
                                     step_nanoseconds, tick_count)
-from uvms_ros.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
+from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 
@@ -61,16 +62,19 @@ class GuidanceNode(CountingNode):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         """``cli_args``: this node's own ROS arguments (:class:`~uvms_ros.node_support.CountingNode`)."""
         super().__init__("uvms_guidance", "solver", cli_args=cli_args)
-        built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
+        built = load_and_build(declare(self, "scenario", DEFAULT_SCENARIO, SCENARIO))
         spec = built.scenario.spec
-        self._mode = self.declare_parameter("mode", "lockstep").value
+        self._mode = declare(self, "mode", "lockstep", "lockstep: a tick as soon as q_a(t_k) and the task reference "
+                             "of step k are in | realtime: a tick per wall-time timer period (rate)")
         if self._mode not in ("lockstep", "realtime"):
             raise NodeConfigurationError(f"mode must be 'lockstep' or 'realtime', got {self._mode!r}")
-        self._stale_timeout = float(self.declare_parameter("stale_timeout", 0.1).value)
-        rate = float(self.declare_parameter("rate", 100.0).value)
-        if not rate > 0:
-            raise NodeConfigurationError(f"rate must be positive (Hz), got {rate}")
-        max_rate = float(self.declare_parameter("max_joint_rate", guidance_core.DEFAULT_MAX_RATE).value)
+        self._stale_timeout = float(declare(self, "stale_timeout", 0.1, "s of wall time after which realtime inputs "
+                                            "are stale: guidance holds with a diagnostic (realtime)", POSITIVE))
+        rate = float(declare(self, "rate", 100.0, "Hz of the realtime tick timer (realtime)",
+                             Bounds("positive (Hz)", above_low=True)))
+        max_rate = float(declare(self, "max_joint_rate", guidance_core.DEFAULT_MAX_RATE, "m/s or rad/s: a measured "
+                                 "joint moving faster is a measurement fault (hold)",
+                                 Bounds("a positive number (m/s or rad/s)", above_low=True, high=FINITE)))
         try:
             self._core = GuidanceCore.from_built(built, max_rate)
         except GuidanceInputError as error:
@@ -93,9 +97,8 @@ class GuidanceNode(CountingNode):
         self._chain_received = False
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
-        recorders = int(self.declare_parameter("recorders", 0).value)
-        if recorders < 0:
-            raise NodeConfigurationError(f"recorders must be 0 or more, got {recorders}")
+        recorders = int(declare(self, "recorders", 0, "recording subscriptions, besides the sim, the streams and "
+                                "diagnostics wait for before their first message (lockstep)", NON_NEGATIVE))
         # In lockstep, streams wait for the sim and the recorders to be matched; in realtime they never wait.
         self._gate = StartGate(self, [] if self._mode == "realtime" else
                                [(self._reference_pub, 1 + recorders), (self._status_pub, recorders),

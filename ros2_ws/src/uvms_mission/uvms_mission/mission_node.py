@@ -48,7 +48,8 @@ from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperat
 
 from uvms_ros import topics
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
-from uvms_ros.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, StartGate, run_node
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
+from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import Sample
@@ -67,11 +68,11 @@ class MissionNode(CountingNode):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         """``cli_args``: this node's own ROS arguments (:class:`~uvms_ros.node_support.CountingNode`)."""
         super().__init__("uvms_mission", "task", cli_args=cli_args)
-        built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
-        switching = self.declare_parameter("switching", "smooth").value
-        recorders = int(self.declare_parameter("recorders", 0).value)
-        if recorders < 0:
-            raise NodeConfigurationError(f"recorders must be 0 or more, got {recorders}")
+        built = load_and_build(declare(self, "scenario", DEFAULT_SCENARIO, SCENARIO))
+        switching = declare(self, "switching", "smooth", "smooth: handoffs and weight blends at switches | abrupt: "
+                            "the thesis's switching")
+        recorders = int(declare(self, "recorders", 0, "recording subscriptions, besides guidance, the mission's first "
+                                "messages (model, samples, diagnostics) wait for", NON_NEGATIVE))
         try:
             self._mission = MissionSupervisor(built.scenario, switching, built=built)
         except MissionError as error:

@@ -43,6 +43,7 @@ from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 from uvms_ros import topics
 from uvms_ros.node_support import StopRequest, run_node
+from uvms_ros.parameters import POSITIVE, declare
 from uvms_mission.bag import (
     BagError,
     DEFAULT_CHUNK_SIZE,
@@ -158,17 +159,21 @@ class RecorderNode(Node):
 
     def __init__(self) -> None:
         super().__init__("uvms_recorder")
-        requested = list(self.declare_parameter("topics", SUITE_TOPICS).value)
-        output = str(self.declare_parameter("output", "").value) or str(Path("runs") / default_bag_name())
-        chunk_size = int(self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE).value)
-        compression = str(self.declare_parameter("compression", "zstd").value)
-        flush_period = float(self.declare_parameter("flush_period", 1.0).value)
+        requested = list(declare(self, "topics", SUITE_TOPICS, "topics to record (suite topics of a fixed type "
+                                 "subscribed at start, the others once a publisher appears)"))
+        output = str(declare(self, "output", "", "bag folder (metadata.yaml + <folder>_0.mcap); empty: "
+                             "runs/<UTC timestamp>")) or str(Path("runs") / default_bag_name())
+        chunk_size = int(declare(self, "chunk_size", DEFAULT_CHUNK_SIZE, "bytes of messages per MCAP chunk, "
+                                 "positive: a killed recorder loses at most the open chunk"))
+        compression = str(declare(self, "compression", "zstd", "chunk compression: zstd | lz4 | none"))
+        flush_period = float(declare(self, "flush_period", 1.0, "s of wall time between forced chunk flushes, "
+                                     "bounding what a kill loses on slow topics", POSITIVE))
         # Typed without a default (a params file cannot hold an empty list): unset means none.
-        extra_types = parse_topic_types(self.declare_parameter("topic_types", Parameter.Type.STRING_ARRAY).value or [])
+        extra_types = parse_topic_types(declare(self, "topic_types", Parameter.Type.STRING_ARRAY, "'/topic=pkg/msg/"
+                                                "Type' entries: topics to subscribe before a publisher appears "
+                                                "(unset: none)") or [])
         if not requested:
             raise RecorderConfigurationError("topics must list at least one topic")
-        if flush_period <= 0.0:
-            raise RecorderConfigurationError(f"flush_period must be positive, got {flush_period}")
         resolved = list(dict.fromkeys(self._resolve(topic) for topic in requested))
         known_types = {self._resolve(topic): type_name for topic, type_name in {**SUITE_TOPIC_TYPES, **extra_types}.items()}
         subscribe_now = {topic: known_types[topic] for topic in resolved if topic in known_types}

@@ -38,14 +38,10 @@ from rclpy.publisher import Publisher
 from rclpy.signals import SignalHandlerOptions
 
 from uvms_ros import topics
-from uvms_core.errors import UvmsError
+from uvms_ros.parameters import NodeConfigurationError, declare
 
 EXIT_BAD_CONFIGURATION = 2
 SPIN_TIMEOUT = 0.1  # s an idle spin waits before checking for shutdown
-
-
-class NodeConfigurationError(UvmsError, ValueError):
-    """A parameter every node shares (``executor``) or a node's own parameter is invalid."""
 
 
 EXECUTORS: dict[str, Callable[[], Executor]] = {"events": EventsExecutor, "single_threaded": SingleThreadedExecutor}
@@ -161,7 +157,9 @@ def run_nodes(
     try:
         for make_node in make_nodes:
             nodes.append(make_node())
-        names = {node.get_name(): node.declare_parameter("executor", "events").value for node in nodes}
+        names = {node.get_name(): declare(node, "executor", "events", "executor spinning every node of the process "
+                                          "(they must agree): events (rclpy's EventsExecutor) | single_threaded "
+                                          "(rclpy's SingleThreadedExecutor)") for node in nodes}
         unknown = {name: value for name, value in names.items() if value not in EXECUTORS}
         if unknown:
             raise NodeConfigurationError(f"executor must be one of {sorted(EXECUTORS)}, got {unknown}")

@@ -47,7 +47,8 @@ from sensor_msgs.msg import JointState
 
 from uvms_ros import topics
 from uvms_core.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
-from uvms_ros.node_support import CountingNode, DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, run_node
+from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
@@ -60,10 +61,11 @@ WATCHDOG_PERIOD = 0.05  # s of wall time between timeout checks
 PLANT_MODELS = ("kinematic", "dynamic")
 
 
-def _pairs(node: Node, names_parameter: str, values_parameter: str) -> dict[str, float]:
+def _pairs(node: Node, names_parameter: str, names_description: str, values_parameter: str,
+           values_description: str) -> dict[str, float]:
     """A per-joint mapping from two parallel list parameters (ROS parameters hold no mappings)."""
-    names = node.declare_parameter(names_parameter, Parameter.Type.STRING_ARRAY).value or []
-    values = node.declare_parameter(values_parameter, Parameter.Type.DOUBLE_ARRAY).value or []
+    names = declare(node, names_parameter, Parameter.Type.STRING_ARRAY, names_description) or []
+    values = declare(node, values_parameter, Parameter.Type.DOUBLE_ARRAY, values_description) or []
     if len(names) != len(values):
         raise NodeConfigurationError(f"{names_parameter} has {len(names)} entries, {values_parameter} {len(values)}")
     return dict(zip(names, (float(v) for v in values)))
@@ -75,26 +77,36 @@ class SimNode(CountingNode):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         """``cli_args``: this node's own ROS arguments (:class:`~uvms_ros.node_support.CountingNode`)."""
         super().__init__("uvms_sim", "plant", cli_args=cli_args)
-        built = load_and_build(self.declare_parameter("scenario", DEFAULT_SCENARIO).value)
+        built = load_and_build(declare(self, "scenario", DEFAULT_SCENARIO, SCENARIO))
         scenario = built.scenario
         spec = scenario.spec
-        self._mode = self.declare_parameter("mode", "lockstep").value
+        self._mode = declare(self, "mode", "lockstep", "lockstep: a step once the reference of the tick arrived | "
+                             "realtime: a step per scenario step of wall time, with the latest reference")
         if self._mode not in ("lockstep", "realtime"):
             raise NodeConfigurationError(f"mode must be 'lockstep' or 'realtime', got {self._mode!r}")
-        self._expected_subscribers = int(self.declare_parameter("expected_subscribers", 2).value)
-        self._start_delay = float(self.declare_parameter("start_delay", 1.0).value)
-        self._start_timeout = float(self.declare_parameter("start_timeout", 30.0).value)
-        resend_period = float(self.declare_parameter("resend_period", 0.5).value)
-        if not (math.isfinite(resend_period) and resend_period >= 0.0):
-            raise NodeConfigurationError(f"resend_period must be 0 (never) or a positive time in s, got {resend_period}")
-        self._gate = LockstepGate(float(self.declare_parameter("reference_timeout", 5.0).value),
-                                  resend_period or math.inf)
-        model = self.declare_parameter("plant", "").value or spec.plant.model
+        self._expected_subscribers = int(declare(
+            self, "expected_subscribers", 2, "lockstep starts once /uvms/joint_states and /clock have this many "
+            "subscriptions each (mission, guidance) and /uvms/reference_joint_states a publisher", NON_NEGATIVE))
+        self._start_delay = float(declare(self, "start_delay", 1.0, "s of wall time between the peers matched and "
+                                          "the first tick (lockstep)", NON_NEGATIVE))
+        self._start_timeout = float(declare(self, "start_timeout", 30.0, "s of wall time to wait for the peers "
+                                            "before giving up with exit code 4 (lockstep)", POSITIVE))
+        resend_period = float(declare(self, "resend_period", 0.5, "s of wall time after which a tick still waiting "
+                                      "for its reference is sent again; 0: never (lockstep)",
+                                      Bounds("0 (never) or a positive time in s", high=FINITE)))
+        reference_timeout = float(declare(self, "reference_timeout", 5.0, "s of wall time a tick may wait for its "
+                                          "reference before the run ends with exit code 3 (lockstep)", POSITIVE))
+        self._gate = LockstepGate(reference_timeout, resend_period or math.inf)
+        model = declare(self, "plant", "", "the plant model: kinematic | dynamic | empty: the scenario's "
+                        "plant.model") or spec.plant.model
         if model not in PLANT_MODELS:
             raise NodeConfigurationError(f"plant must be one of {list(PLANT_MODELS)} (or empty: the scenario's), "
                                          f"got {model!r}")
-        lags = _pairs(self, "lag_joints", "lag_time_constants")
-        rates = _pairs(self, "rate_limit_joints", "rate_limits")
+        lags = _pairs(self, "lag_joints", "joints of the kinematic plant with a first-order actuator lag (unset: "
+                      "none)", "lag_time_constants", "time constant tau (s) of tau q' + q = q_r per joint of "
+                      "lag_joints, in its order")
+        rates = _pairs(self, "rate_limit_joints", "joints of the kinematic plant with a rate limit (unset: none)",
+                       "rate_limits", "largest |q'| (m/s or rad/s) per joint of rate_limit_joints, in its order")
         hardware = scenario.hardware_variables()
         self._plant: KinematicPlant | DynamicPlant
         if model == "dynamic":
