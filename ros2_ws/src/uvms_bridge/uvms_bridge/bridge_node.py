@@ -65,25 +65,25 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from builtin_interfaces.msg import Duration as DurationMsg
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from uvms_msgs.msg import TaskReference
 
-from uvms_bridge.config import (BridgeConfigError, ParameterSource, hardware_chains, parse_bridge_config,
-                                read_params_file)
+from uvms_bridge.config import (BridgeConfigError, CommandLineSource, hardware_chains, parameter_sources,
+                                parse_bridge_config, read_params_file)
+from uvms_bridge.controller_side import FeedbackStream, command_qos, feedback_qos
 from uvms_bridge.mapping import (ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping)
 from uvms_ros import topics
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
-from uvms_ros.node_support import DiagnosticsReporter, NodeConfigurationError, run_node
+from uvms_ros.node_support import DiagnosticsReporter, run_node
+from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 
 
 NODE = "uvms_bridge"
@@ -95,66 +95,6 @@ def stamp_seconds(msg: JointState) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec / NANOSECONDS_PER_SECOND
 
 
-def command_qos(depth: int) -> QoSProfile:
-    """QoS of the controller commands: reliable, volatile, keep last ``depth`` (ros2_control, MAVROS defaults)."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-
-
-def feedback_qos(reliability: str) -> QoSProfile:
-    """QoS of the feedback subscriptions: keep last 10, volatile, best effort (matches any publisher) or reliable."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                      reliability=ReliabilityPolicy.BEST_EFFORT if reliability == "best_effort"
-                      else ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-
-
-def parameter_sources(argv: Sequence[str]) -> tuple[list[str], set[str]]:
-    """The ``--params-file`` paths and ``-p`` parameter names of a ROS command line, in order."""
-    files, cli, ros_args = [], set(), False
-    tokens = list(argv)
-    for i, token in enumerate(tokens):
-        if token == "--ros-args":
-            ros_args = True
-        elif token == "--":
-            ros_args = False
-        elif ros_args and token == "--params-file" and i + 1 < len(tokens):
-            files.append(tokens[i + 1])
-        elif ros_args and token in ("-p", "--param") and i + 1 < len(tokens):
-            cli.add(tokens[i + 1].split(":=")[0].split(":")[-1])
-    return files, cli
-
-
-class CommandLineSource(ParameterSource):
-    """A :class:`ParameterSource` that knows which parameters ``-p`` set (those win over files)."""
-
-    def __init__(self, files: list, cli: set[str]) -> None:
-        super().__init__(files)
-        self.cli = cli
-
-    def locate(self, key: str) -> tuple[str, int | None]:
-        """``command line (-p key:=...)`` for a ``-p`` parameter, else the file and line."""
-        if key in self.cli:
-            return f"command line (-p {key}:=...)", None
-        return super().locate(key)
-
-
-@dataclass
-class FeedbackStream:
-    """Latest converted feedback of one chain (suite units) and when it arrived (monotonic s)."""
-
-    topic: str
-    timeout: float
-    positions: list[float]
-    velocities: list[float]
-    arrival: float | None = None
-    problem: str = ""
-    count: int = field(default=0)
-
-    def age(self, now: float) -> float:
-        """Seconds since the last good message (infinite before the first)."""
-        return float("inf") if self.arrival is None else now - self.arrival
-
-
 class BridgeNode(Node):
     """Thin ROS wrapper of :class:`~uvms_bridge.mapping.BridgeMapping` and the realtime tick source."""
 
@@ -163,19 +103,20 @@ class BridgeNode(Node):
         from uvms_core.scenario import DEFAULT_SCENARIO
         from uvms_core.scene_builder import load_and_build
 
-        if self.has_parameter("executor"):
-            self.undeclare_parameter("executor")  # run_node declares it (with the same override)
         params = {name: p.value for name, p in self.get_parameters_by_prefix("").items()}
         files, cli = parameter_sources(sys.argv if argv is None else argv)
         source = CommandLineSource([read_params_file(f) for f in files], cli)
-        scenario = self._declared("scenario", DEFAULT_SCENARIO)
-        self._expected_subscribers = int(self._declared("expected_subscribers", 2))
-        self._start_delay = float(self._declared("start_delay", 0.5))
-        guidance_topic = str(self._declared("guidance_topic", ""))
-        command_rate = float(self._declared("command_rate", 0.0))
-        if not command_rate >= 0.0:
-            raise NodeConfigurationError(f"command_rate must be 0 (every reference) or a rate in Hz, "
-                                         f"got {command_rate}")
+        # The node's own parameters: one that is set is declared already (as every override), declare() describes it.
+        scenario = declare(self, "scenario", DEFAULT_SCENARIO, SCENARIO)
+        self._expected_subscribers = int(declare(self, "expected_subscribers", 2, "the clock starts once "
+                                                 "/uvms/joint_states has this many subscriptions (mission, guidance)",
+                                                 NON_NEGATIVE))
+        self._start_delay = float(declare(self, "start_delay", 0.5, "s between everything ready (subscribers, "
+                                          "fresh feedback) and t = 0", NON_NEGATIVE))
+        guidance_topic = str(declare(self, "guidance_topic", "", "topic where guidance gets q_a(t_k) once the "
+                                     "mission answered the tick; empty: guidance reads /uvms/joint_states"))
+        command_rate = float(declare(self, "command_rate", 0.0, "Hz: command rounds per second at most; 0: one per "
+                                     "reference", Bounds("0 (every reference) or a rate in Hz")))
         self._command_period = 1.0 / command_rate if command_rate > 0 else 0.0
         self._last_command = -float("inf")
         built = load_and_build(scenario)
@@ -240,11 +181,6 @@ class BridgeNode(Node):
             f"subscription(s) on {topics.JOINT_STATES}"
             + (f" and guidance on {guidance_topic} (run it with -r {topics.JOINT_STATES}:={guidance_topic})"
                if guidance_topic else ""))
-
-    def _declared(self, name: str, default: Any) -> Any:
-        if not self.has_parameter(name):
-            self.declare_parameter(name, default)
-        return self.get_parameter(name).value
 
     # ------------------------------------------------------------------ feedback
     def _odometry_callback(self, vehicle: VehicleMapping, stream: FeedbackStream) -> Callable[[Odometry], None]:
