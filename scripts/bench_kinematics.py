@@ -25,8 +25,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros2_ws" / "src" / "uvms_core"))
 
 from uvms_core.kinematics import Scene, network_matrix_dense  # noqa: E402
-from uvms_core.kinematics.scenarios import (PartitionedScene, spatial_uvms, two_uvms_two_arms,  # noqa: E402
-                                            uvms_one_arm)
+from uvms_core.kinematics.scenarios import PartitionedScene, spatial_uvms, two_uvms_two_arms, uvms_one_arm  # noqa: E402
 
 
 def percentiles(samples: list[float]) -> tuple[float, float]:

@@ -40,9 +40,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from uvms_core.guidance_core import FLAG_HOLD
 from uvms_bringup.run_suite import node_command as suite_node_command
 from uvms_bringup.suite import SuiteNode
+from uvms_core.guidance_core import FLAG_HOLD
 
 ROOT = Path(os.environ.get("UVMS_ROOT", Path(__file__).resolve().parents[1]))
 SCENARIO = ROOT / "config" / "scenarios" / "7.1.1.yaml"

@@ -7,9 +7,18 @@ import math
 import numpy as np
 import pytest
 
-from uvms_bridge.frames import (body_axes, body_rates_to_euler_rates, euler_from_rotation, euler_rates_to_body_rates,
-                                quaternion_from_rotation, rot_z, rotation_from_euler, rotation_from_quaternion,
-                                unwrap_near, world_axes)
+from uvms_bridge.frames import (
+    body_axes,
+    body_rates_to_euler_rates,
+    euler_from_rotation,
+    euler_rates_to_body_rates,
+    quaternion_from_rotation,
+    rot_z,
+    rotation_from_euler,
+    rotation_from_quaternion,
+    unwrap_near,
+    world_axes,
+)
 
 H = math.sqrt(0.5)
 

@@ -43,8 +43,8 @@ import pytest
 
 from support.ros_env import REPO, installed_node_command, require_built_workspace
 from uvms_core.guidance_core import FLAG_HOLD
-from uvms_ros.node_support import STOP_LIMIT, CountingNode
 from uvms_mission.bag import bag_info, decode_messages
+from uvms_ros.node_support import STOP_LIMIT, CountingNode
 
 pytestmark = pytest.mark.dds
 

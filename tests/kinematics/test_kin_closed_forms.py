@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import thesis_closed_forms as cf
+
 from uvms_core.kinematics import DaviesSolver, planar_serial
 from uvms_core.kinematics.scenarios import two_uvms_one_arm, two_uvms_two_arms, uvms_one_arm, uvms_two_arms
 

@@ -3,8 +3,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from uvms_core.kinematics import (ChainRole, DaviesSolver, Scene, homogeneous, planar_cartesian, planar_polar,
-                                      planar_serial, transform_screws, translation, vehicle_6dof, vehicle_planar)
+from uvms_core.kinematics import (
+    ChainRole,
+    DaviesSolver,
+    Scene,
+    homogeneous,
+    planar_cartesian,
+    planar_polar,
+    planar_serial,
+    transform_screws,
+    translation,
+    vehicle_6dof,
+    vehicle_planar,
+)
 from uvms_core.kinematics.scenarios import two_uvms_one_arm, ur5_arm, uvms_one_arm
 from uvms_core.kinematics.screws import rot_x, rot_y, rot_z
 from uvms_core.kinematics.subchains import dh_transform, serial_from_dh

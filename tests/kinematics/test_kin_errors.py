@@ -4,12 +4,31 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms_core.kinematics import (ChainDefinitionError, ChainRole, CircuitError, ClikIntegrator, DampingPolicy,
-                                      DaviesSolver, DisconnectedGraphError, DuplicateNameError,
-                                      FeedbackUnavailableError, Joint, KinematicsError, NonFiniteInputError,
-                                      PartitionError, Scene, SingularPartitionError, SubChain, UnknownVariableError,
-                                      VirtualChainError, planar_cartesian, spatial_cartesian_rpy, translation,
-                                      vehicle_6dof, vehicle_planar)
+from uvms_core.kinematics import (
+    ChainDefinitionError,
+    ChainRole,
+    CircuitError,
+    ClikIntegrator,
+    DampingPolicy,
+    DaviesSolver,
+    DisconnectedGraphError,
+    DuplicateNameError,
+    FeedbackUnavailableError,
+    Joint,
+    KinematicsError,
+    NonFiniteInputError,
+    PartitionError,
+    Scene,
+    SingularPartitionError,
+    SubChain,
+    UnknownVariableError,
+    VirtualChainError,
+    planar_cartesian,
+    spatial_cartesian_rpy,
+    translation,
+    vehicle_6dof,
+    vehicle_planar,
+)
 from uvms_core.kinematics.scenarios import uvms_one_arm
 
 

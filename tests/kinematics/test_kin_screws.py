@@ -4,13 +4,30 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvms_core.kinematics import (QuinticPath, homogeneous, planar_cartesian, planar_polar, pose_error,
-                                      revolute_screw, rodrigues, screw_displacement, screw_transform,
-                                      spatial_cartesian_rpy, spatial_spherical, transform_screws, vehicle_6dof,
-                                      wrap_angle)
+from uvms_core.kinematics import (
+    QuinticPath,
+    homogeneous,
+    planar_cartesian,
+    planar_polar,
+    pose_error,
+    revolute_screw,
+    rodrigues,
+    screw_displacement,
+    screw_transform,
+    spatial_cartesian_rpy,
+    spatial_spherical,
+    transform_screws,
+    vehicle_6dof,
+    wrap_angle,
+)
 from uvms_core.kinematics.screws import rot_x, rot_y, rot_z, rotation_vector, skew
-from uvms_core.kinematics.vehicle import (body_rotation, eta_rate_from_body, euler_rate_matrix,
-                                              euler_rate_matrix_inverse, vehicle_chain_rates)
+from uvms_core.kinematics.vehicle import (
+    body_rotation,
+    eta_rate_from_body,
+    euler_rate_matrix,
+    euler_rate_matrix_inverse,
+    vehicle_chain_rates,
+)
 
 RNG = np.random.default_rng(3)
 

@@ -3,8 +3,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from uvms_core.kinematics import (DampingPolicy, DaviesSolver, JointLimitObjective, Scene, planar_cartesian,
-                                      planar_serial, translation, vehicle_planar)
+from uvms_core.kinematics import (
+    DampingPolicy,
+    DaviesSolver,
+    JointLimitObjective,
+    Scene,
+    planar_cartesian,
+    planar_serial,
+    translation,
+    vehicle_planar,
+)
 from uvms_core.kinematics.scenarios import spatial_uvms, two_uvms_two_arms, uvms_one_arm
 
 RNG = np.random.default_rng(5)

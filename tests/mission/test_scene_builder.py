@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvms_core.scenario import Mount, ScenarioError, load_scenario
 from uvms_core.kinematics import DaviesSolver
+from uvms_core.scenario import Mount, ScenarioError, load_scenario
 from uvms_core.scene_builder import build_scene, mount_transform, resolve_urdf_path
 from uvms_mission.task import Task
 

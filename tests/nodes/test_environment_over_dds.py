@@ -11,11 +11,11 @@ import pytest
 import rclpy
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_ros import topics
 from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages
 from uvms_mission.mission_run import MissionStepper
 from uvms_mission.operating_states import OperatingStateError, OperatingStateMachine
+from uvms_ros import topics
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1-obstacle.yaml"
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"

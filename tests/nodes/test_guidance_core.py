@@ -15,9 +15,9 @@ from support.variants import elbow_guard_variant
 from uvms_core import guidance_core
 from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
 from uvms_core.lockstep import ReferenceBuffer
+from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_core import MissionSupervisor, tick_sample_stamps
 from uvms_mission.trajectories import TrajectorySample
-from uvms_core.scene_builder import load_and_build
 
 SCENARIO = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
 STEP = 10_000_000

@@ -7,8 +7,8 @@ import time
 from sensor_msgs.msg import JointState
 
 from support.suite_runs import JOINTS, SCENARIO
-from uvms_guidance.guidance_node import GuidanceNode
 from uvms_bringup.suite import SuiteNode, node_arguments
+from uvms_guidance.guidance_node import GuidanceNode
 
 
 def test_stale_joint_states_hold_every_tick_with_one_warning_per_episode(ros) -> None:

@@ -18,16 +18,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from scenes3d.independent_fk import SceneFK
 from support.guarded import THESIS_EPISODES, VEHICLE_JOINTS, elbow_distance, elbows, within_thesis_episodes
 from support.ros_env import INSTALL, REPO, require_built_workspace
-from uvms_core.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
 from support.suite_runs import deviation_from_library
+from uvms_core.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
+from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages, read_messages
 from uvms_mission.mission_run import MissionHistory, run_mission
 from uvms_mission.review import review
 from uvms_mission.switching_metrics import moving_intervals
-from scenes3d.independent_fk import SceneFK
-from uvms_core.scenario import load_scenario
 
 pytestmark = pytest.mark.dds
 

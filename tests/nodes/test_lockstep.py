@@ -7,8 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from uvms_core.lockstep import (LockstepError, LockstepGate, ReferenceBuffer, new_sample_stamps, stage_stamps,
-                                    step_nanoseconds, tick_count)
+from uvms_core.lockstep import (
+    LockstepError,
+    LockstepGate,
+    ReferenceBuffer,
+    new_sample_stamps,
+    stage_stamps,
+    step_nanoseconds,
+    tick_count,
+)
 
 STEP = 10_000_000  # 0.01 s
 

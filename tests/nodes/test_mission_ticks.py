@@ -5,9 +5,9 @@ from __future__ import annotations
 from sensor_msgs.msg import JointState
 
 from support.suite_runs import JOINTS, SCENARIO, STEP_NS
+from uvms_bringup.suite import SuiteNode, node_arguments
 from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_node import MissionNode
-from uvms_bringup.suite import SuiteNode, node_arguments
 
 
 def test_joint_states_older_than_the_mission_s_tick_are_ignored_with_one_warning(ros) -> None:

@@ -18,8 +18,17 @@ import numpy as np
 import pytest
 
 from support.ros_env import REPO
-from support.suite_runs import (STEP_NS, TICKS, deviation_from_library, joint_states, library_only, node_pid,
-                                recorded_joints, start_main_job, wait_for_recorded)
+from support.suite_runs import (
+    STEP_NS,
+    TICKS,
+    deviation_from_library,
+    joint_states,
+    library_only,
+    node_pid,
+    recorded_joints,
+    start_main_job,
+    wait_for_recorded,
+)
 from uvms_core.scenario import load_scenario
 from uvms_mission.bag import bag_info, decode_messages
 from uvms_mission.mission_run import run_mission

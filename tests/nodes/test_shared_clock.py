@@ -10,8 +10,8 @@ from rclpy.node import Node
 from rclpy.time_source import CLOCK_TOPIC
 
 from support.ros_env import REPO
-from uvms_ros.node_support import NodeConfigurationError
 from uvms_mission.recorder_node import LATCHED_TOPICS, SUITE_TOPIC_TYPES, message_class, suite_qos
+from uvms_ros.node_support import NodeConfigurationError
 
 SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
 STEP_NS = 10_000_000

@@ -19,8 +19,15 @@ import numpy as np
 import pytest
 import yaml
 
-from support.suite_runs import (TICKS, joint_states, library_only, node_pid, run_main_job, start_main_job,
-                                wait_for_recorded)
+from support.suite_runs import (
+    TICKS,
+    joint_states,
+    library_only,
+    node_pid,
+    run_main_job,
+    start_main_job,
+    wait_for_recorded,
+)
 from uvms_mission.bag import bag_info
 
 L_V3, LINKS = 2.65, (2.0, 2.0, 2.15)

@@ -37,10 +37,24 @@ from support.guidance_setup import configured_guidance
 from support.ros_env import REPO
 from uvms_core import guidance_core
 from uvms_core.guidance_core import GuidanceCore
-from uvms_core.kinematics import (ClikIntegrator, DampingPolicy, DaviesSolver, KinematicsError,
-                                      NonFiniteInputError, PartitionError, Scene, SingularPartitionError,
-                                      UnknownVariableError, planar_cartesian, planar_serial, serial_from_dh,
-                                      spatial_cartesian_rpy, translation, vehicle_6dof, vehicle_planar)
+from uvms_core.kinematics import (
+    ClikIntegrator,
+    DampingPolicy,
+    DaviesSolver,
+    KinematicsError,
+    NonFiniteInputError,
+    PartitionError,
+    Scene,
+    SingularPartitionError,
+    UnknownVariableError,
+    planar_cartesian,
+    planar_serial,
+    serial_from_dh,
+    spatial_cartesian_rpy,
+    translation,
+    vehicle_6dof,
+    vehicle_planar,
+)
 
 EXAMPLES = 200
 PROFILE = settings(max_examples=EXAMPLES, derandomize=True, deadline=None, database=None,

@@ -21,8 +21,8 @@ from sensor_msgs.msg import JointState
 
 from support.message_samples import message_class, sample
 from support.ros_env import INSTALL, REPO, python_command, require_built_workspace, start, wait_until
-from uvms_ros import topics
 from uvms_mission import bag
+from uvms_ros import topics
 
 RECORDER = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "recorder_node"
 TYPE_NAME = "uvms_msgs/msg/ActiveChain"

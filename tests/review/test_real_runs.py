@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 
 from support.ros_env import INSTALL, require_built_workspace
-from uvms_mission.bag import decode_messages
-from uvms_mission.review import compare, review
 from uvms_core.scenario import load_scenario
 from uvms_core.scene_builder import build_scene
+from uvms_mission.bag import decode_messages
+from uvms_mission.review import compare, review
 
 from .synthetic import REPO, planar_end_effector, truncate
 

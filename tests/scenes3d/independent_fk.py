@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from uvms_mission.mission_run import MissionHistory
 from uvms_core.scenario import WORLD, Mount, ResolvedChain, Scenario, UrdfParams
 from uvms_core.scene_builder import resolve_urdf_path
+from uvms_mission.mission_run import MissionHistory
 
 POSE_CHAINS = ("vehicle_spatial", "task", "grasp")
 

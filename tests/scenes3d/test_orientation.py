@@ -21,8 +21,8 @@ from scenes3d.independent_fk import SceneFK, rpy_pose
 from scenes3d.test_scenes3d import SCENARIOS, scenario
 from uvms_core.kinematics.screws import wrap_angle, zyx_angles
 from uvms_core.kinematics.solver import DaviesSolver
-from uvms_mission.mission_run import MissionStepper
 from uvms_core.scenario import load_scenario
+from uvms_mission.mission_run import MissionStepper
 
 HALF_PI = math.pi / 2
 

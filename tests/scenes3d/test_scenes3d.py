@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from scenes3d.independent_fk import SceneFK
+from uvms_core.scenario import Scenario, WaypointGenerator, load_scenario, parse_scenario
 from uvms_mission.handover import DEFAULT_LONGEST_STOP
 from uvms_mission.mission_core import MissionError
 from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
-from uvms_core.scenario import Scenario, WaypointGenerator, load_scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = REPO / "config" / "scenarios"

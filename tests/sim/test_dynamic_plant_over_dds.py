@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
+from uvms_bringup.closed_loop import run_closed_loop
 from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages
-from uvms_bringup.closed_loop import run_closed_loop
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
 from uvms_sim.dynamics.plant import DynamicPlant
 

@@ -25,8 +25,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 os.environ.setdefault("AMENT_PREFIX_PATH", str(REPO / ".venv"))  # URDF arms: example-robot-data's share folder
 
-from uvms_core.scenario import load_scenario  # noqa: E402
 from uvms_bringup.closed_loop import ClosedLoopHistory, run_closed_loop  # noqa: E402
+from uvms_core.scenario import load_scenario  # noqa: E402
 from uvms_sim.dynamics.parameters import plant_parameters  # noqa: E402
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
 from uvms_sim.kinematic_plant import KinematicPlant  # noqa: E402

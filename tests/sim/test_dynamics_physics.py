@@ -16,7 +16,11 @@ os.environ.setdefault("AMENT_PREFIX_PATH", str(REPO / ".venv"))  # URDF arms: ex
 from uvms_core.scenario import ScenarioError, load_scenario, parse_scenario  # noqa: E402
 from uvms_core.scene_builder import build_scene  # noqa: E402
 from uvms_sim.dynamics.parameters import (  # noqa: E402
-    PlantParameterError, plant_parameters, read_plant_file, scenario_plant_parameters)
+    PlantParameterError,
+    plant_parameters,
+    read_plant_file,
+    scenario_plant_parameters,
+)
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
 from uvms_sim.dynamics.thrusters import ThrusterBank, allocation_matrix  # noqa: E402
 from uvms_sim.kinematic_plant import PlantInputError  # noqa: E402

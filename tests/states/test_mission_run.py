@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from uvms_core.scenario import Mount, load_scenario, parse_scenario
+from uvms_core.scene_builder import mount_transform
 from uvms_mission.mission_core import DEFAULT_TRANSITION_TIME, MissionError
 from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
 from uvms_mission.operating_states import ChainChange
-from uvms_core.scene_builder import mount_transform
-from uvms_core.scenario import Mount, load_scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = REPO / "config" / "scenarios"

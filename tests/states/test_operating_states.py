@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from support.variants import elbow_guard_variant
+from uvms_core.scenario import load_scenario, parse_scenario
 from uvms_mission.operating_states import (
     ChainChange,
     Hysteresis,
@@ -15,8 +17,6 @@ from uvms_mission.operating_states import (
     OperatingStateMachine,
     count_switches,
 )
-from support.variants import elbow_guard_variant
-from uvms_core.scenario import load_scenario, parse_scenario
 from uvms_mission.trajectories import Const, LinearPoly
 
 REPO = Path(__file__).resolve().parents[2]

@@ -16,8 +16,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from support.guarded import (EPISODE_TOLERANCE, THESIS_EPISODES, VEHICLE_JOINTS, elbow_distance, elbows,
-                             within_thesis_episodes)
+from support.guarded import (
+    EPISODE_TOLERANCE,
+    THESIS_EPISODES,
+    VEHICLE_JOINTS,
+    elbow_distance,
+    elbows,
+    within_thesis_episodes,
+)
 from uvms_core.scenario import load_scenario
 from uvms_mission.handover import DEFAULT_LONGEST_STOP
 from uvms_mission.mission_run import MissionHistory, run_mission

@@ -76,15 +76,20 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from uvms_msgs.msg import TaskReference
 
-from uvms_bridge.config import (BridgeConfigError, CommandLineSource, hardware_chains, parameter_sources,
-                                parse_bridge_config, read_params_file)
+from uvms_bridge.config import (
+    BridgeConfigError,
+    CommandLineSource,
+    hardware_chains,
+    parameter_sources,
+    parse_bridge_config,
+    read_params_file,
+)
 from uvms_bridge.controller_side import FeedbackStream, command_qos, feedback_qos
-from uvms_bridge.mapping import (ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping)
-from uvms_ros import topics
+from uvms_bridge.mapping import ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
+from uvms_ros import topics
 from uvms_ros.node_support import DiagnosticsReporter, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, Bounds, NodeConfigurationError, declare
-
 
 NODE = "uvms_bridge"
 MISSION_SILENCE = 1.0  # s of wall time without the mission's answer before a WARN (sequenced mode)

@@ -29,6 +29,7 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass
+
 import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
@@ -38,7 +39,7 @@ from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 
 from uvms_bridge.config import BridgeConfigError, hardware_chains, load_bridge_config, read_params_file
-from uvms_bridge.frames import rotation_from_quaternion, quaternion_from_rotation
+from uvms_bridge.frames import quaternion_from_rotation, rotation_from_quaternion
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, VehicleMapping
 from uvms_ros.node_support import run_node
 from uvms_ros.parameters import NON_NEGATIVE, POSITIVE, NodeConfigurationError, declare

@@ -33,9 +33,17 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from uvms_bridge.config import ArmConfig, BridgeConfig, VehicleConfig
-from uvms_bridge.frames import (body_axes, body_rates_to_euler_rates, euler_from_rotation, euler_rates_to_body_rates,
-                                quaternion_from_rotation, rotation_from_euler, rotation_from_quaternion, unwrap_near,
-                                world_axes)
+from uvms_bridge.frames import (
+    body_axes,
+    body_rates_to_euler_rates,
+    euler_from_rotation,
+    euler_rates_to_body_rates,
+    quaternion_from_rotation,
+    rotation_from_euler,
+    rotation_from_quaternion,
+    unwrap_near,
+    world_axes,
+)
 from uvms_core.errors import UvmsError
 
 

@@ -27,6 +27,7 @@ from typing import Sequence
 import numpy as np
 
 from uvms_core.messages import FLAG_HOLD, FLAG_STALE_INPUT
+
 SEQUENCED_TOPIC = "/uvms/joint_states_sequenced"
 
 

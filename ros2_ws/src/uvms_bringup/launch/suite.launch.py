@@ -8,14 +8,14 @@ scenario's last step, or on a reference timeout) shuts the launch down; review
 the bag with ``ros2 run uvms_mission review <bag>``.
 """
 
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, Shutdown
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
-from uvms_core.scenario import DEFAULT_SCENARIO
+from launch import LaunchDescription
 from uvms_bringup.suite import SIM, suite_nodes
+from uvms_core.scenario import DEFAULT_SCENARIO
 
 ARGUMENTS = {
     "scenario": (DEFAULT_SCENARIO, "scenario file: a path, or package://<package>/<path>"),

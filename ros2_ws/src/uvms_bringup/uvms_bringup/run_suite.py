@@ -42,13 +42,13 @@ from typing import Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
 
-from uvms_mission.review import ReviewError, kpi_table, review
-from uvms_mission.bag import BagError, bag_info, decode_messages
-from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
-from uvms_ros import topics
-from uvms_core.scenario import ScenarioError, load_scenario
-from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
 from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
+from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
+from uvms_core.scenario import ScenarioError, load_scenario
+from uvms_mission.bag import BagError, bag_info, decode_messages
+from uvms_mission.review import ReviewError, kpi_table, review
+from uvms_ros import topics
+from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
 
 
 def node_command(node: SuiteNode) -> list[str]:

@@ -35,13 +35,13 @@ from rclpy.node import Node
 from rclpy.time_source import CLOCK_TOPIC
 from rclpy.utilities import remove_ros_args
 
-from uvms_guidance.guidance_node import GuidanceNode
+from uvms_bringup.suite import RECORDER, node_arguments, suite_nodes
 from uvms_core.lockstep import LockstepError
+from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_guidance.guidance_node import GuidanceNode
+from uvms_mission.mission_node import MissionNode
 from uvms_ros.node_support import run_nodes
 from uvms_ros.parameters import NodeConfigurationError
-from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
-from uvms_mission.mission_node import MissionNode
-from uvms_bringup.suite import RECORDER, node_arguments, suite_nodes
 from uvms_sim.kinematic_plant import PlantInputError
 from uvms_sim.sim_node import SimNode
 

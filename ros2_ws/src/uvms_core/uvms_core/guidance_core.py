@@ -37,11 +37,19 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from uvms_core.errors import UvmsError
 from uvms_core.kinematics import ClikIntegrator, DaviesSolver, KinematicsError, Scene
 from uvms_core.kinematics.integration import StepResult
 from uvms_core.lockstep import LockstepError, Reference, require_finite_values
-from uvms_core.messages import (FLAG_DAMPED, FLAG_GUARD_CROSSING, FLAG_HOLD, FLAG_INVALID_INPUT,  # noqa: F401 (the
-                                FLAG_NONFINITE_INPUT, FLAG_RANK_DEFICIENT, FLAG_STALE_INPUT)  # flags guidance sets)
+from uvms_core.messages import (  # noqa: F401 (the
+    FLAG_DAMPED,
+    FLAG_GUARD_CROSSING,
+    FLAG_HOLD,
+    FLAG_INVALID_INPUT,
+    FLAG_NONFINITE_INPUT,  # flags guidance sets)
+    FLAG_RANK_DEFICIENT,
+    FLAG_STALE_INPUT,
+)
 from uvms_core.protected import ProtectedValue, SignalEvaluator, protected_values
 from uvms_core.reconfiguration import (
     ReconfigurationError,
@@ -51,8 +59,6 @@ from uvms_core.reconfiguration import (
     scenario_variables,
 )
 from uvms_core.scene_builder import BuiltScene
-from uvms_core.errors import UvmsError
-
 
 DEFAULT_MAX_RATE = 10.0
 """Fastest a measured joint may move between two measurements (m/s or rad/s) before guidance

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
+
 from uvms_core.errors import UvmsError
 
 NANOSECONDS_PER_SECOND = 1_000_000_000

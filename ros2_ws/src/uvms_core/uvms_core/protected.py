@@ -32,10 +32,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from uvms_core.errors import UvmsError
 from uvms_core.kinematics.scene import Scene
 from uvms_core.kinematics.screws import inverse_transform, transform_screws
 from uvms_core.scenario import MEASURES, Scenario
-from uvms_core.errors import UvmsError
 
 OBSTACLE_SIGNAL_PREFIX = "distance:"
 """Signal name of the distance (m) from an obstacle's link to the obstacle: ``distance:<obstacle>``."""

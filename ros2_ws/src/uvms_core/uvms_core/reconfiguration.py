@@ -17,6 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
+from uvms_core.errors import UvmsError
 from uvms_core.kinematics import Scene
 from uvms_core.kinematics.scene import ROOT
 from uvms_core.kinematics.subchains import (
@@ -27,7 +28,6 @@ from uvms_core.kinematics.subchains import (
     spatial_cartesian_rpy,
     spatial_spherical,
 )
-from uvms_core.errors import UvmsError
 
 WORLD = "world"
 RUNTIME_CHAIN_ROLES = {"obstacle": ChainRole.OBSTACLE, "task": ChainRole.TASK, "grasp": ChainRole.GRASP}

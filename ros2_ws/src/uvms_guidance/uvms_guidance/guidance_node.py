@@ -40,14 +40,21 @@ from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
 
 from uvms_core import guidance_core
-from uvms_ros import topics
 from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
-from uvms_core.lockstep import (NANOSECONDS_PER_SECOND, LockstepError, ReferenceBuffer, seconds, stage_stamps,
-                                    step_nanoseconds, tick_count)
-from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
-from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
+from uvms_core.lockstep import (
+    NANOSECONDS_PER_SECOND,
+    LockstepError,
+    ReferenceBuffer,
+    seconds,
+    stage_stamps,
+    step_nanoseconds,
+    tick_count,
+)
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
+from uvms_ros import topics
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
+from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 
 STALENESS_CHECKS_PER_TICK = 4  # realtime: staleness looks per guidance tick
 

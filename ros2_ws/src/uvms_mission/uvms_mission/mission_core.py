@@ -27,15 +27,18 @@ the same ticks.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
 
+from uvms_core.errors import UvmsError
 from uvms_core.guidance_core import WeightBlend
 from uvms_core.kinematics.scene import ROOT
 from uvms_core.lockstep import new_sample_stamps, seconds, stage_stamps, tick_count
+from uvms_core.messages import STATE_CODES
+from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, SignalError, SignalEvaluator
 from uvms_core.reconfiguration import (
     ReconfigurationError,
     RuntimeChain,
@@ -43,14 +46,11 @@ from uvms_core.reconfiguration import (
     mounts_flat,
     remove_runtime_chain,
 )
-from uvms_mission.operating_states import ChainChange, ModelUpdate, OperatingStateMachine
-from uvms_core.messages import STATE_CODES
-from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, SignalError, SignalEvaluator
 from uvms_core.scenario import MEASURES, WORLD, Scenario, ScenarioError
 from uvms_core.scene_builder import BuiltScene, build_scene
+from uvms_mission.operating_states import ChainChange, ModelUpdate, OperatingStateMachine
 from uvms_mission.task import SwitchingMode, Task, TickTable
 from uvms_mission.trajectories import TrajectorySample
-from uvms_core.errors import UvmsError
 
 STIFF_WEIGHT = 1.0e4
 """Weight (Eq. 6.1) standing for "was primary" at the start of a smooth weight blend."""

@@ -46,15 +46,15 @@ from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
-from uvms_ros import topics
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
-from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
-from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
+from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import TrajectorySample
-from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
-from uvms_core.scene_builder import load_and_build
+from uvms_ros import topics
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
+from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
 
 
 def _time(stamp_ns: int) -> Time:

@@ -55,6 +55,7 @@ import numpy as np
 from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError
 from uvms_core.kinematics import ClikIntegrator, DaviesSolver, Scene
 from uvms_core.kinematics.solver import SolveResult
+from uvms_core.scenario import Scenario
 from uvms_core.scene_builder import build_scene
 from uvms_mission.mission_core import (
     DEFAULT_TRANSITION_TIME,
@@ -63,7 +64,6 @@ from uvms_mission.mission_core import (
     MissionSupervisor,
 )
 from uvms_mission.operating_states import ModelUpdate
-from uvms_core.scenario import Scenario
 from uvms_mission.task import SwitchingMode
 
 

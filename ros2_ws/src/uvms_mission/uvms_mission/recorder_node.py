@@ -26,8 +26,8 @@ import time
 from pathlib import Path
 
 import rclpy.logging
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (
@@ -41,19 +41,19 @@ from rclpy.qos import (
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
-from uvms_ros import topics
-from uvms_ros.node_support import StopRequest, run_node
-from uvms_ros.parameters import POSITIVE, declare
+from uvms_core.errors import UvmsError
 from uvms_mission.bag import (
-    BagError,
     DEFAULT_CHUNK_SIZE,
+    BagError,
     QosProfileRecord,
     UnknownMessageTypeError,
     create_bag,
     default_bag_name,
     message_definition,
 )
-from uvms_core.errors import UvmsError
+from uvms_ros import topics
+from uvms_ros.node_support import StopRequest, run_node
+from uvms_ros.parameters import POSITIVE, declare
 
 SUITE_TOPICS = [
     topics.CLOCK,

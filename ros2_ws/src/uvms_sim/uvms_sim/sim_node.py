@@ -45,12 +45,19 @@ from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from uvms_ros import topics
-from uvms_core.lockstep import LockstepError, LockstepGate, NANOSECONDS_PER_SECOND, seconds, step_nanoseconds, tick_count
-from uvms_ros.node_support import CountingNode, DiagnosticsReporter, run_node
-from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
+from uvms_core.lockstep import (
+    NANOSECONDS_PER_SECOND,
+    LockstepError,
+    LockstepGate,
+    seconds,
+    step_nanoseconds,
+    tick_count,
+)
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
+from uvms_ros import topics
+from uvms_ros.node_support import CountingNode, DiagnosticsReporter, run_node
+from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
 from uvms_sim.dynamics.plant import DynamicPlant
 from uvms_sim.kinematic_plant import FaultSchedule, KinematicPlant, PlantInputError

@@ -51,13 +51,35 @@ public names are re-exported here.
 
 from __future__ import annotations
 
-from uvms_bridge.config.model import (UNITS, ArmConfig, BridgeConfig, HardwareChain, JointMap, VehicleConfig,
-                                      hardware_chains)
-from uvms_bridge.config.sources import (NODE_NAME, BridgeConfigError, CommandLineSource, ParameterSource, ParamsFile,
-                                        parameter_sources, read_params_file)
-from uvms_bridge.config.validation import (ANGLE_UNITS, FRAME_ID_PATTERN, IGNORED_PREFIXES, NODE_PARAMETERS,
-                                           PRISMATIC_UNITS, REVOLUTE_UNITS, TOPIC_PATTERN, load_bridge_config,
-                                           parse_bridge_config)
+from uvms_bridge.config.model import (
+                                      UNITS,
+                                      ArmConfig,
+                                      BridgeConfig,
+                                      HardwareChain,
+                                      JointMap,
+                                      VehicleConfig,
+                                      hardware_chains,
+)
+from uvms_bridge.config.sources import (
+                                      NODE_NAME,
+                                      BridgeConfigError,
+                                      CommandLineSource,
+                                      ParameterSource,
+                                      ParamsFile,
+                                      parameter_sources,
+                                      read_params_file,
+)
+from uvms_bridge.config.validation import (
+                                      ANGLE_UNITS,
+                                      FRAME_ID_PATTERN,
+                                      IGNORED_PREFIXES,
+                                      NODE_PARAMETERS,
+                                      PRISMATIC_UNITS,
+                                      REVOLUTE_UNITS,
+                                      TOPIC_PATTERN,
+                                      load_bridge_config,
+                                      parse_bridge_config,
+)
 
 __all__ = [
     "ANGLE_UNITS", "FRAME_ID_PATTERN", "IGNORED_PREFIXES", "NODE_NAME", "NODE_PARAMETERS", "PRISMATIC_UNITS",

@@ -11,9 +11,19 @@ Typical guidance tick::
     # or integrator.step(t, dt, reference)      # Euler / RK4 with CLIK or error chains
     scene.closure_errors()                      # (l, λ) closure residual per circuit
 """
-from .errors import (ChainDefinitionError, CircuitError, DisconnectedGraphError, DuplicateNameError,
-                     FeedbackUnavailableError, KinematicsError, NonFiniteInputError, PartitionError,
-                     SingularPartitionError, UnknownVariableError, VirtualChainError)
+from .errors import (
+                     ChainDefinitionError,
+                     CircuitError,
+                     DisconnectedGraphError,
+                     DuplicateNameError,
+                     FeedbackUnavailableError,
+                     KinematicsError,
+                     NonFiniteInputError,
+                     PartitionError,
+                     SingularPartitionError,
+                     UnknownVariableError,
+                     VirtualChainError,
+)
 from .integration import ClikIntegrator, ErrorChainClosure, StepResult
 from .joints import Joint, JointKind
 from .layout import ROOT, Connection, VariableInfo
@@ -22,12 +32,36 @@ from .network import mobility, network_matrix_dense
 from .partition import Partition
 from .reference import QuinticPath
 from .scene import Scene
-from .screws import (PLANAR, SPATIAL, ScrewSystem, homogeneous, planar_pose, pose_error, prismatic_screw,
-                     revolute_screw, rodrigues, screw_displacement, screw_transform, transform_screws, translation,
-                     wrap_angle)
+from .screws import (
+                     PLANAR,
+                     SPATIAL,
+                     ScrewSystem,
+                     homogeneous,
+                     planar_pose,
+                     pose_error,
+                     prismatic_screw,
+                     revolute_screw,
+                     rodrigues,
+                     screw_displacement,
+                     screw_transform,
+                     transform_screws,
+                     translation,
+                     wrap_angle,
+)
 from .solver import DampingPolicy, DaviesSolver, JointLimitObjective, NullSpaceObjective, SolveResult
-from .subchains import (ChainRole, SubChain, planar_cartesian, planar_polar, planar_serial, serial_from_dh,
-                        serial_from_screws, spatial_cartesian_rpy, spatial_spherical, vehicle_6dof, vehicle_planar)
+from .subchains import (
+                     ChainRole,
+                     SubChain,
+                     planar_cartesian,
+                     planar_polar,
+                     planar_serial,
+                     serial_from_dh,
+                     serial_from_screws,
+                     spatial_cartesian_rpy,
+                     spatial_spherical,
+                     vehicle_6dof,
+                     vehicle_planar,
+)
 from .urdf import serial_from_urdf
 
 __all__ = [

@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Iterable
 
 import numpy as np
+
 from uvms_core.errors import UvmsError
 
 

@@ -17,8 +17,17 @@ from .reference import QuinticPath
 from .scene import Scene
 from .screws import homogeneous, planar_pose, rot_z, translation
 from .solver import DaviesSolver
-from .subchains import (ChainRole, SubChain, planar_cartesian, planar_polar, planar_serial, serial_from_dh,
-                        spatial_cartesian_rpy, vehicle_6dof, vehicle_planar)
+from .subchains import (
+    ChainRole,
+    SubChain,
+    planar_cartesian,
+    planar_polar,
+    planar_serial,
+    serial_from_dh,
+    spatial_cartesian_rpy,
+    vehicle_6dof,
+    vehicle_planar,
+)
 
 L_V3 = 2.65                 # vehicle reference point c to arm base (Listing 3, Table 16)
 ARM_LINKS = (2.0, 2.0, 2.15)  # l_m1, l_m2, l_m3 (Listing 3; l_m3 = 2.15 matches Eq. 7.1)

@@ -21,8 +21,15 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
-from .errors import (ChainDefinitionError, DisconnectedGraphError, DuplicateNameError, FeedbackUnavailableError,
-                     UnknownVariableError, VirtualChainError, require_finite)
+from .errors import (
+    ChainDefinitionError,
+    DisconnectedGraphError,
+    DuplicateNameError,
+    FeedbackUnavailableError,
+    UnknownVariableError,
+    VirtualChainError,
+    require_finite,
+)
 from .layout import ROOT, CircuitSpec, Connection, VariableInfo, _Entry, _Layout
 from .motion_graph import MotionGraph
 from .screws import ScrewSystem, inverse_transform, pose_error, screw_system, wrap_angle

@@ -22,8 +22,17 @@ import numpy as np
 
 from .errors import ChainDefinitionError
 from .joints import Joint
-from .screws import (ScrewExponentials, homogeneous, rot_x, rot_y, rot_z, transform_screws, translation,
-                     wrap_angle, zyx_angles)
+from .screws import (
+    ScrewExponentials,
+    homogeneous,
+    rot_x,
+    rot_y,
+    rot_z,
+    transform_screws,
+    translation,
+    wrap_angle,
+    zyx_angles,
+)
 
 InverseMap = Callable[[np.ndarray], np.ndarray]
 PoseAxes = tuple[tuple[int | None, int | None, int | None], tuple[int | None, int | None, int | None]]

@@ -21,13 +21,43 @@ and :class:`Scenario`; :mod:`.errors` and :mod:`.yaml_lines` where a problem is.
 
 from .base import NAME_PATTERN, SCHEMA_VERSION, WORLD, Name, PositiveFloat
 from .errors import KeyPath, ScenarioError, format_key_path
-from .events import (CLEAR_RATIO, MEASURES, EventSpec, FaultSpec, HandoverSpec, JoinGraspSpec, JoinSpec, ObstacleSpec,
-                     ProtectSpec, RampSpec, Threshold)
+from .events import (
+                     CLEAR_RATIO,
+                     MEASURES,
+                     EventSpec,
+                     FaultSpec,
+                     HandoverSpec,
+                     JoinGraspSpec,
+                     JoinSpec,
+                     ObstacleSpec,
+                     ProtectSpec,
+                     RampSpec,
+                     Threshold,
+)
 from .library import LibraryEntry, ResolvedChain, default_library_dirs, suite_chain_library
 from .loader import DEFAULT_SCENARIO, Locator, Scenario, load_scenario, parse_scenario, resolve_scenario_file
-from .schema import (CHAIN_PARAMS, FIXED_DOF, VIRTUAL_CHAIN_TYPES, ChainSpec, ConstGenerator, DHRow, DHSerialParams,
-                     Generator, JointKinds, Mount, NoParams, PlanarSerialParams, PlantSpec, ScenarioSpec,
-                     SegmentsGenerator, StateSpec, SystemSpec, TimeSpec, UrdfParams, WaypointGenerator)
+from .schema import (
+                     CHAIN_PARAMS,
+                     FIXED_DOF,
+                     VIRTUAL_CHAIN_TYPES,
+                     ChainSpec,
+                     ConstGenerator,
+                     DHRow,
+                     DHSerialParams,
+                     Generator,
+                     JointKinds,
+                     Mount,
+                     NoParams,
+                     PlanarSerialParams,
+                     PlantSpec,
+                     ScenarioSpec,
+                     SegmentsGenerator,
+                     StateSpec,
+                     SystemSpec,
+                     TimeSpec,
+                     UrdfParams,
+                     WaypointGenerator,
+)
 
 __all__ = [
     "NAME_PATTERN", "SCHEMA_VERSION", "WORLD", "Name", "PositiveFloat", "KeyPath", "ScenarioError", "format_key_path",

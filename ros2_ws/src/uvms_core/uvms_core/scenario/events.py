@@ -11,7 +11,6 @@ from uvms_core.reconfiguration import template
 
 from .base import Name, PositiveFloat, _Strict
 
-
 MEASURES = ("manipulability", "min_singular_value", "limit_margin")
 """Guard measures: of an arm chain (``manipulability`` = √det(J Jᵀ) and ``min_singular_value``
 σ_min of its screw matrix at the end effector) or of a variable (``limit_margin``: distance, m or

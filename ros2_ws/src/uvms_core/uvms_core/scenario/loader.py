@@ -14,7 +14,8 @@ from .checks import _check_references
 from .errors import KeyPath, ScenarioError, _Problem, _pydantic_problem
 from .library import ResolvedChain, _resolve_chains, default_library_dirs
 from .schema import ScenarioSpec
-from .yaml_lines import _UniqueKeyLoader, _line_index
+from .yaml_lines import _line_index, _UniqueKeyLoader
+
 
 @dataclass(frozen=True)
 class Scenario:

@@ -52,8 +52,8 @@ from uvms_mission.review.kpis import (  # noqa: E402
     format_value,
     kpi_table,
     task_errors,
-    velocity_jump,
     vehicle_motion,
+    velocity_jump,
 )
 from uvms_mission.review.report import Review, kpis_json, review, write_html  # noqa: E402
 from uvms_mission.review.scene_plots import animate, desired_task_path, plot_scene, plot_trajectories  # noqa: E402

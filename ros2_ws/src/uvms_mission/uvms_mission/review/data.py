@@ -34,19 +34,28 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import deserialize_message
 
-from uvms_mission.bag import (
-    BagError,
-    UnknownMessageTypeError,
-    messages_with_schemas,
-    mcap_file,
-    message_definition,
-)
 from uvms_core.errors import UvmsError
 from uvms_core.messages import STATE_NAMES
 from uvms_core.scenario import ScenarioError, load_scenario
-from uvms_ros.topics import (ACTIVE_CHAIN, DIAGNOSTICS, GUIDANCE_STATUS, JOINT_STATES, OPERATING_STATE,
-                             REFERENCE_JOINT_STATES, TASK_REFERENCE, qualified, recorded_namespace)
 from uvms_core.scene_builder import BuiltScene, build_scene
+from uvms_mission.bag import (
+    BagError,
+    UnknownMessageTypeError,
+    mcap_file,
+    message_definition,
+    messages_with_schemas,
+)
+from uvms_ros.topics import (
+    ACTIVE_CHAIN,
+    DIAGNOSTICS,
+    GUIDANCE_STATUS,
+    JOINT_STATES,
+    OPERATING_STATE,
+    REFERENCE_JOINT_STATES,
+    TASK_REFERENCE,
+    qualified,
+    recorded_namespace,
+)
 
 SUITE_TOPICS = (JOINT_STATES, REFERENCE_JOINT_STATES, TASK_REFERENCE, ACTIVE_CHAIN, OPERATING_STATE, GUIDANCE_STATUS)
 JOINT_STATE_TOPICS = (JOINT_STATES, REFERENCE_JOINT_STATES, TASK_REFERENCE)

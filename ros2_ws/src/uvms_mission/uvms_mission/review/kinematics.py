@@ -27,8 +27,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from uvms_core.scene_builder import BuiltScene
-from uvms_ros.topics import REFERENCE_JOINT_STATES, TASK_REFERENCE
 from uvms_mission.review.data import STAMP_TOLERANCE, JointSeries, Run
+from uvms_ros.topics import REFERENCE_JOINT_STATES, TASK_REFERENCE
 
 VEHICLE_TAIL = 1.0            # m: hull drawn this far behind the vehicle reference point
 VEHICLE_HALF_WIDTH = 0.6      # m: hull half width beyond the outermost arm mount

@@ -16,10 +16,16 @@ import numpy as np
 
 from uvms_core.kinematics.screws import wrap_angle
 from uvms_core.messages import FLAG_HOLD
-from uvms_ros.topics import (DIAGNOSTICS, GUIDANCE_STATUS, JOINT_STATES, OPERATING_STATE, REFERENCE_JOINT_STATES,
-                             TASK_REFERENCE)
 from uvms_mission.review.data import STAMP_TOLERANCE, JointSeries, Run
 from uvms_mission.review.kinematics import Kinematics, matched_rows, virtual_variables
+from uvms_ros.topics import (
+    DIAGNOSTICS,
+    GUIDANCE_STATUS,
+    JOINT_STATES,
+    OPERATING_STATE,
+    REFERENCE_JOINT_STATES,
+    TASK_REFERENCE,
+)
 
 SWITCH_WINDOW = 0.05          # s: velocity jumps are looked for this close to a switch
 MOVING_SPEED = 0.01           # m/s: a vehicle faster than this is moving

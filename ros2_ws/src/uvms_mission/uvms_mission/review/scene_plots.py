@@ -12,10 +12,10 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from uvms_core.scene_builder import BuiltScene
-from uvms_ros.topics import TASK_REFERENCE
 from uvms_mission.review.data import Run
 from uvms_mission.review.figures import FIGURE_DPI, ROW_LEGEND_WIDTH, save_figure, set_margins
 from uvms_mission.review.kinematics import Kinematics, matched_rows, scene_columns, scene_geometry, set_row
+from uvms_ros.topics import TASK_REFERENCE
 
 SCENE_SNAPSHOTS = 6
 SNAPSHOT_COLOURS = "viridis"  # colour map of the scene picture's instants (early: dark blue, late: yellow)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
 from uvms_core.errors import UvmsError
 
 FloatArray = NDArray[np.float64]

@@ -19,7 +19,6 @@ from uvms_mission.trajectories.base import (
     _waypoints,
 )
 
-
 # --------------------------------------------------------------------------- #
 # Piecewise polynomials and the shared quintic Hermite helper
 # --------------------------------------------------------------------------- #

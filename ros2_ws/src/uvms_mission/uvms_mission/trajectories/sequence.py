@@ -17,8 +17,8 @@ from uvms_mission.trajectories.base import (
 )
 from uvms_mission.trajectories.polynomial import (
     LinearPoly,
-    _PiecewisePolynomial,
     _dispatch,
+    _PiecewisePolynomial,
     _quintic_hermite,
 )
 

@@ -16,7 +16,7 @@ from uvms_mission.trajectories.base import (
     _finite,
     _positive,
 )
-from uvms_mission.trajectories.polynomial import _PiecewiseGenerator, _dispatch, _quintic_hermite
+from uvms_mission.trajectories.polynomial import _dispatch, _PiecewiseGenerator, _quintic_hermite
 
 
 def _target_state(target: TrajectorySample | TrajectoryGenerator, time: float) -> TrajectorySample:

@@ -25,8 +25,8 @@ import numpy as np
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
-from uvms_core.scenario import Scenario, ScenarioError, format_key_path
 from uvms_core.errors import UvmsError
+from uvms_core.scenario import Scenario, ScenarioError, format_key_path
 
 DEFAULT_PLANT = "bluerov2_heavy.yaml"
 """The default parameter set: ``config/plants/`` of the repository, installed in ``share/uvms_sim/plants``."""

@@ -35,7 +35,7 @@ import pinocchio as pin
 
 from uvms_core.kinematics.screws import zyx_angles
 from uvms_core.kinematics.urdf import frame_id
-from uvms_core.kinematics.vehicle import body_rotation, euler_rate_matrix, eta_rate_from_body, vehicle_chain_rates
+from uvms_core.kinematics.vehicle import body_rotation, eta_rate_from_body, euler_rate_matrix, vehicle_chain_rates
 from uvms_core.scenario import PlanarSerialParams, UrdfParams
 from uvms_core.scene_builder import BuiltScene, mount_transform, resolve_urdf_path
 from uvms_sim.dynamics.parameters import PlantParameters
