@@ -19,7 +19,8 @@ setup(
     zip_safe=False,
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
-    description="Task trajectories and operating-state machine of UVMS interventions, the mission node, the recorder and the run review.",
+    description=("Task trajectories and operating-state machine of UVMS interventions, "
+                 "the mission node, the recorder and the run review."),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -21,7 +21,8 @@ setup(
     zip_safe=False,
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
-    description="Simulated UVMS plant standing in for thrusters and arm actuators, publishing joint states and the simulation clock.",
+    description=("Simulated UVMS plant standing in for thrusters and arm actuators, "
+                 "publishing joint states and the simulation clock."),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -51,9 +51,11 @@ class Plant(Protocol):
     positions: list[float]
     velocities: list[float]
 
-    def lock(self, name: str) -> None: ...
+    def lock(self, name: str) -> None:
+        """Freeze joint ``name`` where it is from now on (a joint-lock fault)."""
 
-    def apply_reference(self, names: Sequence[str], positions: Sequence[float], step: float) -> ReferenceReport: ...
+    def apply_reference(self, names: Sequence[str], positions: Sequence[float], step: float) -> ReferenceReport:
+        """Move the named joints towards their reference positions over one step (s); report what was applied."""
 
 
 @dataclass
@@ -179,7 +181,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(f"vehicle gap |q_r - q_a| max {history.max_vehicle_gap_m:.4g} m {history.max_vehicle_gap_rad:.4g} rad")
     print(f"model changes at {[round(t, 2) for t, _ in history.revisions]} s; guidance holds {history.held_ticks}")
     saturation = ", ".join(f"{name} {seconds:.3f} s" for name, seconds in plant.saturation_times().items())
-    print(f"thruster saturation: {saturation or 'none'}; torque-limited joints (last step): {plant.torque_limited or 'none'}")
+    print(f"thruster saturation: {saturation or 'none'}; "
+          f"torque-limited joints (last step): {plant.torque_limited or 'none'}")
 
 
 if __name__ == "__main__":

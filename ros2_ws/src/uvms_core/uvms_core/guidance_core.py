@@ -130,7 +130,8 @@ def runtime_chains(msg: Any) -> tuple[RuntimeChain, ...]:
     mounts = np.asarray(msg.added_chain_mounts, dtype=float)
     if any(len(c) != len(names) for c in columns) or mounts.size != 16 * len(names):
         raise GuidanceInputError(f"active chain describes {len(names)} added chains with "
-                                 f"{[len(c) for c in columns]} kinds/bases/ends and {mounts.size} mount numbers (16 each)")
+                                 f"{[len(c) for c in columns]} kinds/bases/ends and "
+                                 f"{mounts.size} mount numbers (16 each)")
     if not np.all(np.isfinite(mounts)):
         raise GuidanceInputError("active chain: added chain mounts are not finite")
     owner = list(msg.subchain_of_variable)
@@ -319,7 +320,8 @@ class GuidanceCore:
         try:
             solver = DaviesSolver(self.scene, self._to_scene(config.primary),
                                   weights=dict(zip(self._to_scene(config.weights), config.weights.values())) or None)
-            integrator = ClikIntegrator(solver, dict(zip(self._to_scene(config.clik_gains), config.clik_gains.values())),
+            integrator = ClikIntegrator(solver,
+                                        dict(zip(self._to_scene(config.clik_gains), config.clik_gains.values())),
                                         self.method)
             integrator.gains  # validates the gains against the partition now
         except KinematicsError as error:
@@ -335,7 +337,7 @@ class GuidanceCore:
     def step(self, t: float, dt: float, measured_names: Sequence[str], measured: Sequence[float],
              reference: Reference) -> TickOutcome:
         """Integrate step [t, t + dt] from the measured joints; a hold outcome on any bad input."""
-        if self._integrator is None:
+        if self._integrator is None or self.config is None:  # both are set together by the active chain
             return self.hold("no active chain yet")
         try:
             q_a = require_finite_values("actual joint positions", measured_names, measured)

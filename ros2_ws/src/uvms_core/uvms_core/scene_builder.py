@@ -114,7 +114,7 @@ def resolve_urdf_path(file: str, scenario_file: str) -> Path:
 
 def _sub_chain(chain: ResolvedChain, planar: bool, scenario_file: str) -> SubChain:
     """The kinematics sub-chain of one scenario chain (its joints renamed later by the scene)."""
-    limits = [tuple(chain.limits.get(v, (-np.inf, np.inf))) for v in chain.spec.variables]
+    limits = [(lower, upper) for lower, upper in (chain.limits.get(v, (-np.inf, np.inf)) for v in chain.spec.variables)]
     params = chain.params
     if chain.type == "vehicle_planar":
         return vehicle_planar()
@@ -164,7 +164,8 @@ def build_scene(scenario: Scenario) -> BuiltScene:
             sub_chain = _sub_chain(chain, planar, scenario.file)
             if sub_chain.dof != len(chain.spec.variables):
                 raise ScenarioError(scenario.file, (*key, "variables"),
-                                    f"the chain has {sub_chain.dof} joints, {len(chain.spec.variables)} variables are named")
+                                    f"the chain has {sub_chain.dof} joints, "
+                                    f"{len(chain.spec.variables)} variables are named")
             start = chain.spec.initial or chain.spec.initial_guess
             scene.add_chain(chain.name, sub_chain, base=_link(chain.spec.base),
                             end=None if chain.spec.end is None else _link(chain.spec.end),

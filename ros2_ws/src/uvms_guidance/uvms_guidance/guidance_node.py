@@ -112,7 +112,8 @@ class GuidanceNode(CountingNode):
                                 (self.diagnostics.publisher, recorders)])
         self.diagnostics.gate = self._gate
         self.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
-        self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference, topics.live_stream_qos())
+        self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
+                                 topics.live_stream_qos())
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
         if self._mode == "realtime":
             # Wall-time timers: a realtime run may have no /clock. The staleness watchdog looks

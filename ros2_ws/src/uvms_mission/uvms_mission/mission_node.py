@@ -114,8 +114,10 @@ class MissionNode(CountingNode):
             SystemOperatingState(
                 system=system, state=state_code(file, system, current.state), state_name=current.state,
                 conditions=[state_code(file, system, current.state)],
-                reason=current.reason + (f" (conditions: {', '.join(current.conditions)})" if current.conditions else ""),
-                locked_joints=[f.lock for f in faults if f.system == system and f.at <= stamp_ns / NANOSECONDS_PER_SECOND],
+                reason=current.reason + (f" (conditions: {', '.join(current.conditions)})"
+                                         if current.conditions else ""),
+                locked_joints=[f.lock for f in faults
+                               if f.system == system and f.at <= stamp_ns / NANOSECONDS_PER_SECOND],
                 since=_time(stamp_of(current.since)))
             for system, current in self._mission.update.states.items()
         ]

@@ -175,7 +175,8 @@ class RecorderNode(Node):
         if not requested:
             raise RecorderConfigurationError("topics must list at least one topic")
         resolved = list(dict.fromkeys(self._resolve(topic) for topic in requested))
-        known_types = {self._resolve(topic): type_name for topic, type_name in {**SUITE_TOPIC_TYPES, **extra_types}.items()}
+        known_types = {self._resolve(topic): type_name
+                       for topic, type_name in {**SUITE_TOPIC_TYPES, **extra_types}.items()}
         subscribe_now = {topic: known_types[topic] for topic in resolved if topic in known_types}
         for type_name in set(subscribe_now.values()):
             message_class(type_name)

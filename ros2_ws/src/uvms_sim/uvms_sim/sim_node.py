@@ -175,8 +175,9 @@ class SimNode(CountingNode):
         stamp_ns = self._k * self._step_ns
         for joint in self._faults.due(seconds(stamp_ns)):
             self._plant.lock(joint)
-            self.diagnostics.report(DiagnosticsReporter.WARN, f"fault: joint {joint} locked at t = {seconds(stamp_ns):g} s",
-                                     {"locked_joints": ",".join(self._plant.locked), "t": f"{seconds(stamp_ns):.9g}"})
+            self.diagnostics.report(DiagnosticsReporter.WARN,
+                                    f"fault: joint {joint} locked at t = {seconds(stamp_ns):g} s",
+                                    {"locked_joints": ",".join(self._plant.locked), "t": f"{seconds(stamp_ns):.9g}"})
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
         state = JointState()
@@ -258,7 +259,8 @@ class SimNode(CountingNode):
             self._clock_pub.publish(clock)
             if self._resent_stamp != self._gate.expected_stamp:  # once per tick, not per resend
                 self._resent_stamp = self._gate.expected_stamp
-                self.diagnostics.report(DiagnosticsReporter.WARN, f"tick t = {seconds(self._gate.expected_stamp):.9g} s "
+                self.diagnostics.report(DiagnosticsReporter.WARN,
+                                        f"tick t = {seconds(self._gate.expected_stamp):.9g} s "
                                         f"sent again: no reference within {self._gate.resend_period:g} s")
         elif self._gate.timed_out(now):
             self._end(EXIT_REFERENCE_TIMEOUT,

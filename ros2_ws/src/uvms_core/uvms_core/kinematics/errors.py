@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Iterable
 
 import numpy as np
+import numpy.typing as npt
 
 from uvms_core.errors import UvmsError
 
@@ -80,7 +81,7 @@ class FeedbackUnavailableError(KinematicsError):
     """CLIK feedback was requested on a variable whose actual value cannot be measured."""
 
 
-def require_finite(name: str, values: np.ndarray) -> np.ndarray:
+def require_finite(name: str, values: npt.ArrayLike) -> np.ndarray:
     """Return ``values`` as a float array, raising :class:`NonFiniteInputError` on NaN/inf."""
     arr = np.asarray(values, dtype=float)
     if not np.isfinite(arr).all():

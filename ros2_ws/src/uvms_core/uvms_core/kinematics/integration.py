@@ -67,7 +67,10 @@ class ErrorChainClosure:
 
     def errors(self) -> np.ndarray:
         """(l, λ) error-chain coordinates q_e (m, rad) of every circuit."""
-        return np.array([self.chain.inverse(inverse_transform(self.scene.end_pose(c)) @ self.scene.link_pose(c))
+        inverse = self.chain.inverse
+        if inverse is None:
+            raise CircuitError(f"error chain {self.chain.description!r} has no inverse map for its coordinates")
+        return np.array([inverse(inverse_transform(self.scene.end_pose(c)) @ self.scene.link_pose(c))
                          for c in self.scene.closing_chains]).reshape(-1, self.scene.order)
 
     def bias(self) -> tuple[np.ndarray, np.ndarray]:
@@ -94,7 +97,8 @@ class ErrorChainClosure:
             if np.abs(q_e).max(initial=0.0) < tol:
                 return k
             res = solver.solve(zero, bias)
-            self.scene.set_position_values(part.secondary, self.scene.positions[part.secondary] + dt * res.qdot_secondary)
+            self.scene.set_position_values(part.secondary,
+                                           self.scene.positions[part.secondary] + dt * res.qdot_secondary)
         raise CircuitError(f"error chains did not converge below {tol} in {max_iter} passes")
 
 
@@ -126,6 +130,8 @@ class StepResult:
 
 class ClikIntegrator:
     """Euler or RK4 integration of the secondary positions with CLIK or error-chain closure."""
+
+    _primary: np.ndarray  # primary columns the gains were mapped for, set by _prepare
 
     def __init__(self, solver: DaviesSolver, gains: Mapping[str, float] | None = None, method: str = "euler",
                  error_chains: ErrorChainClosure | None = None) -> None:
@@ -229,7 +235,8 @@ class ClikIntegrator:
             qa[pos] = self.scene.closure_coordinates(name)[local]
         return qa
 
-    def rate(self, t: float, q_secondary: np.ndarray, reference: Reference) -> tuple[np.ndarray, SolveResult, np.ndarray]:
+    def rate(self, t: float, q_secondary: np.ndarray,
+             reference: Reference) -> tuple[np.ndarray, SolveResult, np.ndarray]:
         """q̇_s at time t for secondary positions ``q_secondary`` (primaries set to q_d(t))."""
         self._prepare()
         part = self.solver.partition

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
+import numpy.typing as npt
 
 from .errors import ChainDefinitionError
 from .screws import prismatic_screw, revolute_screw
@@ -40,12 +41,12 @@ class Joint:
             raise ChainDefinitionError(f"joint {self.name!r}: lower limit {self.lower} > upper limit {self.upper}")
 
     @classmethod
-    def revolute(cls, name: str, axis: np.ndarray, point: np.ndarray = (0.0, 0.0, 0.0),
+    def revolute(cls, name: str, axis: npt.ArrayLike, point: npt.ArrayLike = (0.0, 0.0, 0.0),
                  lower: float = -np.inf, upper: float = np.inf) -> "Joint":
         """Revolute joint about unit ``axis`` through ``point`` (Eq. A.4: ``[s; s_o × s]``)."""
         return cls(name, JointKind.REVOLUTE, tuple(revolute_screw(axis, point)), lower, upper)
 
     @classmethod
-    def prismatic(cls, name: str, axis: np.ndarray, lower: float = -np.inf, upper: float = np.inf) -> "Joint":
+    def prismatic(cls, name: str, axis: npt.ArrayLike, lower: float = -np.inf, upper: float = np.inf) -> "Joint":
         """Prismatic joint along unit ``axis`` (Eq. A.5: ``[0; s]``)."""
         return cls(name, JointKind.PRISMATIC, tuple(prismatic_screw(axis)), lower, upper)

@@ -5,9 +5,8 @@ s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, with zero velocity and acceleration at both
 """
 from __future__ import annotations
 
-from typing import Sequence
-
 import numpy as np
+import numpy.typing as npt
 
 from .errors import ChainDefinitionError, require_finite
 
@@ -15,7 +14,7 @@ from .errors import ChainDefinitionError, require_finite
 class QuinticPath:
     """Piecewise quintic interpolation of ``waypoints`` (k × n) at strictly increasing ``times`` (s)."""
 
-    def __init__(self, times: Sequence[float], waypoints: np.ndarray) -> None:
+    def __init__(self, times: npt.ArrayLike, waypoints: npt.ArrayLike) -> None:
         self.times = require_finite("times", times).reshape(-1)
         self.points = require_finite("waypoints", waypoints).reshape(len(self.times), -1)
         if len(self.times) < 2 or np.any(np.diff(self.times) <= 0):

@@ -67,7 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.task:
         for method in ("euler", "rk4"):
             run = run_section_711(method)
-            print(f"§7.1.1 {method:5s} Δt = 0.01 s, K_p = diag(100, 100, 10): max EE error {run.max_position_error:.3e} m, "
+            print(f"§7.1.1 {method:5s} Δt = 0.01 s, K_p = diag(100, 100, 10): "
+                  f"max EE error {run.max_position_error:.3e} m, "
                   f"max heading error {run.max_heading_error:.1e} rad, min q_m2 {run.min_q_m2:.4f} rad, "
                   f"max ‖N q̇‖ {run.max_residual:.1e}")
     return 0

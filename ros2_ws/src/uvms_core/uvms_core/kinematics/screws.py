@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .errors import ChainDefinitionError
@@ -60,7 +61,7 @@ def skew(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def unit(v: np.ndarray, what: str = "axis") -> np.ndarray:
+def unit(v: npt.ArrayLike, what: str = "axis") -> np.ndarray:
     """Normalise a 3-vector, raising :class:`ChainDefinitionError` for a zero or non-finite one."""
     v = np.asarray(v, dtype=float).reshape(3)
     n = float(np.linalg.norm(v))
@@ -69,7 +70,7 @@ def unit(v: np.ndarray, what: str = "axis") -> np.ndarray:
     return v / n
 
 
-def rodrigues(axis: np.ndarray, theta: float) -> np.ndarray:
+def rodrigues(axis: npt.ArrayLike, theta: float) -> np.ndarray:
     """Rotation by ``theta`` about the unit ``axis`` (Eq. A.7, sign-corrected as in DIGEST §1.5).
 
     R = cθ I + (1 − cθ) s sᵀ + sθ S(s); the printed A.7 has wrong signs on three sine terms.
@@ -79,7 +80,7 @@ def rodrigues(axis: np.ndarray, theta: float) -> np.ndarray:
     return np.eye(3) + np.sin(theta) * k + (1.0 - np.cos(theta)) * (k @ k)
 
 
-def homogeneous(rotation: np.ndarray | None = None, translation: np.ndarray | None = None) -> np.ndarray:
+def homogeneous(rotation: npt.ArrayLike | None = None, translation: npt.ArrayLike | None = None) -> np.ndarray:
     """4×4 homogeneous transform ``[[R, p], [0, 1]]``."""
     out = np.eye(4)
     if rotation is not None:
@@ -124,13 +125,13 @@ def inverse_transform(t: np.ndarray) -> np.ndarray:
     return out
 
 
-def revolute_screw(axis: np.ndarray, point: np.ndarray) -> np.ndarray:
+def revolute_screw(axis: npt.ArrayLike, point: npt.ArrayLike) -> np.ndarray:
     """Normalised screw of a revolute joint, ``[s; s_o × s]`` (Eq. A.3 with h = 0, A.4)."""
     s = unit(axis)
     return np.concatenate([s, np.cross(np.asarray(point, dtype=float).reshape(3), s)])
 
 
-def prismatic_screw(axis: np.ndarray) -> np.ndarray:
+def prismatic_screw(axis: npt.ArrayLike) -> np.ndarray:
     """Normalised screw of a prismatic joint, ``[0; s]`` (Eq. A.3 with h = ∞, A.5)."""
     return np.concatenate([np.zeros(3), unit(axis)])
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Mapping, Protocol
+from typing import Callable, Iterable, Mapping, Protocol
 
 import numpy as np
 
@@ -30,6 +30,8 @@ from .errors import PartitionError, SingularPartitionError, require_finite
 from .partition import Partition
 from .scene import Scene
 
+_eigvalsh: Callable[..., np.ndarray]  # eigenvalues of stacked symmetric matrices, ascending
+_solve: Callable[..., np.ndarray]     # x of a x = b for stacked square a
 try:  # the LAPACK gufuncs behind np.linalg, without the wrappers' ~6 µs overhead per call on tiny blocks
     from numpy.linalg import _umath_linalg
 
@@ -90,6 +92,7 @@ class JointLimitObjective:
         self.gain = gain
 
     def gradient(self, scene: Scene, secondary: np.ndarray) -> np.ndarray:
+        """∇H = 2 gain (q − q_mid)/(q_max − q_min)² for the secondary variables (zero where limits are infinite)."""
         q = scene.positions[secondary]
         return self.gain * 2.0 * (q - self._mid[secondary]) * self._scale[secondary]
 
@@ -192,7 +195,8 @@ class DaviesSolver:
             mu2 = None
             if damp:
                 sig_min = np.sqrt(np.clip(ev[:, 0], 0.0, None))
-                mu2 = np.where(sig_min < pol.threshold, (1.0 - (sig_min / pol.threshold) ** 2) * pol.max_damping ** 2, 0.0)
+                mu2 = np.where(sig_min < pol.threshold,
+                               (1.0 - (sig_min / pol.threshold) ** 2) * pol.max_damping ** 2, 0.0)
             if g.square and (mu2 is None or not mu2.any()):
                 y = _solve(nw, b[..., None])[..., 0]
             else:
@@ -203,7 +207,7 @@ class DaviesSolver:
                     mu_used = max(mu_used, float(np.sqrt(mu2.max())))
             qdot[cols] = winv * y if self._weighted and not g.square else y
         if self.objective is not None:
-            self._null_space_step(qdot, part, n)
+            self._null_space_step(self.objective, qdot, part, n)
         residual = n @ qdot
         if bias is not None:
             residual += bias
@@ -214,10 +218,11 @@ class DaviesSolver:
                                                ("weighted pseudo-inverse" if self._weighted else "pseudo-inverse"))
         return SolveResult(qdot, qdot[part.secondary], cond, rank, part.rows, residual_norm, mu_used, method)
 
-    def _null_space_step(self, qdot: np.ndarray, part: Partition, n: np.ndarray) -> None:
-        """Add the projected objective step ``W^{-1/2}(I − N_w⁺N_w)W^{-1/2}(−∇H)`` to q̇_s."""
+    def _null_space_step(self, objective: NullSpaceObjective, qdot: np.ndarray, part: Partition,
+                         n: np.ndarray) -> None:
+        """Add the projected step ``W^{-1/2}(I − N_w⁺N_w)W^{-1/2}(−∇H)`` of ``objective`` H to q̇_s."""
         z = np.zeros(n.shape[1])
-        z[part.secondary] = -self.objective.gradient(self.scene, part.secondary)
+        z[part.secondary] = -objective.gradient(self.scene, part.secondary)
         zw = z * self._winv_sqrt
         step = zw.copy()
         for g, cols, winv, _ in self._groups:

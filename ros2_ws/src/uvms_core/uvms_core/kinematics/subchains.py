@@ -126,7 +126,7 @@ class SubChain:
         """End-effector pose ``^bA_e(q)`` in the base frame."""
         return self.forward(q)[-1]
 
-    def with_limits(self, limits: Sequence[tuple[float, float] | None]) -> "SubChain":
+    def with_limits(self, limits: Sequence[Sequence[float] | None]) -> "SubChain":
         """The same chain with joint k's limits replaced by ``limits[k]`` (None keeps them)."""
         if len(limits) != self.dof:
             raise ChainDefinitionError(f"{len(limits)} limit pairs for a chain of {self.dof} joints")
@@ -295,7 +295,8 @@ def serial_from_screws(screws: np.ndarray, end_pose: np.ndarray, link_poses: np.
     if link_poses is None:
         points = [np.cross(s[:3], s[3:]) if np.linalg.norm(s[:3]) > 0.5 else end_pose[:3, 3] for s in screws[1:]]
         link_poses = np.array([homogeneous(end_pose[:3, :3], p) for p in points] + [end_pose])
-    return SubChain(tuple(joints), np.asarray(link_poses, dtype=float), role, None, description or f"{n}-joint serial arm")
+    return SubChain(tuple(joints), np.asarray(link_poses, dtype=float), role, None,
+                    description or f"{n}-joint serial arm")
 
 
 def dh_transform(a: float, alpha: float, d: float, theta: float) -> np.ndarray:

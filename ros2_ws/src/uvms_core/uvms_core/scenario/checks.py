@@ -103,7 +103,8 @@ def _check_references(spec: ScenarioSpec) -> None:
         known_variable(fault.lock, ("faults", i, "lock"))
         known_state(fault.system, fault.state, ("faults", i, "state"))
         if fault.at > spec.time.duration:
-            raise _Problem(("faults", i, "at"), f"fault at {fault.at} s is after the end of the run ({spec.time.duration} s)")
+            raise _Problem(("faults", i, "at"),
+                           f"fault at {fault.at} s is after the end of the run ({spec.time.duration} s)")
     for i, obstacle in enumerate(spec.obstacles):
         _check_link(obstacle.link, chains, ("obstacles", i, "link"))
         known_state(obstacle.system, obstacle.state, ("obstacles", i, "state"))
@@ -131,7 +132,8 @@ def _check_references(spec: ScenarioSpec) -> None:
             raise _Problem(("joins", i, "grasp", "variables"), f"variables {clash} already belong to chains")
         for key, when in (("at", join.at), ("leave_at", join.leave_at)):
             if when is not None and when > spec.time.duration:
-                raise _Problem(("joins", i, key), f"{key} {when} s is after the end of the run ({spec.time.duration} s)")
+                raise _Problem(("joins", i, key),
+                               f"{key} {when} s is after the end of the run ({spec.time.duration} s)")
         added.add(join.grasp.name)
 
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any, Union
 
+from pydantic_core import ErrorDetails
+
 from uvms_core.errors import UvmsError
 
 KeyPath = tuple[Union[str, int], ...]
@@ -42,7 +44,7 @@ class _Problem(Exception):
         self.reason = reason
 
 
-def _pydantic_problem(error: dict[str, Any], data: Any) -> tuple[KeyPath, str]:
+def _pydantic_problem(error: ErrorDetails, data: Any) -> tuple[KeyPath, str]:
     """Key path (only keys that exist in the document) and reason of one pydantic error."""
     path: list[str | int] = []
     node = data

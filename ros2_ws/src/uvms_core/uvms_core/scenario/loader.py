@@ -125,7 +125,8 @@ def _document(text: str, file: str, ancestors: frozenset[Path]) -> tuple[dict[st
     try:
         parent_text = _read_text(parent_path)
     except ScenarioError as error:
-        raise ScenarioError(file, ("extends",), f"base scenario {parent}: {error.reason}", lines.get(("extends",))) from None
+        raise ScenarioError(file, ("extends",), f"base scenario {parent}: {error.reason}",
+                            lines.get(("extends",))) from None
     base, base_locate = _document(parent_text, str(parent_path), ancestors | {parent_path})
 
     def locate(key_path: KeyPath) -> tuple[int, str, int | None]:

@@ -83,8 +83,8 @@ def compare(first: str | Path, second: str | Path, output: str | Path,
         plot = _plot_compare(runs, out / "compare.png")
     warnings = "".join(f"<p><strong>warning ({label[0]}):</strong> {html.escape(w)}</p>"
                        for label, run, _task in runs for w in run.warnings)
-    sections = [("Runs", f"<p>A: <code>{html.escape(document['a'])}</code><br>B: <code>{html.escape(document['b'])}</code>"
-                         f"</p>{warnings}"),
+    sections = [("Runs", f"<p>A: <code>{html.escape(document['a'])}</code><br>"
+                         f"B: <code>{html.escape(document['b'])}</code></p>{warnings}"),
                 ("KPI differences", table)]
     if plot is not None:
         sections.append(("Overlay", image_tag(plot, out, "task error and joint speed, A vs B")))
@@ -95,6 +95,7 @@ def compare(first: str | Path, second: str | Path, output: str | Path,
 def format_differences(differences: dict[str, dict[str, Any]]) -> str:
     """The KPI differences as a Markdown table."""
     lines = ["| KPI | A | B | B − A | unit |", "|---|---|---|---|---|"]
-    lines += [f"| {name} | {format_value(d['a'])} | {format_value(d['b'])} | {format_value(d['b_minus_a'])} | {d['unit']} |"
+    lines += [f"| {name} | {format_value(d['a'])} | {format_value(d['b'])} "
+              f"| {format_value(d['b_minus_a'])} | {d['unit']} |"
               for name, d in differences.items()]
     return "\n".join(lines)

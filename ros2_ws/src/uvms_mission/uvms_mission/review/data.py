@@ -191,11 +191,13 @@ def _joint_series(rows: list[tuple[float, float, Any]]) -> JointSeries:
     velocities = np.full((len(rows), len(names)), np.nan)
     for k, (_stamp_s, _log, message) in enumerate(rows):
         columns = [names[name] for name in getattr(message, "name", [])]
-        for target, values in ((positions, getattr(message, "position", [])), (velocities, getattr(message, "velocity", []))):
+        for target, values in ((positions, getattr(message, "position", [])),
+                               (velocities, getattr(message, "velocity", []))):
             values = np.asarray(values, dtype=float)
             count = min(len(values), len(columns))
             target[k, columns[:count]] = values[:count]
-    return JointSeries(list(names), np.array([r[0] for r in rows]), np.array([r[1] for r in rows]), positions, velocities)
+    return JointSeries(list(names), np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
+                       positions, velocities)
 
 
 def _state_labels(message: Any) -> dict[str, str]:

@@ -314,7 +314,8 @@ def _real_time_factor(run: Run) -> Kpi:
             detail["sim_time_s"] = float(values["sim_time"])
         factor = float(values["real_time_factor"])
     except ValueError as error:
-        return Kpi("real_time_factor", None, "", description, f"not available: unreadable run-complete diagnostic: {error}")
+        return Kpi("real_time_factor", None, "", description,
+                   f"not available: unreadable run-complete diagnostic: {error}")
     return Kpi("real_time_factor", factor, "", description, detail=detail)
 
 

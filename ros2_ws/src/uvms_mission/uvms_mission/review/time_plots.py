@@ -65,7 +65,8 @@ def _shade_states(axes: Axes, run: Run, end: float) -> None:
 def _state_legend(figure: Figure, run: Run) -> None:
     if not run.state_labels:
         return
-    labels = list(dict.fromkeys(", ".join(f"{s}:{st}" for s, st in sorted(l.items())) for l in run.state_labels))
+    labels = list(dict.fromkeys(", ".join(f"{s}:{st}" for s, st in sorted(states.items()))
+                                  for states in run.state_labels))
     handles = [plt.Rectangle((0, 0), 1, 1, color=plt.cm.Pastel1(k % 9), alpha=0.6) for k in range(len(labels))]
     handles.append(plt.Line2D([], [], color="k", ls=":"))
     figure.legend(handles, labels + ["state switch"], loc="upper center", ncol=min(4, len(labels) + 1),

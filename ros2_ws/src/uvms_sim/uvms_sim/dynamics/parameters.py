@@ -3,7 +3,8 @@
 A parameter set is a mapping with the sections of ``config/plants/bluerov2_heavy.yaml``
 (the defaults, every value with its source there). :func:`plant_parameters` deep-merges a
 partial mapping (a scenario's ``plant.parameters``, or a YAML file) over the defaults and
-validates the result (:func:`scenario_plant_parameters` for a scenario's ``plant`` section); a bad value raises :class:`PlantParameterError` naming its key path
+validates the result (:func:`scenario_plant_parameters` for a scenario's ``plant`` section);
+a bad value raises :class:`PlantParameterError` naming its key path
 (``plant.vehicle.mass: must be positive ...``). Nothing is evaluated: values must be YAML numbers
 or lists of them.
 
@@ -214,7 +215,8 @@ def _merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, An
     """``override`` deep-merged over ``base`` (mappings merge, anything else replaces)."""
     out = dict(base)
     for key, value in override.items():
-        out[key] = _merge(out[key], value) if isinstance(value, Mapping) and isinstance(out.get(key), Mapping) else value
+        mergeable = isinstance(value, Mapping) and isinstance(out.get(key), Mapping)
+        out[key] = _merge(out[key], value) if mergeable else value
     return out
 
 
@@ -243,7 +245,8 @@ def _vehicle(s: _Section) -> VehicleParameters:
         quadratic_damping=s.vector("quadratic_damping", 6, 0.0),
     )
     if np.any(result.inertia <= 0.0):
-        raise PlantParameterError((*s.path, "inertia"), f"moments of inertia must be positive, got {result.inertia.tolist()}")
+        raise PlantParameterError((*s.path, "inertia"),
+                                  f"moments of inertia must be positive, got {result.inertia.tolist()}")
     s.done()
     return result
 
@@ -266,7 +269,8 @@ def _thrusters(s: _Section, frame: np.ndarray) -> ThrusterParameters:
         f = _Section(item, (*s.path, "failures", i))
         index = f._get("thruster")
         if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < len(positions):
-            raise PlantParameterError((*f.path, "thruster"), f"must be a thruster index 0..{len(positions) - 1}, got {index!r}")
+            raise PlantParameterError((*f.path, "thruster"),
+                                      f"must be a thruster index 0..{len(positions) - 1}, got {index!r}")
         failures.append(ThrusterFailure(index, f.number("at")))
         f.done()
     result = ThrusterParameters(positions @ frame.T, directions @ frame.T, s.number("max_thrust", strict=True),
@@ -343,7 +347,8 @@ def scenario_plant_parameters(scenario: Scenario, extra: Mapping[str, Any] | Non
     plant = scenario.spec.plant
     defaults = None
     if plant.file is not None:
-        defaults = Path(plant.file) if Path(plant.file).is_absolute() else Path(scenario.file).resolve().parent / plant.file
+        defaults = (Path(plant.file) if Path(plant.file).is_absolute()
+                    else Path(scenario.file).resolve().parent / plant.file)
     try:
         return plant_parameters(_merge(plant.parameters, extra or {}), defaults)
     except PlantParameterError as error:
