@@ -29,11 +29,13 @@ from uvms_core.kinematics.scenarios import PartitionedScene, spatial_uvms, two_u
 
 
 def percentiles(samples: list[float]) -> tuple[float, float]:
+    """Median and 90th percentile of ``samples`` (s), both in µs."""
     a = np.array(samples) * 1e6
     return float(np.median(a)), float(np.percentile(a, 90))
 
 
 def bench_fast(sc: PartitionedScene, reps: int) -> tuple[float, float, float]:
+    """Median and p90 (µs) of ``reps`` perturbed partitioned solves, and their largest residual."""
     s = sc.scene
     solver = sc.solver()
     part = solver.partition
@@ -54,6 +56,7 @@ def bench_fast(sc: PartitionedScene, reps: int) -> tuple[float, float, float]:
 
 
 def bench_naive(sc: PartitionedScene, reps: int) -> tuple[float, float]:
+    """Median and p90 (µs) of ``reps`` naive solves: scene rebuilt, dense N, pseudo-inverse of N_s."""
     s = sc.scene
     connections = s.connections
     part = sc.solver().partition
@@ -75,6 +78,7 @@ def bench_naive(sc: PartitionedScene, reps: int) -> tuple[float, float]:
 
 
 def main() -> int:
+    """Print the timing table of every benchmark scene; 0 on success."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
     args = parser.parse_args()

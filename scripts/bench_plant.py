@@ -54,6 +54,7 @@ def rate(plant: KinematicPlant | DynamicPlant, step: float, seconds: float) -> f
 
 
 def main() -> None:
+    """Print the table of simulated s per wall s of both plants for every scenario given."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", default=DEFAULT_SCENARIOS, help="names under config/scenarios")
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated s per run")
@@ -62,17 +63,20 @@ def main() -> None:
     params = plant_parameters()
     print(f"internal step {params.internal_step * 1e3:g} ms, {args.seconds:g} s simulated per run, "
           f"median of {args.repeats} runs")
-    print("| scenario | DOF | Δt (s) | kinematic (sim s / wall s) | dynamic (sim s / wall s) | dynamic substeps / wall s |")
+    print("| scenario | DOF | Δt (s) | kinematic (sim s / wall s) | dynamic (sim s / wall s) "
+          "| dynamic substeps / wall s |")
     print("|---|---|---|---|---|---|")
     for name in args.scenarios:
         scenario = load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml")
         step = scenario.spec.time.step
-        kinematic = statistics.median(rate(kinematic_plant(build_scene(scenario)), step, BASELINE_FACTOR * args.seconds)
-                                      for _ in range(args.repeats))
+        kinematic = statistics.median(
+            rate(kinematic_plant(build_scene(scenario)), step, BASELINE_FACTOR * args.seconds)
+            for _ in range(args.repeats))
         dynamic = statistics.median(rate(DynamicPlant(build_scene(scenario), params), step, args.seconds)
                                     for _ in range(args.repeats))
         dof = DynamicPlant(build_scene(scenario), params).uvms.model.nv
-        print(f"| {name} | {dof} | {step:g} | {kinematic:,.0f} | {dynamic:.2f} | {dynamic / params.internal_step:,.0f} |")
+        print(f"| {name} | {dof} | {step:g} | {kinematic:,.0f} | {dynamic:.2f} "
+              f"| {dynamic / params.internal_step:,.0f} |")
 
 
 if __name__ == "__main__":

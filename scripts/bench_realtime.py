@@ -80,6 +80,7 @@ def median_of_finite(values: list[float]) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Time the realtime chain at every rate given and print the median table; 0 on success."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rates", type=float, nargs="+", default=[200.0, 500.0], help="guidance rates (Hz)")
     parser.add_argument("--repeat", type=int, default=3, help="runs per rate (median reported)")

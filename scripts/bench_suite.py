@@ -54,7 +54,9 @@ def one_run(checkout: Path, scenario: Path, executor: str, layout: str, timeout:
             return f"no end within {timeout + 30:g} s"
         summary_file = Path(folder) / "summary.json"
         if result.returncode != 0 or not summary_file.is_file():
-            return result.stdout.strip().splitlines()[1] if result.stdout.count("\n") > 1 else f"exit {result.returncode}"
+            if result.stdout.count("\n") > 1:
+                return result.stdout.strip().splitlines()[1]
+            return f"exit {result.returncode}"
         return json.loads(summary_file.read_text())
 
 

@@ -56,6 +56,7 @@ def rewrite(prefix: Path) -> tuple[int, int]:
 
 
 def main() -> int:
+    """Rewrite the CMake files under ``sys.prefix``; 1 if wheel-builder paths remain, else 0."""
     prefix = Path(sys.prefix)
     scanned, changed = rewrite(prefix)
     leftover = [

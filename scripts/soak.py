@@ -124,7 +124,8 @@ class Probe:
         self.errors: list[str] = []
         self.last_status = time.monotonic()
         self.node.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, self._on_status, topics.live_stream_qos())
-        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, topics.live_stream_qos())
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
+                                      topics.live_stream_qos())
         self._executor = SingleThreadedExecutor()
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -150,6 +151,7 @@ class Probe:
                 self.errors.append(f"{status.name}: {status.message}")
 
     def close(self) -> None:
+        """Shut rclpy down, join the spinning thread and destroy the probe's node."""
         self._rclpy.try_shutdown()
         self._thread.join(timeout=5)
         self._executor.shutdown()
@@ -157,6 +159,7 @@ class Probe:
 
 
 def mib(kib: float) -> float:
+    """``kib`` KiB in MiB."""
     return kib / 1024.0
 
 
@@ -172,6 +175,7 @@ def slope_mib_per_minute(times: list[float], rss_kib: list[int]) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the looped scenario's nodes for the soak, sample their memory and CPU; 1 if any check fails."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--minutes", type=float, default=10.0, help="wall duration of the soak (default 10)")
     parser.add_argument("--interval", type=float, default=5.0, help="s between samples (default 5)")

@@ -52,7 +52,8 @@ def test_bluerov2_example_maps_the_scenario(bluerov2_chains: list[HardwareChain]
 
 def test_default_parameters_map_the_default_scenario() -> None:
     built = build_scene(load_scenario(REPO / "config" / "scenarios" / "7.1.1.yaml"))
-    config = load_bridge_config([PACKAGE / "config" / "bridge.yaml"], hardware_chains(built.scenario, built.positions()))
+    config = load_bridge_config([PACKAGE / "config" / "bridge.yaml"],
+                                hardware_chains(built.scenario, built.positions()))
     assert not config.vehicles[0].spatial and config.vehicles[0].planar_z == -2.0
     assert config.arms[0].forward_topic == "" and config.arms[0].trajectory_topic == "/arm_controller/joint_trajectory"
 

@@ -66,7 +66,8 @@ def test_the_task_is_tracked_in_real_time(run: RunRecord) -> None:
     progress = min(max((task_time - 1.0) / 5.0, 0.0), 1.0)
     planned = 0.2 * (10 * progress**3 - 15 * progress**4 + 6 * progress**5)
     measured = before_stop[-1].positions[0]
-    assert abs(measured - planned) < 0.02 + 0.2 * planned, f"vehicle x fed back {measured:.3f} m, planned {planned:.3f} m"
+    assert abs(measured - planned) < 0.02 + 0.2 * planned, (
+        f"vehicle x fed back {measured:.3f} m, planned {planned:.3f} m")
 
 
 def test_stopped_feedback_makes_guidance_hold(run: RunRecord) -> None:

@@ -82,6 +82,7 @@ class Injection:
 
     @property
     def faulty(self) -> str:
+        """The topic the injector writes to, which the readers are remapped onto."""
         return f"{self.topic}_faulty"
 
 
@@ -106,6 +107,7 @@ class Run:
 
     @property
     def completed(self) -> bool:
+        """Whether the sim ended the run itself (exit code 0)."""
         return self.exit_codes["sim"] == 0
 
     def diagnostics_of(self, node: str, minimum: int = 1) -> list[str]:
@@ -113,6 +115,7 @@ class Run:
         return [m for level, name, m in self.diagnostics if name.startswith(node) and level >= minimum]
 
     def outputs(self) -> str:
+        """The last 2500 characters of every node's log, each under its name."""
         return "\n".join(f"--- {n}\n{text[-2500:]}" for n, text in self.logs.items())
 
 
@@ -153,14 +156,18 @@ def run_suite_with(folder: Path, scenario: Path, injection: Injection | None) ->
     """Start recorder, injector and the three nodes; wait for the sim to end; stop the others (recorder last)."""
     require_built_workspace()
     folder.mkdir(parents=True, exist_ok=True)
-    remap = (lambda node: ["-r", f"{injection.topic}:={injection.faulty}"]
-             if injection is not None and node in injection.readers else [])
+
+    def remap(node: str) -> list[str]:
+        if injection is not None and node in injection.readers:
+            return ["-r", f"{injection.topic}:={injection.faulty}"]
+        return []
+
     # The sim starts once /uvms/joint_states and /clock each have this many subscriptions: mission, guidance
     # (or the injector relaying to it) and the recorder; a relayed /clock has the injector and the recorder.
     expected = 2 if injection is not None and injection.topic == "/clock" else 3
     commands: dict[str, list[str]] = {
-        "recorder": installed_node_command("uvms_mission", "recorder_node", "recorder.yaml", f"output:={folder / 'bag'}",
-                                           "use_sim_time:=true"),
+        "recorder": installed_node_command("uvms_mission", "recorder_node", "recorder.yaml",
+                                           f"output:={folder / 'bag'}", "use_sim_time:=true"),
     }
     if injection is not None:
         commands["injector"] = [sys.executable, str(INJECTOR), "--type", injection.type, "--input", injection.topic,

@@ -24,9 +24,10 @@ EXPECTED = {
 def test_every_scenario_mobility_and_rank():
     rows = {r.name: r for r in map(analyse, all_scenarios())}
     assert set(rows) == set(EXPECTED)
-    for name, (dof, l, mob, rank_n, n_s, rank_ns) in EXPECTED.items():
+    for name, (dof, circuits, mob, rank_n, n_s, rank_ns) in EXPECTED.items():
         r = rows[name]
-        assert (r.dof, r.circuits, r.mobility, r.rank_n, r.secondary, r.rank_ns) == (dof, l, mob, rank_n, n_s, rank_ns)
+        assert (r.dof, r.circuits, r.mobility, r.rank_n, r.secondary, r.rank_ns) == (
+            dof, circuits, mob, rank_n, n_s, rank_ns)
         assert r.mobility == r.dof - r.order * r.circuits
         assert r.condition_ns < 1e3
 

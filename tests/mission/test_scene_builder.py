@@ -116,8 +116,9 @@ systems:
     initial_state: stationary
 primary: [tx, ty, tz, tyaw, tpitch, troll]
 task: {{x: {{generator: const}}, y: {{generator: const}}, z: {{generator: const}}, yaw: {{generator: const}},
-        pitch: {{generator: const}}, roll: {{generator: const}}, tx: {{generator: const}}, ty: {{generator: const}},
-        tz: {{generator: const}}, tyaw: {{generator: const}}, tpitch: {{generator: const}}, troll: {{generator: const}}}}
+        pitch: {{generator: const}}, roll: {{generator: const}}, tx: {{generator: const}},
+        ty: {{generator: const}}, tz: {{generator: const}}, tyaw: {{generator: const}},
+        tpitch: {{generator: const}}, troll: {{generator: const}}}}
 """
     built = build_scene(parse_scenario(text, f"{arm}.yaml", LIBRARY))
     assert built.scene.dof == 6 + joints + 6

@@ -114,7 +114,8 @@ def test_7_4_1_is_the_thesis_sequence_every_segment_at_rest_at_its_waypoint_time
         assert task_spec.generator == "segments"
         generator = generator_from_spec(task_spec, 0.0, spec.time.duration)
         for segment in task_spec.segments:
-            for time, position in ((segment.times[0], segment.positions[0]), (segment.times[-1], segment.positions[-1])):
+            for time, position in ((segment.times[0], segment.positions[0]),
+                                   (segment.times[-1], segment.positions[-1])):
                 state = generator.at(time)
                 assert abs(state.position - position) <= 1e-6 and abs(state.velocity) <= 1e-6, (variable, time)
         assert [s.generator for s in task_spec.segments][0] == ("linear_poly" if variable == "q_t3" else "spline")

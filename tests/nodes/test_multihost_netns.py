@@ -63,6 +63,7 @@ class Hosts:
         self.created: list[str] = []
 
     def create(self) -> None:
+        """Add both namespaces and the veth pair between them, address each end and bring the links up."""
         for namespace in (self.vehicle, self.topside):
             _checked("netns", "add", namespace)
             self.created.append(namespace)
@@ -81,6 +82,7 @@ class Hosts:
         return int(stats["rx"]["bytes"]) + int(stats["tx"]["bytes"])
 
     def remove(self) -> None:
+        """Delete the veth pair if it is still in the host namespace, then the namespaces created."""
         if _ip("link", "show", self.vehicle_link).returncode == 0:  # still in the host namespace
             _ip("link", "del", self.vehicle_link)
         for namespace in self.created:
@@ -137,6 +139,8 @@ def _stop(processes: dict[str, subprocess.Popen]) -> None:
 
 @dataclass
 class TwoHostRun:
+    """What one two-host run left: exit codes, the nodes alive at the end, logs, link traffic, duration."""
+
     codes: dict[str, int]        # exit codes (after SIGINT for the nodes still running at the end)
     alive_at_end: set[str]       # nodes still running when the sim ended the run
     logs: dict[str, str]
@@ -144,6 +148,7 @@ class TwoHostRun:
     wall: float                  # s, start to stop
 
     def outputs(self) -> str:
+        """The last 2000 characters of every node's log, each under its name."""
         return "\n".join(f"--- {n}\n{t[-2000:]}" for n, t in self.logs.items())
 
 
@@ -159,10 +164,12 @@ def run_two_hosts(hosts: Hosts, folder: Path, static_peers: bool, start_timeout:
                                                 f"output:={folder / 'bag'}", "use_sim_time:=true"),
                            topside_env, folder / "recorder.log"),
     }
-    processes["mission"] = _start(hosts.topside, installed_node_command("uvms_mission", "mission_node", "mission.yaml", scenario,
-                                                       "recorders:=1"), topside_env, folder / "mission.log")
-    processes["guidance"] = _start(hosts.topside, installed_node_command("uvms_guidance", "guidance_node", "guidance.yaml", scenario,
-                                                        "recorders:=1"), topside_env, folder / "guidance.log")
+    processes["mission"] = _start(hosts.topside, installed_node_command("uvms_mission", "mission_node", "mission.yaml",
+                                                                        scenario, "recorders:=1"),
+                                  topside_env, folder / "mission.log")
+    processes["guidance"] = _start(hosts.topside, installed_node_command("uvms_guidance", "guidance_node",
+                                                                         "guidance.yaml", scenario, "recorders:=1"),
+                                   topside_env, folder / "guidance.log")
     processes["sim"] = _start(hosts.vehicle, installed_node_command("uvms_sim", "sim_node", "sim.yaml", scenario,
                                                    "expected_subscribers:=3", f"start_timeout:={start_timeout}"),
                               vehicle_env, folder / "sim.log")

@@ -68,6 +68,8 @@ bad_numbers = st.sampled_from([math.nan, math.inf, -math.inf])
 
 @dataclass
 class RandomScene:
+    """A drawn scene and the text that says how it was drawn (shown when a property fails)."""
+
     scene: Scene
     description: str
 

@@ -200,7 +200,7 @@ def test_a_bad_step_or_duration_is_refused_at_its_key(key, value) -> None:
 @PROFILE
 @given(st.sampled_from([b for b in BASES if "extends" not in _document(b)]), st.data())
 def test_a_missing_required_key_is_named(name, data) -> None:
-    """(A scenario that extends another inherits the keys it lacks: those bases are left out here.)"""
+    """A scenario that extends another inherits the keys it lacks: those bases are left out here."""
     document = _document(name)
     key = data.draw(st.sampled_from([k for k in ("version", "name", "screw_system", "time", "chains", "systems")
                                      if k in document]))

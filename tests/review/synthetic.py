@@ -209,7 +209,8 @@ def write_scenario_run(folder: Path, scenario: Path, duration: float | None = No
             velocity = (q - previous) / step
             previous = q
             write("/clock", Clock(clock=_time(t)), t)
-            write("/uvms/joint_states", _joint_state(t, [names[i] for i in hardware], q[hardware], velocity[hardware]), t)
+            write("/uvms/joint_states",
+                  _joint_state(t, [names[i] for i in hardware], q[hardware], velocity[hardware]), t)
             if k > 0:
                 write("/uvms/reference_joint_states", _joint_state(t - step, names, q, velocity), t)
             desired = [q[names.index(n)] + 1e-3 for n in primary]

@@ -86,9 +86,11 @@ def test_task_error_is_measured_by_closure_of_the_scene(real_runs: dict[str, Pat
     norms = {}
     for desired in raw["/uvms/task_reference"]:
         q = actual[stamp_ns(desired)]
-        pose = planar_end_effector(np.array([q["q_v1"], q["q_v2"], q["q_v3"]]), np.array([q["q_m1"], q["q_m2"], q["q_m3"]]))
+        pose = planar_end_effector(np.array([q["q_v1"], q["q_v2"], q["q_v3"]]),
+                                   np.array([q["q_m1"], q["q_m2"], q["q_m3"]]))
         q_a = {**q, "q_t1": pose[0], "q_t2": pose[1], "q_t3": pose[2]}
-        errors = [wrap(v - q_a[n]) if n in ("q_v3", "q_t3") else v - q_a[n] for n, v in zip(desired.name, desired.position)]
+        errors = [wrap(v - q_a[n]) if n in ("q_v3", "q_t3") else v - q_a[n]
+                  for n, v in zip(desired.name, desired.position)]
         norms[stamp_ns(desired)] = float(np.linalg.norm(errors))
     found = kpis(real_runs["7.1.1"])
     assert max(norms.values()) > 1e-7        # the defect: it read 0 when q_t was looked up in the joint states
@@ -118,7 +120,8 @@ def grasp_scene_task_errors(raw: dict[str, list[Any]], scenario: Path) -> dict[i
     for desired in raw["/uvms/task_reference"]:
         scene.set_positions(start)
         scene.set_positions({built.scene_name[n]: v for n, v in actual[stamp_ns(desired)].items()})
-        scene.set_positions({built.scene_name[n]: v for n, v in zip(desired.name, desired.position) if n.startswith("q_t")})
+        scene.set_positions({built.scene_name[n]: v for n, v in zip(desired.name, desired.position)
+                             if n.startswith("q_t")})
         q_a = dict(actual[stamp_ns(desired)])
         for grasp in grasps:
             spec = next(c for c in built.scenario.chains if c.name == grasp).spec

@@ -66,7 +66,8 @@ def expected_kpis(raw: dict[str, list[tuple[int, Any]]]) -> dict[str, Any]:
         ee_position.append(np.hypot(wanted["q_t1"] - pose[0], wanted["q_t2"] - pose[1]))
         ee_orientation.append(abs(wrap(wanted["q_t3"] - pose[2])))
     step = stamp_ns(joints[1]) - stamp_ns(joints[0])
-    reference_for = {stamp_ns(m) + step: dict(zip(m.name, m.position)) for _log, m in raw["/uvms/reference_joint_states"]}
+    reference_for = {stamp_ns(m) + step: dict(zip(m.name, m.position))
+                     for _log, m in raw["/uvms/reference_joint_states"]}
     closure, vehicle = [], []
     for message in joints:
         q = dict(zip(message.name, message.position))
@@ -226,9 +227,11 @@ def test_bad_input_gets_a_one_line_error(tmp_path: Path, capsys: pytest.CaptureF
     text = tmp_path / "notes.mcap"
     text.write_text("not a bag\n")
     with bag.create_bag(tmp_path / "clock_only") as writer:
-        writer.add_topic("/clock", "rosgraph_msgs/msg/Clock", [bag.QosProfileRecord("keep_last", 1, "reliable", "volatile")])
+        writer.add_topic("/clock", "rosgraph_msgs/msg/Clock",
+                         [bag.QosProfileRecord("keep_last", 1, "reliable", "volatile")])
         writer.write("/clock", serialize_message(Clock()), 1)
-    cases = {tmp_path / "absent": "no such file", text: "not an MCAP file", tmp_path / "clock_only": "no message on any suite topic"}
+    cases = {tmp_path / "absent": "no such file", text: "not an MCAP file",
+             tmp_path / "clock_only": "no message on any suite topic"}
     for path, reason in cases.items():
         assert main([str(path)]) == 1
         error = capsys.readouterr().err.strip()

@@ -86,7 +86,8 @@ def test_the_clik_orientation_error_is_the_log_map_where_rpy_differences_blow_up
     part = stepper.solver.partition
     q = scene.positions
     q[scene.indices(["m1.wrist_3_joint"])] += 1e-4
-    _, _, error = integrator.rate(k * stepper.dt, q[part.secondary], lambda t: (q[part.primary], np.zeros(len(part.primary))))
+    _, _, error = integrator.rate(k * stepper.dt, q[part.secondary],
+                                  lambda t: (q[part.primary], np.zeros(len(part.primary))))
     names = [stepper.variables[i] for i in part.primary]
     angles = [names.index(v) for v in ("q_t4", "q_t5", "q_t6")]
     true_angle = SceneFK(scenario("3d-pitch90")).closure_errors(dict(zip(stepper.variables, q)))["t"][1]

@@ -163,7 +163,8 @@ def test_the_limit_guard_keeps_every_panda_joint_inside_its_urdf_limits() -> Non
     name = "3d-panda-limits"
     lower, upper = SceneFK(scenario(name)).arms["m1"].limits
     columns = _variables_of(name, "m1")
-    free = parse_scenario("extends: 3d-panda-limits.yaml\nevents: []\nsystems: {uvms1: {states: {mobile: {primary: []}}}}\n",
+    free = parse_scenario("extends: 3d-panda-limits.yaml\nevents: []\n"
+                          "systems: {uvms1: {states: {mobile: {primary: []}}}}\n",
                           str(SCENARIOS / "no-guard.yaml"), [REPO / "config" / "chains"])
     with pytest.raises(MissionError, match=r"actual q_m7 = \S+ is beyond its limits"):
         run_mission(free)

@@ -194,7 +194,8 @@ def test_plant_interface_reports_like_the_kinematic_plant() -> None:
     ({"environment": {"water_density": float("nan")}}, r"plant\.environment\.water_density: must be finite"),
     ({"thrusters": {"max_thrust": 0.0}}, r"plant\.thrusters\.max_thrust: must be positive"),
     ({"thrusters": {"maxthrust": 10.0}}, r"plant\.thrusters\.maxthrust: is not a parameter here"),
-    ({"thrusters": {"failures": [{"thruster": 8, "at": 1.0}]}}, r"plant\.thrusters\.failures\[0\]\.thruster: must be a thruster index 0\.\.7"),
+    ({"thrusters": {"failures": [{"thruster": 8, "at": 1.0}]}},
+     r"plant\.thrusters\.failures\[0\]\.thruster: must be a thruster index 0\.\.7"),
     ({"thrusters": {"directions": [[1.0, 1.0, 0.0]] * 8}}, r"plant\.thrusters\.directions\[0\]: must be a unit vector"),
     ({"control": {"joint_bandwidth": True}}, r"plant\.control\.joint_bandwidth: must be a number"),
 ])

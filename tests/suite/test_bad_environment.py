@@ -110,7 +110,8 @@ def test_run_suite_outside_the_workspace_environment_names_setup() -> None:
     environment = dict(os.environ)
     environment["AMENT_PREFIX_PATH"] = str(REPO / ".venv")
     result = subprocess.run(
-        [str(REPO / ".venv" / "bin" / "python"), "-c", "from uvms_bringup.run_suite import main; raise SystemExit(main())"],
+        [str(REPO / ".venv" / "bin" / "python"), "-c",
+         "from uvms_bringup.run_suite import main; raise SystemExit(main())"],
         env=environment, capture_output=True, text=True, timeout=60,
         cwd=REPO / "ros2_ws" / "src" / "uvms_mission",
     )

@@ -1,10 +1,10 @@
-"""Fault injector: a small rclpy node that relays one topic to another and corrupts chosen messages.
+r"""Fault injector: a small rclpy node that relays one topic to another and corrupts chosen messages.
 
 Run as a process (the node executables under test read its output through a
 ROS remapping, e.g. guidance with ``-r /uvms/joint_states:=/uvms/joint_states_faulty``)::
 
-    python tests/support/fault_injector.py --type sensor_msgs/msg/JointState \\
-        --input /uvms/joint_states --output /uvms/joint_states_faulty \\
+    python tests/support/fault_injector.py --type sensor_msgs/msg/JointState \
+        --input /uvms/joint_states --output /uvms/joint_states_faulty \
         --fault nan --at 50 --index 4 --wait-subscribers 1 --report /tmp/report.json
 
 Messages are counted from 0 in the order they arrive on ``--input`` (with
@@ -76,12 +76,14 @@ def _stamp_owner(msg: Any) -> tuple[Any, str]:
 
 
 def stamp_ns(msg: Any) -> int:
+    """The message's time in ns: its ``clock`` (Clock) or its ``header.stamp``."""
     owner, attribute = _stamp_owner(msg)
     stamp = getattr(owner, attribute)
     return stamp.sec * NANOSECONDS + stamp.nanosec
 
 
 def set_stamp_ns(msg: Any, value: int) -> None:
+    """Set the message's time (``clock`` or ``header.stamp``) to ``value`` ns, clamped at 0."""
     owner, attribute = _stamp_owner(msg)
     stamp = getattr(owner, attribute)
     stamp.sec, stamp.nanosec = divmod(max(0, int(value)), NANOSECONDS)
@@ -211,12 +213,14 @@ class FaultInjector(Node):
             self._send(held)
 
     def report(self) -> dict[str, Any]:
+        """Its topics and fault; messages received, relayed, injected by fault, faulted and still pending."""
         return {"input": self._args.input, "output": self._args.output, "fault": self._args.fault,
                 "received": self.received, "relayed": self.relayed, "injected": self.injected,
                 "faulted": self.faulted, "pending": len(self._queue) + len(self._delayed) + (self._held is not None)}
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
+    """The command-line options, with the ``--field`` and ``--value`` defaults of the ``--fault`` filled in."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--type", required=True, help="message type, pkg/msg/Type")
     parser.add_argument("--input", required=True, help="topic read")
@@ -245,6 +249,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Relay and corrupt until Ctrl-C or SIGTERM, then print (and optionally write) the JSON report; 0."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
     stop = StopRequest()  # Ctrl-C and SIGTERM handled on this thread, as the suite's nodes do
     stop.install()

@@ -10,8 +10,8 @@ HYBRID = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
 
 
 def elbow_guard_variant(*, enter: float = 0.1, leave: float = 0.71, target: float = 0.78, ramp_time: float = 1.0,
-                        protect: float | None = None, acceleration: float | None = None, name: str = "q_m2_near_singularity",
-                        base: Path = HYBRID, head: str = "") -> str:
+                        protect: float | None = None, acceleration: float | None = None,
+                        name: str = "q_m2_near_singularity", base: Path = HYBRID, head: str = "") -> str:
     """``base`` with its one event replaced: q_m2 guarded below ``enter`` / above ``leave``, ramped to
     ``target`` in ``ramp_time`` s, optionally ``protect``-ed above a value and with a handover bound;
     ``head`` adds top-level keys (e.g. a shorter ``time``, another ``task``)."""
