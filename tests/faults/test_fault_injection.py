@@ -162,9 +162,9 @@ def run_suite_with(folder: Path, scenario: Path, injection: Injection | None) ->
             return ["-r", f"{injection.topic}:={injection.faulty}"]
         return []
 
-    # The sim starts once /uvms/joint_states and /clock each have this many subscriptions: mission, guidance
-    # (or the injector relaying to it) and the recorder; a relayed /clock has the injector and the recorder.
-    expected = 2 if injection is not None and injection.topic == "/clock" else 3
+    # The sim starts once /uvms/joint_states has three subscriptions (mission, guidance, or the injector relaying
+    # to them, and the recorder) and /clock as many; a relayed /clock has two (the injector, the recorder).
+    clock_expected = 2 if injection is not None and injection.topic == "/clock" else 3
     commands: dict[str, list[str]] = {
         "recorder": installed_node_command("uvms_mission", "recorder_node", "recorder.yaml",
                                            f"output:={folder / 'bag'}", "use_sim_time:=true"),
@@ -177,7 +177,8 @@ def run_suite_with(folder: Path, scenario: Path, injection: Injection | None) ->
                                 *(["--latched"] if injection.latched else [])]
     commands["mission"] = _node_command("mission", scenario, "-p", "recorders:=1", *remap("mission"))
     commands["guidance"] = _node_command("guidance", scenario, "-p", "recorders:=1", *remap("guidance"))
-    commands["sim"] = _node_command("sim", scenario, "-p", f"expected_subscribers:={expected}",
+    commands["sim"] = _node_command("sim", scenario, "-p", "expected_subscribers:=3",
+                                    "-p", f"expected_clock_subscribers:={clock_expected}",
                                     "-p", f"reference_timeout:={REFERENCE_TIMEOUT}", *remap("sim"))
     processes: dict[str, subprocess.Popen] = {}
     log_files = {}

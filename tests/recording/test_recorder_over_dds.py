@@ -27,6 +27,7 @@ from uvms_ros import topics
 RECORDER = INSTALL / "uvms_mission" / "lib" / "uvms_mission" / "recorder_node"
 TYPE_NAME = "uvms_msgs/msg/ActiveChain"
 EXIT_BAD_CONFIGURATION = 2
+RECORDED_JOINT_STATES = topics.qualified(topics.JOINT_STATES, "")  # the bag's name of a root-namespace run
 
 
 def start_recorder(output: Path, *parameters: str) -> subprocess.Popen[str]:
@@ -119,7 +120,7 @@ def test_sigint_takes_what_is_still_on_its_way(tmp_path: Path) -> None:
         publisher.wait_for_all_acked(Duration(seconds=10.0))
         output = stop(recorder)
     assert recorder.returncode == 0, output
-    recorded = [m for m in bag.read_messages(folder) if m.topic == topics.JOINT_STATES]
+    recorded = [m for m in bag.read_messages(folder) if m.topic == RECORDED_JOINT_STATES]
     assert [int(m.position[0]) for m in samples(recorded)] == list(range(count))
 
 
@@ -151,7 +152,7 @@ def test_a_stream_written_before_the_recorder_matched_is_recorded_whole(tmp_path
         finally:
             output = stop(recorder)
     assert recorder.returncode == 0, output
-    assert recorded_numbers(folder, topics.JOINT_STATES) == list(range(early + late))
+    assert recorded_numbers(folder, RECORDED_JOINT_STATES) == list(range(early + late))
     [offered] = yaml.safe_load(bag.bag_info(folder).topics[0].offered_qos_profiles)
     assert (offered["reliability"], offered["durability"]) == ("reliable", "transient_local")
 
@@ -175,7 +176,7 @@ def test_a_volatile_publisher_on_a_suite_stream_is_recorded_after_a_warned_switc
     assert recorder.returncode == 0, output
     assert ("does not match the offer of /volatile_publisher (reliable, volatile); "
             "re-subscribing reliable, volatile") in output, output
-    assert recorded_numbers(folder, topics.JOINT_STATES) == list(range(count))
+    assert recorded_numbers(folder, RECORDED_JOINT_STATES) == list(range(count))
 
 
 @pytest.mark.dds

@@ -7,6 +7,7 @@
     scenario: package://uvms_core/scenarios/7.1.1.yaml
     mode: lockstep            # lockstep: step when the reference of the tick arrived | realtime: wall-clock rate
     expected_subscribers: 2   # lockstep starts once /uvms/joint_states has this many subscriptions (mission, guidance)
+    expected_clock_subscribers: -1  # /clock subscriptions to wait for; -1: expected_subscribers
     # s of wall time between peers matched and the first tick. Matched means matched on the
     # sim's side; a volatile reader (mission's, guidance's) that matches the sim's writers later
     # on its own side misses what was sent before (Fast DDS), and tick 0 is never sent again,

@@ -94,6 +94,11 @@ class SimNode(CountingNode):
         self._expected_subscribers = int(declare(
             self, "expected_subscribers", 2, "lockstep starts once /uvms/joint_states and /clock have this many "
             "subscriptions each (mission, guidance) and /uvms/reference_joint_states a publisher", NON_NEGATIVE))
+        clock_subscribers = int(declare(
+            self, "expected_clock_subscribers", -1, "lockstep starts once /clock has this many subscriptions; -1: "
+            "expected_subscribers (another number when a relay stands between the sim and the clock's readers)",
+            Bounds("-1 (as expected_subscribers) or more", low=-1)))
+        self._expected_clock_subscribers = self._expected_subscribers if clock_subscribers < 0 else clock_subscribers
         self._start_delay = float(declare(self, "start_delay", 1.0, "s of wall time between the peers matched and "
                                           "the first tick (lockstep)", NON_NEGATIVE))
         self._start_timeout = float(declare(self, "start_timeout", 30.0, "s of wall time to wait for the peers "
@@ -239,7 +244,8 @@ class SimNode(CountingNode):
         now = time.monotonic()
         if self._started is None:
             ready = (self._state_pub.get_subscription_count() >= self._expected_subscribers
-                     and self._clock_pub.get_subscription_count() + self._follower_count >= self._expected_subscribers
+                     and self._clock_pub.get_subscription_count() + self._follower_count
+                     >= self._expected_clock_subscribers
                      and self._reference_sub.get_publisher_count() >= 1)
             if ready and self._ready_since is None:
                 self._ready_since = now
