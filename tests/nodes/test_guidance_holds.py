@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import time
 
-from sensor_msgs.msg import JointState
-
 from support.suite_runs import JOINTS, SCENARIO
 from uvms_bringup.suite import SuiteNode, node_arguments
 from uvms_guidance.guidance_node import GuidanceNode
@@ -24,8 +22,8 @@ def test_stale_joint_states_hold_every_tick_with_one_warning_per_episode(ros) ->
     node._status_pub.publish = lambda status: (holds.append(status.message), publish(status))
 
     def joint_states(arrived: float) -> None:
-        node._on_joint_states(JointState(name=JOINTS, position=[0.0] * len(JOINTS), velocity=[0.0] * len(JOINTS)))
-        node._actual_arrival = arrived  # as if it had arrived then
+        """Joint states of tick 0 as if they had arrived at wall time ``arrived`` (s, monotonic)."""
+        node._schedule.offer_joint_states(0, JOINTS, [0.0] * len(JOINTS), now=arrived)
 
     try:
         joint_states(time.monotonic() - 1.0)  # a second old: stale

@@ -189,3 +189,48 @@ class LockstepGate:
     def timed_out(self, now: float) -> bool:
         """True when a tick waits longer than ``timeout`` for its reference."""
         return self.expected_stamp is not None and now > self.deadline
+
+
+@dataclass(frozen=True)
+class MissionTick:
+    """What the mission does with joint states stamped at tick ``k``.
+
+    ``action``: ``between`` (the stamp falls between ticks: ignored with a
+    warning), ``behind`` (older than the tick the mission is on: ignored, its
+    samples are out already), ``ignored`` (at or after the run's end, or the
+    mission stopped), ``resend`` (``q_a(t_k)`` sent again: every stage sample of
+    step k again, for a guidance restarted since) or ``tick`` (a new tick:
+    ``verifyState`` and the samples of step k). For a ``tick``, ``joining``
+    says the mission's first joint states are of a tick k > 0 (it joins a run
+    in progress) and ``skipped`` that ticks were skipped since the last one
+    (a realtime source), so step k's stage ``t_k`` was never sent.
+    """
+
+    action: str
+    k: int
+    joining: bool = False
+    skipped: bool = False
+
+
+class MissionSchedule:
+    """The mission's side of the lockstep: which tick a joint-state stamp is, and what it asks for."""
+
+    def __init__(self, step_ns: int, ticks: int) -> None:
+        self._step_ns = step_ns
+        self._ticks = ticks
+        self.last_tick = -1  # the tick the mission is on (-1: none yet)
+
+    def on_joint_states(self, stamp_ns: int, stopped: bool = False) -> MissionTick:
+        """Classify joint states stamped ``stamp_ns`` (ns); a new tick becomes the one the mission is on."""
+        k, remainder = divmod(stamp_ns, self._step_ns)
+        if remainder:
+            return MissionTick("between", k)
+        if k < self.last_tick:
+            return MissionTick("behind", k)
+        if k >= self._ticks or stopped:
+            return MissionTick("ignored", k)
+        if k == self.last_tick:
+            return MissionTick("resend", k)
+        joining, skipped = self.last_tick < 0 < k, k != self.last_tick + 1
+        self.last_tick = k
+        return MissionTick("tick", k, joining, skipped)

@@ -9,7 +9,10 @@ configuration, numpy's first lazy imports among it, is then not paid inside
 the first tick); a new revision is adopted at the tick boundary whose samples
 name it (lockstep), or at the next tick (realtime).
 
-Per tick (:mod:`uvms_core.lockstep`, :class:`~uvms_core.guidance_core.GuidanceCore`)
+The node is an adapter: each message goes to
+:class:`~uvms_core.guidance_scheduler.GuidanceScheduler`, which decides when a
+step runs on :class:`~uvms_core.guidance_core.GuidanceCore`, and what it
+returns is published or reported. Per tick (:mod:`uvms_core.lockstep`)
 it takes ``q_a(t_k)`` from ``/uvms/joint_states`` and the q_d samples of step
 k from ``/uvms/task_reference`` (uvms_msgs/TaskReference, each naming its
 chain revision), integrates the step and publishes
@@ -40,16 +43,9 @@ from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
 
 from uvms_core import guidance_core
-from uvms_core.guidance_core import ChainConfig, GuidanceCore, GuidanceInputError, TickOutcome
-from uvms_core.lockstep import (
-    NANOSECONDS_PER_SECOND,
-    LockstepError,
-    ReferenceBuffer,
-    seconds,
-    stage_stamps,
-    step_nanoseconds,
-    tick_count,
-)
+from uvms_core.guidance_core import GuidanceCore, GuidanceInputError, TickOutcome
+from uvms_core.guidance_scheduler import Action, GuidanceScheduler, ScheduledTick
+from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_ros import topics
@@ -86,22 +82,12 @@ class GuidanceNode(CountingNode):
             self._core = GuidanceCore.from_built(built, max_rate)
         except GuidanceInputError as error:
             raise NodeConfigurationError(str(error)) from None
-        self._step = spec.time.step
-        self._step_ns = step_nanoseconds(self._step)
-        self._ticks = tick_count(spec.time.duration, self._step)
-        self._samples = ReferenceBuffer()
-        self._refused: set[int] = set()  # stamps (ns) of task-reference samples refused: their steps hold
-        self._pending_chain: ActiveChain | None = None
-        self._adopted_revision = 0  # revision of the last chain adopted or refused (0: none yet)
-        self._chain_problem = f"no active chain received on {topics.ACTIVE_CHAIN}"
-        self._actual: JointState | None = None
-        self._actual_arrival = 0.0
-        self._last_solved = time.monotonic()  # wall time of the last solved tick (realtime: how long samples lag)
-        self._stale_reported = False  # realtime: a hold went out since the joint states turned stale
-        self._answered = -1
+        self._schedule = GuidanceScheduler(self._core, spec.time.step, tick_count(spec.time.duration, spec.time.step),
+                                           self._stale_timeout, time.monotonic(),
+                                           f"no active chain received on {topics.ACTIVE_CHAIN}")
+        self._step_ns = step_nanoseconds(spec.time.step)
         self._last_message = ""
         self._crossed: tuple[str, ...] = ()  # guards whose protected value the last plan reached
-        self._chain_received = False
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
         recorders = int(declare(self, "recorders", 0, "recording subscriptions, besides the sim, the streams and "
@@ -125,123 +111,44 @@ class GuidanceNode(CountingNode):
 
     # ------------------------------------------------------------------ inputs
     def _on_chain(self, msg: ActiveChain) -> None:
-        self._pending_chain, self._chain_received = msg, True
-        if self._adopted_revision == 0:
-            self._adopt_chain()
-        if self._mode == "lockstep":
-            self._lockstep_tick()
+        self._act(self._schedule.offer_chain(msg))
+        self._lockstep_tick()
 
     def _on_task_reference(self, msg: TaskReference) -> None:
-        try:
-            self._samples.add(_stamp_ns(msg), msg.chain_revision, msg.name, msg.position, msg.velocity)
-        except LockstepError as error:
-            self._report(f"task reference stamped {seconds(_stamp_ns(msg)):.9g} s refused: {error}")
-            self._refused.add(_stamp_ns(msg))
-        if self._mode == "lockstep":
-            self._lockstep_tick()
+        refused = self._schedule.offer_sample(_stamp_ns(msg), msg.chain_revision, msg.name, msg.position,
+                                              msg.velocity)
+        if refused:
+            self._report(refused)
+        self._lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
-        self._actual, self._actual_arrival, self._stale_reported = msg, time.monotonic(), False
-        if self._mode == "lockstep":
-            self._lockstep_tick()
-
-    def _adopt_chain(self) -> None:
-        """At a tick boundary: switch to the latest active chain, or hold with the reason it is refused."""
-        msg, self._pending_chain = self._pending_chain, None
-        self._adopted_revision = msg.revision
-        try:
-            self._core.configure(ChainConfig.from_message(msg))
-            self._chain_problem = ""
-            self.get_logger().info(f"active chain revision {msg.revision} of {msg.scenario_name!r} adopted")
-        except (GuidanceInputError, LockstepError) as error:
-            self._core.config = None
-            self._chain_problem = f"active chain revision {msg.revision} refused: {error}"
-            self._report(self._chain_problem)
+        self._schedule.offer_joint_states(_stamp_ns(msg), msg.name, msg.position, time.monotonic())
+        self._lockstep_tick()
 
     # ------------------------------------------------------------------ ticks
-    def _tick_inputs_missing(self, k: int) -> list[int]:
-        config = self._core.config
-        stamps = stage_stamps(k, self._step_ns, self._core.method)
-        return self._samples.missing(stamps, config.primary, config.revision) if config else []
-
     def _lockstep_tick(self) -> None:
-        """Run tick k once ``q_a(t_k)``, step k's samples and the chain of their revision are in (once per tick).
-
-        The revision of step k is that of its last stage sample, which the mission
-        sends on ``q_a(t_k)``: a change of model at ``t_k`` comes with a new chain
-        and all of step k's samples again.
-        """
-        if self._actual is None or not self._chain_received:
-            return
-        k = _stamp_ns(self._actual) // self._step_ns
-        if k <= self._answered or k >= self._ticks:
-            return
-        stamps = stage_stamps(k, self._step_ns, self._core.method)
-        if self._refused.intersection(stamps):
-            self._run_tick(k)  # a sample of this step was refused: hold now, no valid one is coming
-            return
-        revision = self._samples.revision_at(stamps[-1])
-        if revision is None:
-            return  # the mission's samples are still on their way
-        if revision != self._adopted_revision:
-            if self._pending_chain is None or self._pending_chain.revision != revision:
-                return  # the chain of this revision is still on its way
-            self._adopt_chain()
-        if self._tick_inputs_missing(k):
-            return
-        self._run_tick(k)
+        """In lockstep, step k as soon as its inputs are complete (:meth:`GuidanceScheduler.lockstep_tick`)."""
+        if self._mode == "lockstep":
+            self._act(self._schedule.lockstep_tick(time.monotonic()))
 
     def _realtime_tick(self) -> None:
         """Timer tick: solve the newest step, or hold when its inputs are stale or missing."""
-        if self._actual is None:
-            return
-        if self._pending_chain is not None:
-            self._adopt_chain()
-        k = _stamp_ns(self._actual) // self._step_ns
-        if self._hold_if_stale() or k <= self._answered or k >= self._ticks:
-            return
-        missing = self._tick_inputs_missing(k)
-        if not missing:
-            self._run_tick(k)
-        elif time.monotonic() - self._last_solved > self._stale_timeout:
-            # The mission answers q_a(t_k) after guidance sees it: wait for its samples, up to stale_timeout.
-            self._publish(k, self._core.hold(f"no task reference at t = {seconds(missing[0]):.9g} s",
-                                             guidance_core.FLAG_STALE_INPUT),
-                          f"no task reference within stale_timeout ({self._stale_timeout} s): holding")
-
-    def _hold_if_stale(self) -> bool:
-        """Publish a hold when the joint states are older than ``stale_timeout``; True if they are."""
-        age = time.monotonic() - self._actual_arrival
-        if age <= self._stale_timeout:
-            return False
-        self._stale_reported = True
-        self._publish(_stamp_ns(self._actual) // self._step_ns,
-                      self._core.hold(f"joint states are {age:.3f} s old (> {self._stale_timeout} s)",
-                                      guidance_core.FLAG_STALE_INPUT),
-                      f"joint states older than stale_timeout ({self._stale_timeout} s): holding")
-        return True
+        self._act(self._schedule.realtime_tick(time.monotonic()))
 
     def _staleness_watchdog(self) -> None:
         """Between timer ticks: the first hold as soon as the joint states turn stale."""
-        if self._actual is not None and not self._stale_reported:
-            self._hold_if_stale()
+        self._act(self._schedule.staleness_check(time.monotonic()))
 
-    def _run_tick(self, k: int) -> None:
-        t_k = k * self._step_ns
-        refused = sorted(self._refused.intersection(stage_stamps(k, self._step_ns, self._core.method)))
-        if self._core.config is None:
-            outcome = self._core.hold(self._chain_problem)
-        elif refused:
-            outcome = self._core.hold(f"the task reference stamped {seconds(refused[0]):.9g} s was refused",
-                                      guidance_core.FLAG_INVALID_INPUT)
-        else:
-            outcome = self._core.step(seconds(t_k), self._step, self._actual.name, self._actual.position,
-                                      self._samples.reference())
-        self._samples.discard_before(t_k + self._step_ns)
-        self._refused = {stamp for stamp in self._refused if stamp >= t_k + self._step_ns}
-        self._answered = k
-        self._last_solved = time.monotonic()
-        self._publish(k, outcome)
+    def _act(self, actions: list[Action]) -> None:
+        """Log or report each chain verdict and publish each scheduled tick, in order."""
+        for action in actions:
+            if isinstance(action, ScheduledTick):
+                self._publish(action.k, action.outcome, action.episode)
+            elif action.problem:
+                self._report(action.problem)
+            else:
+                self.get_logger().info(f"active chain revision {action.revision} of {action.scenario_name!r} "
+                                       "adopted")
 
     def _publish(self, k: int, outcome: TickOutcome, episode: str = "") -> None:
         """Publish tick k's ``q_r`` and status; a hold also reports ``episode`` (default: its message).

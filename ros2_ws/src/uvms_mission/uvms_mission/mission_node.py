@@ -46,7 +46,14 @@ from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
-from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, stamp_of, step_nanoseconds, tick_count
+from uvms_core.lockstep import (
+    NANOSECONDS_PER_SECOND,
+    LockstepError,
+    MissionSchedule,
+    stamp_of,
+    step_nanoseconds,
+    tick_count,
+)
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
@@ -79,7 +86,6 @@ class MissionNode(CountingNode):
             raise NodeConfigurationError(str(error)) from None
         spec = built.scenario.spec
         self._step_ns = step_nanoseconds(spec.time.step)
-        self._ticks = tick_count(spec.time.duration, spec.time.step)
         self._method = spec.time.integrator
         self._chain_pub = self.create_publisher(ActiveChain, topics.ACTIVE_CHAIN, topics.latched_qos())
         self._state_pub = self.create_publisher(OperatingState, topics.OPERATING_STATE, topics.latched_qos())
@@ -90,7 +96,7 @@ class MissionNode(CountingNode):
         self._gate = StartGate(self, [(self._reference_pub, 1 + recorders), (self._chain_pub, 1 + recorders),
                                       (self._state_pub, recorders), (self.diagnostics.publisher, recorders)])
         self.diagnostics.gate = self._gate
-        self._last_tick = -1
+        self._schedule = MissionSchedule(self._step_ns, tick_count(spec.time.duration, spec.time.step))
         self._behind_reported = False  # a WARN went out for joint states older than the last tick
         self._measured_crossed: tuple[str, ...] = ()  # guards whose protected value the measured joints crossed
         self._stopped = ""
@@ -138,29 +144,28 @@ class MissionNode(CountingNode):
 
     def _on_joint_states(self, msg: JointState) -> None:
         stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
-        k, remainder = divmod(stamp_ns, self._step_ns)
-        if remainder:
+        tick = self._schedule.on_joint_states(stamp_ns, bool(self._stopped))
+        k = tick.k
+        if tick.action == "between":
             self.diagnostics.report(DiagnosticsReporter.WARN, f"joint states stamped {stamp_ns} ns fall between "
                                      f"ticks of {self._step_ns} ns: ignored")
             return
-        if k < self._last_tick:
+        if tick.action == "behind":
             if not self._behind_reported:  # once until the source catches up, not per message
                 self._behind_reported = True
-                on = self._last_tick * self._step_ns / NANOSECONDS_PER_SECOND
+                on = self._schedule.last_tick * self._step_ns / NANOSECONDS_PER_SECOND
                 self.diagnostics.report(
                     DiagnosticsReporter.WARN, f"joint states of t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s are "
                     f"older than the tick the mission is on (t = {on:.9g} s): ignored (did their source restart "
                     "without resuming task time?)")
             return  # its samples are out already
         self._behind_reported = False
-        if k >= self._ticks or self._stopped:
+        if tick.action == "ignored":
             return  # the end of the run, or a stopped mission
-        if k == self._last_tick:  # sent again: a guidance restarted since may lack step k's samples
+        if tick.action == "resend":  # sent again: a guidance restarted since may lack step k's samples
             self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, True))
             return
-        joining = self._last_tick < 0 < k
-        skipped = k != self._last_tick + 1  # a realtime source skipped ticks: t_k was never sent
-        self._last_tick = k
+        joining, skipped = tick.joining, tick.skipped
         try:
             if joining:
                 self._join(k, msg)
