@@ -69,7 +69,7 @@ def test_environment_published_before_the_run_moves_the_obstacle_over_dds(tmp_pa
     for message, decoded in decode_messages(tmp_path / "bag"):
         if message.topic == "/uvms/operating_state":
             states += [s.state_name for s in decoded.systems]
-        elif message.topic == topics.ENVIRONMENT:
+        elif message.topic == topics.qualified(topics.ENVIRONMENT, ""):
             environment.append((list(decoded.obstacle_names), list(decoded.obstacle_positions)))
     assert states == ["stationary"]
     assert environment == [(["pillar"], FAR)]
