@@ -14,9 +14,17 @@ Per rate R and run: the BlueROV2 + 5-function-arm scenario with its step set to 
 - hold latency: from guidance's last q_a to its first FLAG_HOLD | FLAG_STALE_INPUT status, in ticks,
   after the fake controller's feedback is cut.
 
+The floor, measured in the same run (one floor run before each suite run): a bare rclpy timer at the
+same rate in its own process (``EventsExecutor``, the suite's DDS profile), publishing a 12-joint
+JointState each period, recorded by the same kind of probe (a node on a SingleThreadedExecutor in
+this process, the suite's live-stream QoS) over a steady window of the same length. Its period
+p50/p99 and achieved rate are printed next to guidance's, with the differences (suite − floor).
+
 Run in ``./uvms shell`` (or after ``source scripts/env.sh``)::
 
     python scripts/bench_realtime.py --repeat 3
+
+A short run: ``--repeat 2 --steady 2``.
 
 Not a test: the figures depend on the machine and its load, nothing is asserted.
 """
@@ -25,17 +33,24 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import signal
 import statistics
+import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
 
-from uvms_bridge.realtime_run import FLAG_HOLD, FLAG_STALE_INPUT, run_realtime, share
+from uvms_bridge.realtime_run import FLAG_HOLD, FLAG_STALE_INPUT, private_domain_id, run_realtime, share
 
 SCENARIO = Path(share("uvms_bridge", "scenarios/bluerov2_5fn_arm.yaml"))
 PARAMS = share("uvms_bridge", "config/bluerov2_5fn_arm.yaml")
+FLOOR_TOPIC = "/bench_floor/joint_states"
+FLOOR_JOINTS = 12  # joints of the floor's JointState (a 6-DOF vehicle and a 6-joint arm)
 
 
 def scenario_at(rate: float, folder: Path) -> str:
@@ -73,6 +88,93 @@ def one_run(rate: float, scenario: str, steady: float, sequenced: bool, command_
     }
 
 
+def floor_publisher(rate: float) -> int:
+    """The floor process: a bare rclpy timer at ``rate`` Hz on an EventsExecutor publishing a JointState."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import JointState
+
+    from uvms_ros import topics
+    from uvms_ros.node_support import use_suite_dds_profile
+
+    use_suite_dds_profile()
+    rclpy.init()
+    node = rclpy.create_node("bench_floor_timer")
+    publisher = node.create_publisher(JointState, FLOOR_TOPIC, topics.stream_qos())
+    msg = JointState(name=[f"j{i}" for i in range(FLOOR_JOINTS)], position=[0.0] * FLOOR_JOINTS,
+                     velocity=[0.0] * FLOOR_JOINTS)
+
+    def tick() -> None:
+        msg.header.stamp = node.get_clock().now().to_msg()
+        publisher.publish(msg)
+
+    node.create_timer(1.0 / rate, tick)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def floor_run(rate: float, steady: float, startup_timeout: float = 30.0) -> dict[str, float]:
+    """Figures of one floor run: period p50/p99 (ms) and achieved rate (Hz) over ``steady`` s, from 0.5 s
+    after the first message."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from uvms_ros import topics
+
+    saved_domain = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(private_domain_id())
+    arrivals: list[float] = []
+    rclpy.init()
+    probe = rclpy.create_node("bench_floor_probe")
+    probe.create_subscription(JointState, FLOOR_TOPIC, lambda _msg: arrivals.append(time.monotonic()),
+                              topics.live_stream_qos())
+    executor = SingleThreadedExecutor()
+    executor.add_node(probe)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    process = subprocess.Popen([sys.executable, __file__, "--floor-publisher", str(rate)],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + startup_timeout
+        while not arrivals and time.monotonic() < deadline and process.poll() is None:
+            time.sleep(0.02)
+        if not arrivals:
+            raise RuntimeError(f"floor publisher at {rate} Hz sent nothing (exit code {process.poll()})")
+        start = arrivals[0] + 0.5
+        end = start + steady
+        time.sleep(max(0.0, end + 0.1 - time.monotonic()))
+    finally:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        executor.shutdown()
+        probe.destroy_node()
+        rclpy.try_shutdown()
+        spinner.join(timeout=5)
+        if saved_domain is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = saved_domain
+    window = np.array([a for a in arrivals if start <= a <= end])
+    periods = np.diff(window) * 1e3
+    return {"floor_p50": float(np.percentile(periods, 50)), "floor_p99": float(np.percentile(periods, 99)),
+            "floor_rate": len(window) / (end - start)}
+
+
 def median_of_finite(values: list[float]) -> float:
     """The median of the finite values (NaN when there are none: e.g. no stale hold seen in any run)."""
     finite = [v for v in values if math.isfinite(v)]
@@ -89,22 +191,37 @@ def main(argv: list[str] | None = None) -> int:
                         help="the bridge's command_rate (Hz; 0: a command round per reference)")
     parser.add_argument("--unsequenced", action="store_true",
                         help="guidance reads /uvms/joint_states directly (no bridge sequencing)")
+    parser.add_argument("--floor-publisher", type=float, metavar="RATE", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.floor_publisher is not None:
+        return floor_publisher(args.floor_publisher)
     print(f"realtime chain: mission + guidance (realtime) + bridge + fake controller; median of {args.repeat} "
           f"run(s), {args.steady:g} s steady each, {'un' if args.unsequenced else ''}sequenced guidance input, "
           f"command_rate {args.command_rate:g} Hz")
     print("| rate Hz | guidance period p50 / p99 ms | bridge period p50 / p99 ms | achieved Hz | held | RTF "
           "| max task error mm | stale hold after (ticks) |")
     print("|---|---|---|---|---|---|---|---|")
+    medians = {}
     with tempfile.TemporaryDirectory() as folder:
         for rate in args.rates:
             scenario = scenario_at(rate, Path(folder))
-            runs = [one_run(rate, scenario, args.steady, not args.unsequenced, args.command_rate)
+            runs = [{**floor_run(rate, args.steady),
+                     **one_run(rate, scenario, args.steady, not args.unsequenced, args.command_rate)}
                     for _ in range(args.repeat)]
-            m = {key: median_of_finite([r[key] for r in runs]) for key in runs[0]}
+            m = medians[rate] = {key: median_of_finite([r[key] for r in runs]) for key in runs[0]}
             print(f"| {rate:g} | {m['guidance_p50']:.2f} / {m['guidance_p99']:.2f} | {m['bridge_p50']:.2f} / "
                   f"{m['bridge_p99']:.2f} | {m['rate']:.0f} | {100 * m['held']:.1f} % | {m['rtf']:.2f} | "
                   f"{m['task_error_mm']:.2f} | {m['hold_ticks']:.2f} |", flush=True)
+    print(f"\nfloor: a bare rclpy timer (EventsExecutor) publishing a {FLOOR_JOINTS}-joint JointState at the same "
+          f"rate, one floor run before each suite run; medians of {args.repeat} run(s); difference = suite − floor")
+    print("| rate Hz | floor period p50 / p99 ms | guidance period p50 / p99 ms | difference p50 / p99 ms "
+          "| floor achieved Hz | guidance achieved Hz | difference Hz |")
+    print("|---|---|---|---|---|---|---|")
+    for rate, m in medians.items():
+        print(f"| {rate:g} | {m['floor_p50']:.2f} / {m['floor_p99']:.2f} | {m['guidance_p50']:.2f} / "
+              f"{m['guidance_p99']:.2f} | {m['guidance_p50'] - m['floor_p50']:+.2f} / "
+              f"{m['guidance_p99'] - m['floor_p99']:+.2f} | {m['floor_rate']:.0f} | {m['rate']:.0f} | "
+              f"{m['rate'] - m['floor_rate']:+.0f} |")
     return 0
 
 
