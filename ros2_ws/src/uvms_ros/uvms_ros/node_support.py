@@ -27,6 +27,7 @@ from typing import Any, Callable, Sequence
 
 import rclpy
 from ament_index_python.packages import get_package_share_directory
+from builtin_interfaces.msg import Time as TimeMessage
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -211,7 +212,13 @@ def run_nodes(
 
 
 class DiagnosticsReporter:
-    """Log a problem of ``node`` and publish it on ``/diagnostics``."""
+    """Log a problem of ``node`` and publish it on ``/diagnostics``.
+
+    Each array is stamped with :attr:`stamp`, by default the node's clock: the
+    run's sim time on ``use_sim_time``, the clock of a realtime run otherwise.
+    The node that owns the sim clock sets it to its tick time, so that every
+    node of one run stamps its diagnostics on one time base.
+    """
 
     OK = DiagnosticStatus.OK
     WARN = DiagnosticStatus.WARN
@@ -223,6 +230,7 @@ class DiagnosticsReporter:
         self.publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.stream_qos())
         self.topic = self.publisher.topic_name
         self.gate: StartGate | None = None  # when set, statuses wait with the node's other first messages
+        self.stamp: Callable[[], TimeMessage] = lambda: node.get_clock().now().to_msg()
 
     def report(self, level: bytes, message: str, values: dict[str, str] | None = None) -> None:
         """Publish one status (with ``values`` as key-value pairs); WARN and ERROR are also logged."""
@@ -233,7 +241,7 @@ class DiagnosticsReporter:
         pairs = [KeyValue(key=key, value=value) for key, value in (values or {}).items()]
         diagnostics = DiagnosticArray(status=[DiagnosticStatus(level=level, name=self._name, message=message,
                                                                values=pairs)])
-        diagnostics.header.stamp = self._node.get_clock().now().to_msg()
+        diagnostics.header.stamp = self.stamp()
         if self.gate is not None:
             self.gate.publish(self.publisher, diagnostics)
         else:

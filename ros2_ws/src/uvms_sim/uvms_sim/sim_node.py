@@ -28,6 +28,10 @@ Modes (parameter ``mode``):
   it and the run resumes.
 - ``realtime``: one step per Δt of wall time, applying the latest reference.
 
+Diagnostics are stamped on the run's time base: in lockstep with the current
+tick time ``t_k`` (the peers, on ``use_sim_time``, stamp theirs with the
+``/clock`` the sim sends), in realtime with the node clock.
+
 After the last step the sim publishes ``q_a(t_N)``, an OK diagnostic
 ``run complete`` with ticks, wall time and real-time factor, and exits 0:
 that is how the main job knows the run has ended.
@@ -38,6 +42,7 @@ from __future__ import annotations
 import math
 import time
 
+from builtin_interfaces.msg import Time
 from rclpy.clock import ROSClock
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -151,6 +156,7 @@ class SimNode(CountingNode):
         self._ready_since: float | None = None
         self._started: float | None = None
         if self._mode == "lockstep":
+            self.diagnostics.stamp = self._tick_time  # the peers' clocks follow /clock = t_k
             self._watchdog = self.create_timer(WATCHDOG_PERIOD, self._lockstep_watchdog)
         else:
             self._watchdog = self.create_timer(self._step, self._realtime_tick)
@@ -171,6 +177,11 @@ class SimNode(CountingNode):
         self._follower_count += 1
 
     # ------------------------------------------------------------------ ticks
+    def _tick_time(self) -> Time:
+        """``t_k``, the sim time of the current tick (the stamp of ``q_a(t_k)`` and ``/clock``)."""
+        sec, nanosec = divmod(self._k * self._step_ns, NANOSECONDS_PER_SECOND)
+        return Time(sec=sec, nanosec=nanosec)
+
     def _publish_tick(self) -> None:
         """Apply due faults, then publish ``q_a`` stamped ``t_k`` and ``/clock = t_k``.
 
@@ -183,8 +194,7 @@ class SimNode(CountingNode):
             self.diagnostics.report(DiagnosticsReporter.WARN,
                                     f"fault: joint {joint} locked at t = {seconds(stamp_ns):g} s",
                                     {"locked_joints": ",".join(self._plant.locked), "t": f"{seconds(stamp_ns):.9g}"})
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
+        clock = Clock(clock=self._tick_time())
         state = JointState()
         state.header.stamp = clock.clock
         state.name = self._plant.names

@@ -25,6 +25,7 @@ get them back out (deserialise them with ``rclpy.serialization`` or with
 
 Modules: :mod:`~uvms_mission.bag.rosbag2` (profile names, metadata constants,
 QoS records), :mod:`~uvms_mission.bag.definitions` (``ros2msg`` definitions),
+:mod:`~uvms_mission.bag.cdr` (where a message's CDR bytes end),
 :mod:`~uvms_mission.bag.writer`, :mod:`~uvms_mission.bag.reader`,
 :mod:`~uvms_mission.bag.recovery`, :mod:`~uvms_mission.bag.cli` and
 :mod:`~uvms_mission.bag.errors`.
@@ -33,6 +34,7 @@ Command line: ``python -m uvms_mission.bag info BAG`` and
 ``python -m uvms_mission.bag recover BAG``.
 """
 
+from uvms_mission.bag.cdr import CdrLayout
 from uvms_mission.bag.cli import format_info, main
 from uvms_mission.bag.definitions import DEFINITION_SEPARATOR, FIELD_LINE, PRIMITIVE_TYPES, message_definition
 from uvms_mission.bag.errors import (
@@ -40,6 +42,7 @@ from uvms_mission.bag.errors import (
     BagError,
     BagFormatError,
     BagOutputError,
+    CdrLayoutError,
     UnknownMessageTypeError,
 )
 from uvms_mission.bag.reader import (
@@ -83,6 +86,7 @@ from uvms_mission.bag.writer import (
 
 __all__ = [
     "BagError", "BagConfigurationError", "BagOutputError", "UnknownMessageTypeError", "BagFormatError",
+    "CdrLayoutError", "CdrLayout",
     "PROFILE", "SCHEMA_ENCODING", "MESSAGE_ENCODING", "LIBRARY", "ROS_DISTRO", "METADATA_FILE", "METADATA_VERSION",
     "STORAGE_IDENTIFIER", "ROSBAG2_METADATA_RECORD", "SERIALIZED_METADATA_KEY", "NANOSECONDS_PER_SECOND",
     "INFINITE_NANOSECONDS", "QosProfileRecord", "serialize_qos_profiles",

@@ -14,8 +14,10 @@ PRIMITIVE_TYPES = frozenset({
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
     "int32", "uint32", "int64", "uint64", "string", "wstring",
 })
-# A field line of a .msg file: type (optionally pkg/ or pkg/msg/ qualified, bounded, array) then name.
-FIELD_LINE = re.compile(r"^\s*(?:(\w+)/(?:msg/)?)?(\w+)(?:<=\d+)?(?:\[[^\]]*\])?\s+(\w+)\s*(=)?")
+# A field line of a .msg file: type (optionally pkg/ or pkg/msg/ qualified, bounded, array) then name;
+# ``constant`` is set on a constant's line. ``array`` is ``[N]`` (fixed), ``[]`` or ``[<=N]`` (sequences).
+FIELD_LINE = re.compile(r"^\s*(?:(?P<package>\w+)/(?:msg/)?)?(?P<type>\w+)(?:<=\d+)?(?P<array>\[[^\]]*\])?"
+                        r"\s+(?P<name>\w+)\s*(?P<constant>=)?")
 
 
 def _split_type_name(type_name: str) -> tuple[str, str]:
@@ -45,9 +47,9 @@ def _nested_types(package: str, text: str) -> list[tuple[str, str]]:
     nested = []
     for line in text.splitlines():
         match = FIELD_LINE.match(line.split("#", 1)[0])
-        if match is None or match.group(4):  # not a field, or a constant
+        if match is None or match["constant"]:
             continue
-        field_package, field_type = match.group(1), match.group(2)
+        field_package, field_type = match["package"], match["type"]
         if field_package is None and field_type in PRIMITIVE_TYPES:
             continue
         nested.append((field_package or package, field_type))

@@ -23,3 +23,7 @@ class UnknownMessageTypeError(BagError):
 
 class BagFormatError(BagError):
     """A path is not a bag folder or MCAP file this package can read."""
+
+
+class CdrLayoutError(BagError):
+    """A definition the CDR layout cannot walk, or message bytes shorter than their definition needs."""

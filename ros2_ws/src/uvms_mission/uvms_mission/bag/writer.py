@@ -1,6 +1,8 @@
 """Writing a bag: :class:`BagWriter` and :func:`create_bag`.
 
-Messages go in compressed chunks (zstd by default). Every finished chunk is
+Each message is kept up to the end its definition gives it (:mod:`~uvms_mission.bag.cdr`):
+the bytes ``rclpy.serialization.serialize_message`` returns after a message
+that ends in empty arrays are not written. Messages go in compressed chunks (zstd by default). Every finished chunk is
 flushed to the operating system and ``metadata.yaml`` is rewritten, so a
 writer killed mid-run leaves a file whose complete chunks the reader still
 returns.
@@ -18,8 +20,9 @@ from typing import Any, Sequence
 import yaml
 from mcap.writer import CompressionType, Writer
 
+from uvms_mission.bag.cdr import CdrLayout
 from uvms_mission.bag.definitions import message_definition
-from uvms_mission.bag.errors import BagConfigurationError, BagOutputError
+from uvms_mission.bag.errors import BagConfigurationError, BagOutputError, CdrLayoutError
 from uvms_mission.bag.rosbag2 import (
     LIBRARY,
     MESSAGE_ENCODING,
@@ -58,6 +61,7 @@ class _Topic:
     type_name: str
     offered_qos_profiles: str
     channel_id: int
+    layout: CdrLayout | None  # None: a definition the layout cannot walk, messages written as given
     message_count: int = 0
 
 
@@ -131,11 +135,21 @@ class BagWriter:
         channel_id = self._writer.register_channel(
             topic, MESSAGE_ENCODING, self._schemas[schema_key], {"offered_qos_profiles": offered_qos_profiles}
         )
-        self._topics[topic] = _Topic(topic, type_name, offered_qos_profiles, channel_id)
+        try:
+            layout: CdrLayout | None = CdrLayout(type_name, definition)
+        except CdrLayoutError:
+            layout = None
+        self._topics[topic] = _Topic(topic, type_name, offered_qos_profiles, channel_id, layout)
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
-        """Append one serialised message of a registered topic (times in ns)."""
+        """Append one serialised message of a registered topic (times in ns).
+
+        Bytes after the end of the message and its declared padding are not
+        written (:meth:`CdrLayout.trim <uvms_mission.bag.cdr.CdrLayout.trim>`).
+        """
         entry = self._topics[topic]
+        if entry.layout is not None:
+            data = entry.layout.trim(data)
         self._writer.add_message(
             channel_id=entry.channel_id,
             log_time=log_time,
