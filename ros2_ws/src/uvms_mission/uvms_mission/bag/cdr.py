@@ -6,12 +6,12 @@ serialised size (``get_serialized_size``), not as long as what Fast CDR
 wrote. For every sequence the estimate adds the alignment of its elements,
 also when the sequence is empty and the serializer writes no element and so
 no padding: an empty ``float64[]`` at a body offset of 4 mod 8 adds 4 bytes.
-Messages that end in empty arrays of 8-byte elements (``JointState`` without
-velocities and efforts, ``TaskReference``, ``ActiveChain`` without a blend)
-therefore come with 4 or 8 bytes of uninitialised memory after their last
-field. They belong to no field; rclpy's own reader ignores them, but a
-reader that checks the length (rosbags allows at most 3 bytes of padding)
-refuses the message.
+A message with empty sequences of 8-byte elements (``JointState`` without
+velocities and efforts, ``TaskReference`` without velocities, ``ActiveChain``
+without a blend) therefore comes with a few bytes (4 or 8 in the suite's
+messages) of uninitialised memory after its last field. They belong to no
+field; rclpy's own reader ignores them, but a reader that checks the length
+(rosbags allows at most 3 bytes of padding) refuses the message.
 
 :meth:`CdrLayout.end` walks a message along its definition (XCDR1 as ROS 2
 writes it: a 4-byte encapsulation header, then the fields in order; each

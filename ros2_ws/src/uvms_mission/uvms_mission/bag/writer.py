@@ -1,11 +1,12 @@
 """Writing a bag: :class:`BagWriter` and :func:`create_bag`.
 
-Each message is kept up to the end its definition gives it (:mod:`~uvms_mission.bag.cdr`):
-the bytes ``rclpy.serialization.serialize_message`` returns after a message
-that ends in empty arrays are not written. Messages go in compressed chunks (zstd by default). Every finished chunk is
-flushed to the operating system and ``metadata.yaml`` is rewritten, so a
-writer killed mid-run leaves a file whose complete chunks the reader still
-returns.
+Each message is kept up to the end its definition gives it
+(:mod:`~uvms_mission.bag.cdr`): the bytes
+``rclpy.serialization.serialize_message`` returns after a message that ends
+in empty arrays are not written. Messages go in compressed chunks (zstd by
+default). Every finished chunk is flushed to the operating system and
+``metadata.yaml`` is rewritten, so a writer killed mid-run leaves a file
+whose complete chunks the reader still returns.
 """
 
 from __future__ import annotations
