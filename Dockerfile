@@ -13,7 +13,6 @@ COPY scripts ./scripts
 COPY ros2_ws/src ./ros2_ws/src
 COPY tests ./tests
 COPY pytest.ini ./
-COPY config ./config
 RUN UVMS_PYTHON=python3.11 ./uvms setup
 
 # Fast DDS uses shared memory between processes of one container; across

@@ -56,7 +56,7 @@ def rate(plant: KinematicPlant | DynamicPlant, step: float, seconds: float) -> f
 def main() -> None:
     """Print the table of simulated s per wall s of both plants for every scenario given."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenarios", nargs="*", default=DEFAULT_SCENARIOS, help="names under config/scenarios")
+    parser.add_argument("scenarios", nargs="*", default=DEFAULT_SCENARIOS, help="names under uvms_core/scenarios")
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated s per run")
     parser.add_argument("--repeats", type=int, default=5, help="runs per plant (the median is shown)")
     args = parser.parse_args()
@@ -67,7 +67,7 @@ def main() -> None:
           "| dynamic substeps / wall s |")
     print("|---|---|---|---|---|---|")
     for name in args.scenarios:
-        scenario = load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml")
+        scenario = load_scenario(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / f"{name}.yaml")
         step = scenario.spec.time.step
         kinematic = statistics.median(
             rate(kinematic_plant(build_scene(scenario)), step, BASELINE_FACTOR * args.seconds)

@@ -4,7 +4,7 @@
 
 Run it in the suite's environment (``./uvms shell`` or ``source scripts/env.sh``).
 The bag is produced once with the main job (``run_suite --scenario
-config/scenarios/7.4.1.yaml --no-review``) into ``--run`` (default
+ros2_ws/src/uvms_core/scenarios/7.4.1.yaml --no-review``) into ``--run`` (default
 ``runs/bench-review-7.4.1``) and reused afterwards. Each repetition runs the
 installed ``review`` command on it, as a user would, into a fresh output
 folder; the script prints every wall time (s) and their median, and compares
@@ -29,7 +29,7 @@ from ament_index_python.packages import get_package_prefix
 from uvms_mission.bag import bag_info
 
 REPO = Path(__file__).resolve().parents[1]
-SCENARIO = REPO / "config" / "scenarios" / "7.4.1.yaml"
+SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.4.1.yaml"
 DEFAULT_RUN = REPO / "runs" / "bench-review-7.4.1"
 TARGET = 30.0               # s: the median review time must stay under this
 EXPECTED_TICKS = 4500       # 45 s at 100 Hz

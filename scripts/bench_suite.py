@@ -33,6 +33,7 @@ import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
 
 
 def run_suite_of(checkout: Path) -> Path:
@@ -63,7 +64,7 @@ def one_run(checkout: Path, scenario: Path, executor: str, layout: str, timeout:
 def main() -> int:
     """Print one line per checkout, executor and layout: median wall time, real-time factor, tick round trip, ratio."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", type=Path, default=REPO / "config" / "scenarios" / "7.1.1.yaml")
+    parser.add_argument("--scenario", type=Path, default=SCENARIOS / "7.1.1.yaml")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--executors", nargs="+", default=["single_threaded", "events"])
     parser.add_argument("--layouts", nargs="+", choices=("separate", "composed"), default=["separate", "composed"])

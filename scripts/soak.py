@@ -45,7 +45,7 @@ from uvms_bringup.suite import SuiteNode
 from uvms_core.guidance_core import FLAG_HOLD
 
 ROOT = Path(os.environ.get("UVMS_ROOT", Path(__file__).resolve().parents[1]))
-SCENARIO = ROOT / "config" / "scenarios" / "7.1.1.yaml"
+SCENARIO = ROOT / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
 LOOP = 32.0                    # s of the §7.1.1 task motion, repeated
 PAGE_TICKS = os.sysconf("SC_CLK_TCK")
 ERROR = 2
@@ -93,7 +93,7 @@ def looped_scenario(folder: Path, wall_seconds: float) -> Path:
     text = text.replace("positions: [0.0, 2.2, 0.0, 2.2, 0.0]", f"positions: [{positions}]")
     if f"duration: {duration:g}" not in text or f"times: [{times}]" not in text:
         raise SystemExit(f"soak: {SCENARIO} no longer has the task this script loops")
-    shutil.copytree(ROOT / "config" / "chains", folder / "chains", dirs_exist_ok=True)
+    shutil.copytree(ROOT / "ros2_ws" / "src" / "uvms_core" / "chains", folder / "chains", dirs_exist_ok=True)
     (folder / "scenarios").mkdir(exist_ok=True)
     path = folder / "scenarios" / "7.1.1-looped.yaml"
     path.write_text(text)

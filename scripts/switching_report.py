@@ -37,6 +37,7 @@ from uvms_mission.bag import decode_messages
 from uvms_mission.switching_metrics import largest_velocity_change, moving_intervals
 
 REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
 RUN_SUITE = REPO / "ros2_ws" / "install" / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 HYBRID = ["7.1.2b-hybrid", "7.1.4", "7.3.2", "7.1.3", "7.1.1-obstacle", "7.3.1-join", "3d-two-uvms",
           "3d-panda-limits"]
@@ -97,7 +98,7 @@ def report(scenario_file: Path, switching: str, timeout: float) -> str:
 def main() -> int:
     """Print the markdown table of every requested scenario and switching mode."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenarios", nargs="+", default=HYBRID, help="scenario names in config/scenarios")
+    parser.add_argument("--scenarios", nargs="+", default=HYBRID, help="scenario names in uvms_core/scenarios")
     parser.add_argument("--switching", nargs="+", choices=("smooth", "abrupt"), default=["smooth", "abrupt"])
     parser.add_argument("--timeout", type=float, default=300.0, help="wall-time limit of one run (s)")
     args = parser.parse_args()
@@ -108,7 +109,7 @@ def main() -> int:
     print("|---|---|---|---|---|---|---|")
     for name in args.scenarios:
         for switching in args.switching:
-            print(report(REPO / "config" / "scenarios" / f"{name}.yaml", switching, args.timeout), flush=True)
+            print(report(SCENARIOS / f"{name}.yaml", switching, args.timeout), flush=True)
     return 0
 
 

@@ -51,7 +51,7 @@ def test_bluerov2_example_maps_the_scenario(bluerov2_chains: list[HardwareChain]
 
 
 def test_default_parameters_map_the_default_scenario() -> None:
-    built = build_scene(load_scenario(REPO / "config" / "scenarios" / "7.1.1.yaml"))
+    built = build_scene(load_scenario(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"))
     config = load_bridge_config([PACKAGE / "config" / "bridge.yaml"],
                                 hardware_chains(built.scenario, built.positions()))
     assert not config.vehicles[0].spatial and config.vehicles[0].planar_z == -2.0

@@ -129,9 +129,9 @@ def _node_command(node: str, scenario: Path, *extra: str) -> list[str]:
 
 def _short_scenario(folder: Path) -> Path:
     """§7.1.1 shortened to ``DURATION`` (its chain library copied beside it, where the loader looks)."""
-    shutil.copytree(REPO / "config" / "chains", folder / "chains", dirs_exist_ok=True)
+    shutil.copytree(REPO / "ros2_ws" / "src" / "uvms_core" / "chains", folder / "chains", dirs_exist_ok=True)
     (folder / "scenarios").mkdir(exist_ok=True)
-    text = (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text()
+    text = (REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml").read_text()
     assert "duration: 32.0" in text
     path = folder / "scenarios" / "7.1.1-short.yaml"
     path.write_text(text.replace("duration: 32.0", f"duration: {DURATION}"))

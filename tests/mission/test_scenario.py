@@ -10,8 +10,9 @@ import pytest
 from uvms_core.scenario import ScenarioError, load_scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((REPO / "config" / "scenarios").glob("*.yaml"))
-LIBRARY = [REPO / "config" / "chains"]
+SCENARIO_DIR = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 BAD = sorted((Path(__file__).parent / "bad_scenarios").glob("*.yaml"))
 
 
@@ -72,11 +73,11 @@ def test_non_utf8_file_is_reported(tmp_path: Path) -> None:
 
 
 def test_library_chain_supplies_type_params_and_is_overridable() -> None:
-    scenario = load_scenario(REPO / "config" / "scenarios" / "7.1.1.yaml")
+    scenario = load_scenario(SCENARIO_DIR / "7.1.1.yaml")
     arm = next(chain for chain in scenario.chains if chain.name == "m1")
     assert arm.type == "planar_serial"
     assert arm.params.lengths == [2.0, 2.0, 2.15]
-    text = (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text().replace(
+    text = (SCENARIO_DIR / "7.1.1.yaml").read_text().replace(
         "    library: rrr_thesis_arm\n", "    library: rrr_thesis_arm\n    params: {lengths: [1.0, 1.0, 1.0]}\n"
     )
     overridden = parse_scenario(text, "override.yaml", LIBRARY)
@@ -86,7 +87,7 @@ def test_library_chain_supplies_type_params_and_is_overridable() -> None:
 def test_a_scenario_kept_anywhere_uses_the_suites_chain_bank(tmp_path: Path) -> None:
     """A user's scenario outside the repository (no chains/ folder near it) extends a shipped one."""
     mine = tmp_path / "mine.yaml"
-    mine.write_text(f"extends: {REPO / 'config' / 'scenarios' / '7.1.1.yaml'}\nname: mine\n")
+    mine.write_text(f"extends: {SCENARIO_DIR / '7.1.1.yaml'}\nname: mine\n")
     scenario = load_scenario(mine)
     assert scenario.spec.name == "mine"
     assert next(c for c in scenario.chains if c.name == "m1").params.lengths == [2.0, 2.0, 2.15]
@@ -99,7 +100,7 @@ def _write(folder: Path, name: str, text: str) -> Path:
 
 
 def test_extends_merges_mappings_and_replaces_lists(tmp_path: Path) -> None:
-    base = (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text()
+    base = (SCENARIO_DIR / "7.1.1.yaml").read_text()
     _write(tmp_path, "base.yaml", base)
     child = _write(tmp_path, "child.yaml", "extends: base.yaml\nname: child\n"
                    "systems:\n  uvms1:\n    states:\n      stationary: {primary: [q_v3]}\n")
@@ -112,7 +113,7 @@ def test_extends_merges_mappings_and_replaces_lists(tmp_path: Path) -> None:
 
 
 def test_error_in_a_base_key_names_the_base_file_and_line(tmp_path: Path) -> None:
-    base = (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text().replace("q_t3: 10.0}", "q_t3: -1.0}")
+    base = (SCENARIO_DIR / "7.1.1.yaml").read_text().replace("q_t3: 10.0}", "q_t3: -1.0}")
     base_path = _write(tmp_path, "base.yaml", base)
     child = _write(tmp_path, "child.yaml", "extends: base.yaml\nname: child\n")
     with pytest.raises(ScenarioError) as caught:
@@ -124,7 +125,7 @@ def test_error_in_a_base_key_names_the_base_file_and_line(tmp_path: Path) -> Non
 
 
 def test_error_in_an_overriding_key_names_the_child(tmp_path: Path) -> None:
-    _write(tmp_path, "base.yaml", (REPO / "config" / "scenarios" / "7.1.1.yaml").read_text())
+    _write(tmp_path, "base.yaml", (SCENARIO_DIR / "7.1.1.yaml").read_text())
     child = _write(tmp_path, "child.yaml", "extends: base.yaml\nname: child\ntime: {step: -0.5, duration: 1.0}\n")
     with pytest.raises(ScenarioError) as caught:
         load_scenario(child, LIBRARY)

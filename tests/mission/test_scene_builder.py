@@ -14,8 +14,8 @@ from uvms_core.scene_builder import build_scene, mount_transform, resolve_urdf_p
 from uvms_mission.task import Task
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((REPO / "config" / "scenarios").glob("*.yaml"))
-LIBRARY = [REPO / "config" / "chains"]
+SCENARIOS = sorted((REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios").glob("*.yaml"))
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 BAD_BUILDS = sorted((Path(__file__).parent / "bad_builds").glob("*.yaml"))
 
 
@@ -38,7 +38,7 @@ def test_scenario_builds_its_chain_and_task_and_closes(path: Path) -> None:
 
 
 def test_711_end_effector_starts_at_the_forward_kinematics_of_listing_2() -> None:
-    built = build_scene(load_scenario(REPO / "config" / "scenarios" / "7.1.1.yaml"))
+    built = build_scene(load_scenario(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"))
     q = built.positions()
     q1, q2, q3 = q["q_m1"], q["q_m2"], q["q_m3"]
     x = 2.65 + 2.0 * np.cos(q1) + 2.0 * np.cos(q1 + q2) + 2.15 * np.cos(q1 + q2 + q3)
@@ -48,7 +48,7 @@ def test_711_end_effector_starts_at_the_forward_kinematics_of_listing_2() -> Non
 
 
 def test_solved_arm_joints_reach_the_grasp_with_elbow_up() -> None:
-    built = build_scene(load_scenario(REPO / "config" / "scenarios" / "7.2.1.yaml"))
+    built = build_scene(load_scenario(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.2.1.yaml"))
     q = built.positions()
     for arm, y_m, grasp in (("m1", -1.0, (-0.326, -1.011)), ("m2", 1.0, (-0.326, 1.011))):
         a, b, c = (q[f"q_{arm}_{k}"] for k in (1, 2, 3))

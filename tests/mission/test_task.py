@@ -11,13 +11,15 @@ from uvms_mission.task import Task, TickTable, generator_from_spec
 from uvms_mission.trajectories import Const, Handoff, LinearPoly, TrajectorySample
 
 REPO = Path(__file__).resolve().parents[2]
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 INITIAL = {"q_v1": 0.0, "q_v2": 0.0, "q_v3": 0.0, "q_m1": -0.17, "q_m2": 2.09, "q_m3": -0.35,
            "q_t1": 3.9356, "q_t2": 3.6821, "q_t3": 1.5708}
 
 
 @pytest.fixture()
 def spec():
-    return load_scenario(REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml").spec
+    return load_scenario(SCENARIOS / "7.1.2b-hybrid.yaml").spec
 
 
 def _task(spec, switching: str = "smooth") -> Task:
@@ -108,7 +110,7 @@ def test_7_4_1_is_the_thesis_sequence_every_segment_at_rest_at_its_waypoint_time
     """§7.4.1: per coordinate a spline over 0-30 s then a quintic over 30-45 s (the turn: quintic, then
     constant); each segment starts and ends at its waypoint, at rest, at the waypoint's time (1e-6),
     and the structure is still between 30 s and the last segment's start (x, turn)."""
-    spec = load_scenario(REPO / "config" / "scenarios" / "7.4.1.yaml").spec
+    spec = load_scenario(SCENARIOS / "7.4.1.yaml").spec
     for variable in ("q_t1", "q_t2", "q_t3"):
         task_spec = spec.task[variable]
         assert task_spec.generator == "segments"
@@ -124,7 +126,7 @@ def test_7_4_1_is_the_thesis_sequence_every_segment_at_rest_at_its_waypoint_time
 
 
 def test_segments_must_join_where_the_previous_ends() -> None:
-    text = f"""extends: {REPO / "config" / "scenarios" / "7.4.1.yaml"}
+    text = f"""extends: {SCENARIOS / "7.4.1.yaml"}
 task:
   q_t1:
     generator: segments
@@ -133,4 +135,4 @@ task:
       - {{generator: linear_poly, times: [30.0, 45.0], positions: [1.4, 1.5]}}
 """
     with pytest.raises(ScenarioError, match="segment 1 must start where segment 0 ends"):
-        parse_scenario(text, str(REPO / "config" / "scenarios" / "variant.yaml"), [REPO / "config" / "chains"])
+        parse_scenario(text, str(SCENARIOS / "variant.yaml"), LIBRARY)

@@ -17,7 +17,7 @@ from uvms_mission.mission_run import MissionStepper
 from uvms_mission.operating_states import OperatingStateError, OperatingStateMachine
 from uvms_ros import topics
 
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1-obstacle.yaml"
+SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1-obstacle.yaml"
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 FAR = [20.0, 20.0, 0.0]  # m: nowhere near the arm
 

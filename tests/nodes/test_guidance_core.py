@@ -19,7 +19,7 @@ from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_core import MissionSupervisor, tick_sample_stamps
 from uvms_mission.trajectories import TrajectorySample
 
-SCENARIO = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
+SCENARIO = str(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml")
 STEP = 10_000_000
 
 
@@ -52,7 +52,7 @@ def test_a_plan_that_reaches_a_protected_value_is_flagged(protect: float | None,
     """7.1.2b-hybrid's first tick plans q_m2 ≈ 2.09 rad: clear of the scenario's protected 0, but past a
     protected 2.5 (a variant whose guard sits at 3 rad): FLAG_GUARD_CROSSING and the crossing in the
     message, the reference still planned (not a hold)."""
-    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    scenario = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.2b-hybrid.yaml"
     if protect is not None:
         variant = tmp_path / "variant.yaml"
         variant.write_text(elbow_guard_variant(enter=3.0, leave=3.1, target=3.2, protect=protect, name="elbow_guard"))
@@ -90,7 +90,7 @@ def test_a_measurement_spike_holds_instead_of_being_planned_from(setup) -> None:
 
 def test_a_measured_joint_beyond_its_limits_is_refused() -> None:
     """The Panda's URDF limits reach the scene: a measured joint 0.5 rad past one is a measurement fault."""
-    core, plan = configured_guidance(REPO / "config" / "scenarios" / "3d-panda-limits.yaml")
+    core, plan = configured_guidance(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "3d-panda-limits.yaml")
     infos = {name: info for name, info in zip(core.variables, core.scene.variable_info)}
     joint = next(n for n, i in infos.items() if math.isfinite(i.upper))
     hardware = [c for c in plan.scenario.chains if not c.virtual]
@@ -200,7 +200,7 @@ def test_a_guidance_started_mid_run_plans_the_libraries_next_step(scenario: str)
     from uvms_core.scenario import load_scenario
     from uvms_mission.mission_run import MissionStepper
 
-    file = str(REPO / "config" / "scenarios" / f"{scenario}.yaml")
+    file = str(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / f"{scenario}.yaml")
     loaded = load_scenario(file)
     step, k = loaded.spec.time.step, 150
     stepper = MissionStepper(loaded)
@@ -241,7 +241,7 @@ def test_a_mission_joining_mid_run_numbers_its_models_above_its_predecessors() -
 def test_a_mission_joining_mid_run_holds_the_vehicle_where_it_is_measured() -> None:
     """A predecessor left the vehicle stationary 0.4 m from where the scenario starts it (after a mobile
     episode of 7.1.2b-hybrid): the joining mission holds it there, it does not send it back."""
-    built = load_and_build(str(REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"))
+    built = load_and_build(str(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.2b-hybrid.yaml"))
     plan = MissionSupervisor(built.scenario, built=built)
     assert "q_v1" in plan.primary  # stationary: the vehicle is imposed
     start = dict(zip(plan.variables, plan.scene.positions.tolist()))

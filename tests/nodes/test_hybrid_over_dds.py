@@ -20,7 +20,7 @@ import pytest
 
 from scenes3d.independent_fk import SceneFK
 from support.guarded import THESIS_EPISODES, VEHICLE_JOINTS, elbow_distance, elbows, within_thesis_episodes
-from support.ros_env import INSTALL, REPO, require_built_workspace
+from support.ros_env import INSTALL, SCENARIO_DIR, require_built_workspace
 from support.suite_runs import deviation_from_library
 from uvms_core.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
 from uvms_core.scenario import load_scenario
@@ -81,7 +81,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         started = {}
         for slot, name in enumerate(batch):
             env = {**os.environ, "ROS_DOMAIN_ID": str(_domain(slot))}
-            command = [str(RUN_SUITE), "--scenario", str(REPO / "config" / "scenarios" / f"{name}.yaml"),
+            command = [str(RUN_SUITE), "--scenario", str(SCENARIO_DIR / f"{name}.yaml"),
                        "--output", str(folders[name]), "--no-review"]
             with open(folders[name] / "output.log", "w") as log:  # a file, not a pipe nobody reads meanwhile
                 started[name] = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
@@ -95,13 +95,13 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 @pytest.fixture(scope="module")
 def library() -> dict[str, MissionHistory]:
     """The library-only run of every scenario (smooth switching, the mission node's default)."""
-    return {name: run_mission(load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml")) for name in SCENARIOS}
+    return {name: run_mission(load_scenario(SCENARIO_DIR / f"{name}.yaml")) for name in SCENARIOS}
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_dds_run_matches_the_library_run(name: str, runs: dict[str, Path], library: dict[str, MissionHistory]) -> None:
     recorded, history = _read(runs[name] / "bag"), library[name]
-    step_ns = round(load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml").spec.time.step * 1e9)
+    step_ns = round(load_scenario(SCENARIO_DIR / f"{name}.yaml").spec.time.step * 1e9)
     assert sorted(recorded.joints) == [k * step_ns for k in range(len(history.t))]
     worst = deviation_from_library(recorded.joints, history, step_ns)
     assert worst <= 1e-9, worst
@@ -167,7 +167,7 @@ def test_thesis_episodes_over_dds(runs: dict[str, Path]) -> None:
 def test_review_renders_a_3d_run_with_the_errors_of_the_issue(runs: dict[str, Path], tmp_path: Path) -> None:
     """3d-two-uvms over DDS: end-effector and grasp errors by the review's forward kinematics of the
     recorded joints (≤ 1e-3 m, ≤ 1e-3 rad), and every figure of the report written."""
-    result = review(runs["3d-two-uvms"] / "bag", tmp_path, REPO / "config" / "scenarios" / "3d-two-uvms.yaml",
+    result = review(runs["3d-two-uvms"] / "bag", tmp_path, SCENARIO_DIR / "3d-two-uvms.yaml",
                     animation=False)
     kpis = {k.name: k.value for k in result.kpis}
     assert kpis["ee_position_error_max"] <= 1e-3 and kpis["ee_orientation_error_max"] <= 1e-3
@@ -181,7 +181,7 @@ def test_abrupt_switching_over_dds_is_the_library_abrupt_run(tmp_path: Path) -> 
     """--switching abrupt reaches the mission: 7.1.2b-hybrid matches run_mission(abrupt) and its velocity
     jump at the switches is the thesis's, over 10x the smooth run's."""
     require_built_workspace()
-    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    scenario = SCENARIO_DIR / "7.1.2b-hybrid.yaml"
     result = subprocess.run([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(tmp_path), "--no-review",
                              "--switching", "abrupt"], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
@@ -201,7 +201,7 @@ def test_a_composed_hybrid_run_records_the_streams_of_separate_processes(runs: d
     """7.1.2b-hybrid with --compose (mission, guidance and sim on one executor): the model changes mid-run
     (new chain revisions, step k's samples sent again) give the recorded messages of separate processes,
     bit for bit."""
-    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    scenario = SCENARIO_DIR / "7.1.2b-hybrid.yaml"
     result = subprocess.run([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(tmp_path), "--no-review",
                              "--compose"], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
@@ -247,13 +247,13 @@ def _recorded_rows(name: str, runs: dict[str, Path]) -> list[dict[str, float]]:
 def test_recorded_3d_guards_stay_on_their_safe_side(runs: dict[str, Path]) -> None:
     """3D hybrid scenes, by independent FK (Pinocchio on the URDF/DH model) of the bag's joints: each
     3d-two-uvms arm's σ_min stays above its protected 0.02, every 3d-panda-limits joint inside its limits."""
-    fk = SceneFK(load_scenario(REPO / "config" / "scenarios" / "3d-two-uvms.yaml"))
+    fk = SceneFK(load_scenario(SCENARIO_DIR / "3d-two-uvms.yaml"))
     for arm in ("m1", "m2"):
         names = fk.chains[arm].spec.variables
         sigma = [fk.arms[arm].singular_values(np.array([row[v] for v in names]))[-1]
                  for row in _recorded_rows("3d-two-uvms", runs)]
         assert min(sigma) > 0.02, (arm, min(sigma))
-    panda = SceneFK(load_scenario(REPO / "config" / "scenarios" / "3d-panda-limits.yaml"))
+    panda = SceneFK(load_scenario(SCENARIO_DIR / "3d-panda-limits.yaml"))
     lower, upper = panda.arms["m1"].limits
     names = panda.chains["m1"].spec.variables
     q = np.array([[row[v] for v in names] for row in _recorded_rows("3d-panda-limits", runs)])
@@ -263,7 +263,7 @@ def test_recorded_3d_guards_stay_on_their_safe_side(runs: dict[str, Path]) -> No
 def test_recorded_elbow_keeps_clear_of_the_obstacle(runs: dict[str, Path]) -> None:
     """7.1.1-obstacle, by the thesis's planar FK of the bag's joints: the elbow comes within the guard's
     safe distance of the pillar but never within its protected distance."""
-    obstacle = load_scenario(REPO / "config" / "scenarios" / "7.1.1-obstacle.yaml").spec.obstacles[0]
+    obstacle = load_scenario(SCENARIO_DIR / "7.1.1-obstacle.yaml").spec.obstacles[0]
     rows = _recorded_rows("7.1.1-obstacle", runs)
     distance = elbow_distance(*(np.array([row[v] for row in rows]) for v in ("q_v1", "q_v2", "q_v3", "q_m1")),
                               obstacle.position)

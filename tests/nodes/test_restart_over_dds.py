@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from support.ros_env import REPO
+from support.ros_env import SCENARIO_DIR
 from support.suite_runs import (
     STEP_NS,
     TICKS,
@@ -108,7 +108,7 @@ def test_a_mission_restarted_after_a_model_change_holds_the_vehicle_where_it_is(
     moved the vehicle: the new mission starts stationary, as the scenario does, but holds the vehicle where
     it is measured, so the run is still the library run (a hold at the scenario's start sent it 0.4 m
     back in one tick)."""
-    scenario = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+    scenario = SCENARIO_DIR / "7.1.2b-hybrid.yaml"
     stdout, stderr = _finish(_kill_mid_run(tmp_path, "uvms_mission", "mission_node", "--scenario", str(scenario)))
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
@@ -144,7 +144,7 @@ def test_a_mission_killed_in_a_non_initial_state_joins_in_the_initial_one_withou
     state), a switch back that smooth switching makes without a jump, and the guards then switch as the
     measured joints call for (q_m2 drifts below the entry threshold again, about 21 s)."""
     scenario = tmp_path / "mobile-to-the-end.yaml"
-    scenario.write_text(MOBILE_TO_THE_END.format(base=REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"))
+    scenario.write_text(MOBILE_TO_THE_END.format(base=SCENARIO_DIR / "7.1.2b-hybrid.yaml"))
     folder = tmp_path / "run"
     stdout, stderr = _finish(_kill_mid_run(folder, "uvms_mission", "mission_node", "--scenario", str(scenario)))
     summary = json.loads((folder / "summary.json").read_text())

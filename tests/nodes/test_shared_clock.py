@@ -13,7 +13,7 @@ from support.ros_env import REPO
 from uvms_mission.recorder_node import LATCHED_TOPICS, SUITE_TOPIC_TYPES, message_class, suite_qos
 from uvms_ros.node_support import NodeConfigurationError
 
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
+SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
 STEP_NS = 10_000_000
 TICKS_SEEN = 5
 

@@ -59,7 +59,7 @@ from uvms_core.kinematics import (
 EXAMPLES = 200
 PROFILE = settings(max_examples=EXAMPLES, derandomize=True, deadline=None, database=None,
                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-SCENARIO_7_1_1 = str(REPO / "config" / "scenarios" / "7.1.1.yaml")
+SCENARIO_7_1_1 = str(REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml")
 
 angles = st.floats(-math.pi, math.pi, allow_nan=False)
 finite_rates = st.floats(-10.0, 10.0, allow_nan=False)

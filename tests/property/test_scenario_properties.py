@@ -29,8 +29,8 @@ from support.ros_env import REPO
 from uvms_core.scenario import ScenarioError, format_key_path, parse_scenario
 from uvms_core.scene_builder import build_scene
 
-SCENARIOS = REPO / "config" / "scenarios"
-LIBRARY = [REPO / "config" / "chains"]
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 # A planar and a spatial scenario with events, faults, obstacles, joins and URDF-free chains between them.
 BASES = ["7.1.1.yaml", "7.1.1-obstacle.yaml", "7.1.3.yaml", "7.2.1.yaml", "7.3.1-join.yaml", "3d-dual-arm.yaml"]
 EXAMPLES = 300

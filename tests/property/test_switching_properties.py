@@ -21,8 +21,8 @@ from support.variants import elbow_guard_variant
 from uvms_core.scenario import parse_scenario
 from uvms_mission.mission_run import run_mission
 
-SCENARIOS = REPO / "config" / "scenarios"
-LIBRARY = [REPO / "config" / "chains"]
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 PROFILE = settings(max_examples=40, derandomize=True, deadline=None, database=None,
                    suppress_health_check=[HealthCheck.too_slow])
 

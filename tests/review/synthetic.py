@@ -29,7 +29,7 @@ from uvms_msgs.msg import ActiveChain, GuidanceStatus, OperatingState, SystemOpe
 from uvms_mission import bag
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
+SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
 STREAM = bag.QosProfileRecord("keep_last", 10, "reliable", "volatile")
 LATCHED = bag.QosProfileRecord("keep_last", 1, "reliable", "transient_local")
 TOPICS = {

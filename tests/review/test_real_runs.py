@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from support.ros_env import INSTALL, require_built_workspace
+from support.ros_env import INSTALL, SCENARIO_DIR, require_built_workspace
 from uvms_core.scenario import load_scenario
 from uvms_core.scene_builder import build_scene
 from uvms_mission.bag import decode_messages
@@ -62,12 +62,12 @@ def real_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """Run folders of the three short runs, each reviewed (with animation) into ``<run>/review``."""
     require_built_workspace()
     root = tmp_path_factory.mktemp("real")
-    (root / "chains").symlink_to(REPO / "config" / "chains")
+    (root / "chains").symlink_to(REPO / "ros2_ws" / "src" / "uvms_core" / "chains")
     (root / "scenarios").mkdir()
     runs = {}
     for name, (file, duration) in RUNS.items():
         scenario = root / "scenarios" / f"{name}-short.yaml"
-        scenario.write_text(f"extends: {REPO / 'config' / 'scenarios' / file}\ntime: {{duration: {duration}}}\n")
+        scenario.write_text(f"extends: {SCENARIO_DIR / file}\ntime: {{duration: {duration}}}\n")
         run = root / name
         result = subprocess.run([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(run), "--no-review",
                                  "--timeout", str(RUN_TIMEOUT)], capture_output=True, text=True,

@@ -273,7 +273,7 @@ def test_a_message_that_gained_fields_decodes_from_the_recorded_schema(tmp_path:
 
 def test_foxglove_layout_shows_existing_fields_of_suite_topics() -> None:
     require_built_workspace()
-    layout = json.loads((REPO / "config" / "foxglove_layout.json").read_text())
+    layout = json.loads((REPO / "ros2_ws" / "src" / "uvms_mission" / "config" / "foxglove_layout.json").read_text())
     panels = layout["configById"]
 
     def leaves(node: Any) -> list[str]:
@@ -298,14 +298,14 @@ def test_foxglove_layout_shows_existing_fields_of_suite_topics() -> None:
 
 def test_a_scenario_that_does_not_match_the_bag_is_an_error(runs: dict[str, Path]) -> None:
     with pytest.raises(ReviewError, match="does not match.*q_v1_1"):
-        load_run(runs["abrupt"], scenario=REPO / "config" / "scenarios" / "7.4.1.yaml")
+        load_run(runs["abrupt"], scenario=REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.4.1.yaml")
 
 
 def test_a_spatial_scene_reviews_with_3d_views(tmp_path: Path) -> None:
     require_built_workspace()
     scenarios = tmp_path / "scenarios"
     scenarios.mkdir()
-    (tmp_path / "chains").symlink_to(REPO / "config" / "chains")
+    (tmp_path / "chains").symlink_to(REPO / "ros2_ws" / "src" / "uvms_core" / "chains")
     scenario = scenarios / "spatial.yaml"
     scenario.write_text((Path(__file__).parent / "spatial_smoke.yaml").read_text())
     run = write_scenario_run(tmp_path / "run", scenario, duration=0.5)

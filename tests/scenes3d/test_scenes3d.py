@@ -1,6 +1,6 @@
 """3D intervention scenes with real manipulators, run through the library mission runner.
 
-Every ``config/scenarios/3d-*.yaml`` runs once per switching mode per session (cached) and is
+Every ``uvms_core/scenarios/3d-*.yaml`` runs once per switching mode per session (cached) and is
 checked against forward kinematics written independently of the code under test
 (:mod:`scenes3d.independent_fk`: Pinocchio models of the URDFs, RPY poses of the virtual
 chains): end-effector (task) and grasp errors within 1e-3 m and 1e-3 rad at every tick.
@@ -21,7 +21,7 @@ from uvms_mission.mission_core import MissionError
 from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = REPO / "config" / "scenarios"
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
 SCENES_3D = sorted(p.stem for p in SCENARIOS.glob("3d-*.yaml"))
 WITH_EVENTS = ["3d-panda-limits", "3d-two-uvms"]
 RUNS = [(name, "smooth") for name in SCENES_3D] + [(name, "abrupt") for name in WITH_EVENTS]
@@ -138,7 +138,7 @@ def test_urdf_joint_limits_are_the_chain_limits_of_the_scenario() -> None:
     assert stepper.signals()["limit_margin:q_m7"] == pytest.approx(upper[6] - 0.785)
     override = parse_scenario(
         "extends: 3d-panda-limits.yaml\nchains:\n" + _chains_with_limit("{q_m7: [-1.0, 2.0]}"),
-        str(SCENARIOS / "override.yaml"), [REPO / "config" / "chains"])
+        str(SCENARIOS / "override.yaml"), [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"])
     info = {v.name: v for v in MissionStepper(override).scene.variable_info}
     assert (info["m1.panda_joint7"].lower, info["m1.panda_joint7"].upper) == (-1.0, 2.0)
     assert (info["m1.panda_joint6"].lower, info["m1.panda_joint6"].upper) == (lower[5], upper[5])
@@ -165,7 +165,7 @@ def test_the_limit_guard_keeps_every_panda_joint_inside_its_urdf_limits() -> Non
     columns = _variables_of(name, "m1")
     free = parse_scenario("extends: 3d-panda-limits.yaml\nevents: []\n"
                           "systems: {uvms1: {states: {mobile: {primary: []}}}}\n",
-                          str(SCENARIOS / "no-guard.yaml"), [REPO / "config" / "chains"])
+                          str(SCENARIOS / "no-guard.yaml"), [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"])
     with pytest.raises(MissionError, match=r"actual q_m7 = \S+ is beyond its limits"):
         run_mission(free)
     for switching in ("smooth", "abrupt"):

@@ -22,7 +22,7 @@ from uvms_sim.dynamics.parameters import scenario_plant_parameters
 from uvms_sim.dynamics.plant import DynamicPlant
 
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
-SCENARIO = f"""extends: {REPO / "config" / "scenarios" / "7.1.1.yaml"}
+SCENARIO = f"""extends: {REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"}
 name: "7.1.1, dynamic plant, 0.2 m/s current"
 plant:
   model: dynamic

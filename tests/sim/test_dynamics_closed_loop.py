@@ -31,7 +31,7 @@ from uvms_sim.dynamics.parameters import plant_parameters  # noqa: E402
 from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
 from uvms_sim.kinematic_plant import KinematicPlant  # noqa: E402
 
-SCENARIOS = REPO / "config" / "scenarios"
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
 CURRENT = {"environment": {"current": {"velocity": [0.2, 0.0, 0.0], "ramp_time": 2.0}}}
 _RUNS: dict[tuple[str, bool], tuple[ClosedLoopHistory, DynamicPlant]] = {}
 

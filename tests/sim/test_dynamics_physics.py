@@ -25,7 +25,8 @@ from uvms_sim.dynamics.plant import DynamicPlant  # noqa: E402
 from uvms_sim.dynamics.thrusters import ThrusterBank, allocation_matrix  # noqa: E402
 from uvms_sim.kinematic_plant import PlantInputError  # noqa: E402
 
-SCENARIOS = REPO / "config" / "scenarios"
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 VEHICLE_ONLY = """
 version: 1
 name: vehicle only
@@ -42,7 +43,7 @@ NEUTRAL = {"vehicle": {"volume": 13.5 / 1000.0}}  # B = ρ g ∇ = m g (ρ = 100
 
 
 def vehicle_plant(overrides: dict) -> DynamicPlant:
-    scenario = parse_scenario(VEHICLE_ONLY, str(SCENARIOS / "vehicle_only.yaml"), [REPO / "config" / "chains"])
+    scenario = parse_scenario(VEHICLE_ONLY, str(SCENARIOS / "vehicle_only.yaml"), LIBRARY)
     return DynamicPlant(build_scene(scenario), plant_parameters(overrides))
 
 
@@ -217,7 +218,7 @@ def test_a_bad_parameter_file_is_refused_with_its_path(tmp_path: Path) -> None:
 
 def _with_plant(tmp_path: Path, plant: str):
     mine = tmp_path / "mine.yaml"
-    mine.write_text(f"extends: {REPO / 'config' / 'scenarios' / '7.1.1.yaml'}\nplant: {plant}\n")
+    mine.write_text(f"extends: {SCENARIOS / '7.1.1.yaml'}\nplant: {plant}\n")
     return load_scenario(mine)
 
 

@@ -19,7 +19,8 @@ from uvms_mission.mission_run import MissionHistory, MissionStepper, run_mission
 from uvms_mission.operating_states import ChainChange
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = REPO / "config" / "scenarios"
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 CHAPTER_7 = sorted(p.stem for p in SCENARIOS.glob("7.*.yaml"))
 HYBRID = ["7.1.2b-hybrid", "7.1.3", "7.1.4", "7.3.2"]      # scenarios whose model changes at run time
 RUNS = [(name, "smooth") for name in CHAPTER_7] + [(name, "abrupt") for name in HYBRID]
@@ -219,7 +220,7 @@ events:
 
 
 def test_a_manipulability_guard_gives_the_same_episode_as_the_q_m2_guard() -> None:
-    scenario = parse_scenario(MEASURE_GUARDS, str(SCENARIOS / "measures.yaml"), [REPO / "config" / "chains"])
+    scenario = parse_scenario(MEASURE_GUARDS, str(SCENARIOS / "measures.yaml"), LIBRARY)
     stepper = MissionStepper(scenario, "abrupt")
     signals = stepper.signals()
     assert signals["manipulability:m1"] == pytest.approx(4.0 * np.sin(signals["q_m2"]))

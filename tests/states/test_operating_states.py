@@ -20,8 +20,8 @@ from uvms_mission.operating_states import (
 from uvms_mission.trajectories import Const, LinearPoly
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = REPO / "config" / "scenarios"
-LIBRARY = [REPO / "config" / "chains"]
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+LIBRARY = [REPO / "ros2_ws" / "src" / "uvms_core" / "chains"]
 
 # 7.1.2b-hybrid with a q_m2 lock at 5 s as well: a singularity guard and a fault on one system.
 LOCK_AND_SINGULARITY = f"""

@@ -30,7 +30,7 @@ from uvms_mission.mission_run import MissionHistory, run_mission
 from uvms_mission.switching_metrics import MOTION_THRESHOLD, largest_velocity_change, moving_intervals
 
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = REPO / "config" / "scenarios"
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
 PLANAR_GUARDED = ["7.1.2b-hybrid", "7.1.4", "7.3.2", "7.1.3", "7.3.1-join", "7.1.1-obstacle"]
 JUMP_RATIO = 10.0       # smooth switching's largest velocity change per tick, at least this far below abrupt's
 TASK_ERROR_M = 2e-3

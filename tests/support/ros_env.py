@@ -18,6 +18,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 INSTALL = REPO / "ros2_ws" / "install"
+SCENARIO_DIR = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
 PYTHON_PACKAGES = ("uvms_guidance", "uvms_mission", "uvms_sim", "uvms_bridge")
 EXECUTABLES = {
     "uvms_guidance": "guidance_node",

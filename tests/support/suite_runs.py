@@ -15,7 +15,7 @@ from uvms_mission.bag import decode_messages
 from uvms_mission.mission_run import MissionHistory, MissionStepper
 from uvms_ros import topics
 
-SCENARIO = REPO / "config" / "scenarios" / "7.1.1.yaml"
+SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 TICKS = 3200
 STEP_NS = 10_000_000

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from support.ros_env import REPO
 
-HYBRID = REPO / "config" / "scenarios" / "7.1.2b-hybrid.yaml"
+HYBRID = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.2b-hybrid.yaml"
 
 
 def elbow_guard_variant(*, enter: float = 0.1, leave: float = 0.71, target: float = 0.78, ramp_time: float = 1.0,

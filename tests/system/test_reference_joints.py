@@ -1,6 +1,6 @@
 """Library runs of every chapter-7 scenario against stored reference joints.
 
-``tests/data/chapter7_reference_joints.npz`` holds, for each ``config/scenarios/7.*.yaml``
+``tests/data/chapter7_reference_joints.npz`` holds, for each ``uvms_core/scenarios/7.*.yaml``
 file and both switching modes, every 50th row (and the last) of the library
 run's joint positions as the code computed them when the file was written:
 ``<scenario>|<switching>|q`` (rows × variables, m and rad), ``|names`` (the
@@ -17,12 +17,12 @@ from functools import cache
 import numpy as np
 import pytest
 
-from support.ros_env import REPO
+from support.ros_env import REPO, SCENARIO_DIR
 from uvms_core.scenario import load_scenario
 from uvms_mission.mission_run import run_mission
 
 REFERENCE = REPO / "tests" / "data" / "chapter7_reference_joints.npz"
-SCENARIOS = sorted(p.stem for p in (REPO / "config" / "scenarios").glob("7.*.yaml"))
+SCENARIOS = sorted(p.stem for p in (SCENARIO_DIR).glob("7.*.yaml"))
 
 
 @cache
@@ -39,7 +39,7 @@ def test_every_chapter_7_scenario_has_a_reference() -> None:
 @pytest.mark.parametrize("switching", ["smooth", "abrupt"])
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_library_run_equals_the_stored_reference(name: str, switching: str) -> None:
-    history = run_mission(load_scenario(REPO / "config" / "scenarios" / f"{name}.yaml"), switching)  # type: ignore[arg-type]
+    history = run_mission(load_scenario(SCENARIO_DIR / f"{name}.yaml"), switching)  # type: ignore[arg-type]
     stored = reference()
     assert history.variables == stored[f"{name}|{switching}|names"].tolist()
     rows = stored[f"{name}|{switching}|ticks"]

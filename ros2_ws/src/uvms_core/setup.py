@@ -13,9 +13,9 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        # The repository's scenarios and chain library, so package://uvms_core/scenarios/... resolves.
-        (f"share/{PACKAGE}/scenarios", glob("../../../config/scenarios/*.yaml")),
-        (f"share/{PACKAGE}/chains", glob("../../../config/chains/*.yaml")),
+        # The scenarios and the chain library, so package://uvms_core/scenarios/... resolves.
+        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
+        (f"share/{PACKAGE}/chains", glob("chains/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -14,8 +14,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
-        # The repository's dynamic-plant parameter sets (uvms_sim.dynamics.parameters.default_plant_file).
-        (f"share/{PACKAGE}/plants", glob("../../../config/plants/*.yaml")),
+        # The dynamic-plant parameter sets (uvms_sim.dynamics.parameters.default_plant_file).
+        (f"share/{PACKAGE}/plants", glob("plants/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -22,7 +22,7 @@ can be passed in (``plant_factory``), e.g. the kinematic plant as a baseline.
 
 Command line (the figures of docs/dynamic-plant.md)::
 
-    python -m uvms_bringup.closed_loop config/scenarios/7.1.1.yaml [--current 0.2 0 0] [--plant FILE]
+    python -m uvms_bringup.closed_loop ros2_ws/src/uvms_core/scenarios/7.1.1.yaml [--current 0.2 0 0] [--plant FILE]
 """
 
 from __future__ import annotations

@@ -68,7 +68,7 @@ def container_command(scenario: str, executor: str | None, switching: str | None
 
 
 COUNTING_NODES = ("uvms_mission", "uvms_guidance", "uvms_sim")  # their published counts close a clean run
-DEFAULT_SCENARIO = Path("config") / "scenarios" / "7.1.1.yaml"
+DEFAULT_SCENARIO = Path("ros2_ws") / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
 RECORDER_STOP_WITHIN = StopRequest(quiet=0.5).stop_within  # s the recorder may take at Ctrl-C (drain, close)
 MAX_RESTARTS = 3   # restarts of one node in a run (--restart)
 STOP_GRACE = 0.5   # s between the sim's end and stopping the other nodes (last messages reach the recorder)

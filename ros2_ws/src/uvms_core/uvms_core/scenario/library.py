@@ -1,4 +1,4 @@
-"""The chain library (``config/chains/<name>.yaml``) and each chain's parameters typed by its chain type."""
+"""The chain library (``uvms_core/chains/<name>.yaml``) and each chain's parameters typed by its chain type."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ class ResolvedChain:
 
 
 class LibraryEntry(_Strict):
-    """A reusable chain of ``config/chains/<name>.yaml``: type, parameters, joint limits by joint index."""
+    """A reusable chain of ``uvms_core/chains/<name>.yaml``: type, parameters, joint limits by joint index."""
 
     description: str = ""
     type: Literal[tuple(CHAIN_PARAMS)]  # type: ignore[valid-type]
@@ -56,14 +56,15 @@ def default_library_dirs(scenario_file: Path) -> list[Path]:
 
 def suite_chain_library() -> Path | None:
     """The suite's bank of chains: ``share/uvms_core/chains`` of the installed package, else
-    ``config/chains`` of the source tree this module is in (None when neither exists)."""
+    ``chains/`` beside the ``uvms_core`` Python package of the source tree this module is in
+    (None when neither exists)."""
     from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
     try:
         installed = Path(get_package_share_directory("uvms_core")) / "chains"
     except (PackageNotFoundError, OSError):  # not installed, or no ROS environment at all
         installed = None
-    source = Path(__file__).resolve().parents[5] / "config" / "chains"
+    source = Path(__file__).resolve().parents[2] / "chains"
     return next((d for d in (installed, source) if d is not None and d.is_dir()), None)
 
 

@@ -163,8 +163,8 @@ DEFAULT_SCENARIO = "package://uvms_core/scenarios/7.1.1.yaml"
 
 def resolve_scenario_file(spec: str) -> Path:
     """The file a node's ``scenario`` parameter names: ``package://<package>/<path>`` under the
-    package's installed share folder (``uvms_core`` installs ``config/scenarios`` and
-    ``config/chains`` as ``scenarios/`` and ``chains/``), or a path (relative to the working directory)."""
+    package's installed share folder (``uvms_core`` installs its ``scenarios/`` and ``chains/``
+    there), or a path (relative to the working directory)."""
     if not spec.startswith("package://"):
         return Path(spec)
     package, _, relative = spec[len("package://"):].partition("/")

@@ -131,7 +131,7 @@ class ChainSpec(_Strict):
     @model_validator(mode="after")
     def _type_or_library(self) -> "ChainSpec":
         if (self.type is None) == (self.library is None):
-            raise ValueError("give exactly one of 'type' (a chain type) or 'library' (a chain of config/chains)")
+            raise ValueError("give exactly one of 'type' (a chain type) or 'library' (a chain of the chain library)")
         for key in ("initial", "initial_guess"):
             values = getattr(self, key)
             if values is not None and len(values) != len(self.variables):

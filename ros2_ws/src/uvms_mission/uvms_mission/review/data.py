@@ -67,6 +67,7 @@ DIAGNOSTIC_OK = 0
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 NANOSECONDS = 1e-9
 STAMP_TOLERANCE = 1e-6        # s: stamps this close are the same instant (stamps are integer ns)
+SCENARIOS = Path("ros2_ws") / "src" / "uvms_core" / "scenarios"   # the suite's scenarios, under UVMS_ROOT
 
 
 class ReviewError(UvmsError):
@@ -365,11 +366,11 @@ def _decoder(factory: DecoderFactory, schema: Any, file: Path, topic: str) -> Ca
 
 
 def _find_scenario(hint: str | None) -> Path | None:
-    """The scenario file a recorded path names: as given, under UVMS_ROOT, or in config/scenarios."""
+    """The scenario file a recorded path names: as given, under UVMS_ROOT, or in the uvms_core scenarios."""
     if not hint:
         return None
     root = Path(os.environ.get("UVMS_ROOT", "."))
-    for candidate in (Path(hint), root / hint, root / "config" / "scenarios" / Path(hint).name):
+    for candidate in (Path(hint), root / hint, root / SCENARIOS / Path(hint).name):
         if candidate.is_file():
             return candidate
     return None

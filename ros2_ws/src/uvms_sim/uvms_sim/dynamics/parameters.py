@@ -1,6 +1,6 @@
 """Typed, validated parameters of the dynamic plant (vehicle, thrusters, arms, control, environment).
 
-A parameter set is a mapping with the sections of ``config/plants/bluerov2_heavy.yaml``
+A parameter set is a mapping with the sections of ``uvms_sim/plants/bluerov2_heavy.yaml``
 (the defaults, every value with its source there). :func:`plant_parameters` deep-merges a
 partial mapping (a scenario's ``plant.parameters``, or a YAML file) over the defaults and
 validates the result (:func:`scenario_plant_parameters` for a scenario's ``plant`` section);
@@ -30,7 +30,7 @@ from uvms_core.errors import UvmsError
 from uvms_core.scenario import Scenario, ScenarioError, format_key_path
 
 DEFAULT_PLANT = "bluerov2_heavy.yaml"
-"""The default parameter set: ``config/plants/`` of the repository, installed in ``share/uvms_sim/plants``."""
+"""The default parameter set: ``plants/`` of the uvms_sim package, installed in ``share/uvms_sim/plants``."""
 
 FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
 """Reflection between the published FRD body frame and the scene's FLU body frame."""
@@ -294,8 +294,9 @@ def _control(s: _Section) -> ControlParameters:
 
 
 def default_plant_file() -> Path:
-    """The default parameter file: the source tree's, else the installed package share's."""
-    source = Path(__file__).resolve().parents[5] / "config" / "plants" / DEFAULT_PLANT
+    """The default parameter file: the source tree's (``plants/`` beside the ``uvms_sim`` Python
+    package), else the installed package share's."""
+    source = Path(__file__).resolve().parents[2] / "plants" / DEFAULT_PLANT
     if source.is_file():
         return source
     try:

@@ -1,4 +1,4 @@
-# (a) One 6-DOF vehicle with one UR5 arm (example-robot-data URDF, config/chains/ur5.yaml),
+# (a) One 6-DOF vehicle with one UR5 arm (example-robot-data URDF, chains/ur5.yaml),
 # vehicle stationary: the end effector follows a 3D path in position and orientation and
 # the six arm joints are solved (N_s 6x6, exact inverse, Eq. 3.33).
 # Choices (no thesis counterpart): vehicle 5 m deep with a 0.2 rad heading; the arm hangs

@@ -1,5 +1,5 @@
 # Joint limits from the URDF kept with a margin by the state machine: one 6-DOF vehicle with
-# a Franka Panda (7 joints, example-robot-data URDF, config/chains/panda.yaml) turns a tool
+# a Franka Panda (7 joints, example-robot-data URDF, chains/panda.yaml) turns a tool
 # (e.g. a valve handle) by 2.6 rad about its vertical axis while moving 0.1 m ahead and
 # 0.05 m down. Most of the turn falls on the last joint, panda_joint7 (q_m7, from 0.785 rad),
 # whose URDF upper limit is 2.8973 rad: tests/scenes3d runs this file without its event and
