@@ -4,7 +4,9 @@ Bottom to top: ``uvms_msgs`` and ``uvms_core`` (pure Python, no rclpy) →
 ``uvms_ros`` (the ROS helpers every node shares) → ``uvms_guidance``,
 ``uvms_mission``, ``uvms_sim``, ``uvms_bridge`` (siblings: none imports
 another) → ``uvms_bringup`` (composes them). An import that runs up, or
-across between siblings, fails the test with the file and line.
+across between siblings, fails the test with the file and line. A package's own
+tests (``test/``) keep to the same layering and use no helper of ``tests/support``,
+so ``colcon test --packages-select <package>`` runs them alone.
 """
 
 from __future__ import annotations
@@ -38,6 +40,11 @@ def modules(package: str) -> list[Path]:
     return sorted([*(root / package).rglob("*.py"), *(root / "launch").glob("*.py")])
 
 
+def package_tests(package: str) -> list[Path]:
+    """Every Python file of a package's own tests (its ``test/`` folder)."""
+    return sorted((SRC / package / "test").rglob("*.py"))
+
+
 def imported(path: Path) -> list[tuple[int, str]]:
     """(line, top-level module) of every import in ``path``."""
     out = []
@@ -58,8 +65,10 @@ def test_every_suite_package_is_in_the_layering() -> None:
 def test_no_import_runs_up_or_across(package: str) -> None:
     suite = set(ALLOWED) | {"uvms_msgs"}
     wrong = [f"{path.relative_to(REPO)}:{line}: imports {module}"
-             for path in modules(package) for line, module in imported(path)
+             for path in modules(package) + package_tests(package) for line, module in imported(path)
              if module in suite and module != package and module not in ALLOWED[package]]
+    wrong += [f"{path.relative_to(REPO)}:{line}: imports {module} (a helper of tests/)"
+              for path in package_tests(package) for line, module in imported(path) if module == "support"]
     assert not wrong, "\n".join(wrong)
 
 

@@ -1,6 +1,6 @@
 """Library runs of every chapter-7 scenario against stored reference joints.
 
-``tests/data/chapter7_reference_joints.npz`` holds, for each ``uvms_core/scenarios/7.*.yaml``
+``tests/system/data/chapter7_reference_joints.npz`` holds, for each ``uvms_core/scenarios/7.*.yaml``
 file and both switching modes, every 50th row (and the last) of the library
 run's joint positions as the code computed them when the file was written:
 ``<scenario>|<switching>|q`` (rows × variables, m and rad), ``|names`` (the
@@ -21,7 +21,7 @@ from support.ros_env import REPO, SCENARIO_DIR
 from uvms_core.scenario import load_scenario
 from uvms_mission.mission_run import run_mission
 
-REFERENCE = REPO / "tests" / "data" / "chapter7_reference_joints.npz"
+REFERENCE = REPO / "tests" / "system" / "data" / "chapter7_reference_joints.npz"
 SCENARIOS = sorted(p.stem for p in (SCENARIO_DIR).glob("7.*.yaml"))
 
 

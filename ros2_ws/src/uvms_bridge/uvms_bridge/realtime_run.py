@@ -9,7 +9,7 @@ probe node in this process that records, with their monotonic arrival times,
 feedback (``fake_controller/stop``) at a given time after the first tick,
 optionally kills the bridge (SIGKILL) at a given time and starts it again,
 optionally routes one input of one process through a relay process (a fault
-injector: :class:`Relay`), and stops everything (SIGINT) at the end. Used by ``tests/bridge`` and
+injector: :class:`Relay`), and stops everything (SIGINT) at the end. Used by ``tests/system`` and
 ``scripts/bench_realtime.py``; needs the environment of ``scripts/env.sh``.
 """
 

@@ -1,7 +1,7 @@
 """The constants of the suite's messages, mirrored once for code that does not import ROS.
 
 ``GuidanceStatus.FLAG_*`` and ``SystemOperatingState`` state codes, as the
-``.msg`` files of ``uvms_msgs`` define them (``tests/nodes/test_guidance_core.py``
+``.msg`` files of ``uvms_msgs`` define them (``ros2_ws/src/uvms_mission/test/test_guidance_core.py``
 and ``tests/system/test_architecture.py`` hold them against the generated
 message classes).
 """
