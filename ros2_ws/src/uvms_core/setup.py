@@ -13,11 +13,12 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        # The repository's scenarios and chain library, so package://uvms_core/scenarios/... resolves.
-        (f"share/{PACKAGE}/scenarios", glob("../../../config/scenarios/*.yaml")),
-        (f"share/{PACKAGE}/chains", glob("../../../config/chains/*.yaml")),
+        # The scenarios and the chain library, so package://uvms_core/scenarios/... resolves.
+        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
+        (f"share/{PACKAGE}/chains", glob("chains/*.yaml")),
     ],
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest", "hypothesis"]},  # colcon test runs pytest on test/
     zip_safe=False,
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
