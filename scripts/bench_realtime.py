@@ -33,19 +33,24 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import signal
 import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
-from uvms_bridge.realtime_run import FLAG_HOLD, FLAG_STALE_INPUT, private_domain_id, run_realtime, share
+from uvms_bridge.realtime_run import (
+    FLAG_HOLD,
+    FLAG_STALE_INPUT,
+    listening_probe,
+    run_realtime,
+    share,
+    stop_process,
+)
 
 SCENARIO = Path(share("uvms_bridge", "scenarios/bluerov2_5fn_arm.yaml"))
 PARAMS = share("uvms_bridge", "config/bluerov2_5fn_arm.yaml")
@@ -126,49 +131,31 @@ def floor_publisher(rate: float) -> int:
 def floor_run(rate: float, steady: float, startup_timeout: float = 30.0) -> dict[str, float]:
     """Figures of one floor run: period p50/p99 (ms) and achieved rate (Hz) over ``steady`` s, from 0.5 s
     after the first message."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
     from uvms_ros import topics
 
-    saved_domain = os.environ.get("ROS_DOMAIN_ID")
-    os.environ["ROS_DOMAIN_ID"] = str(private_domain_id())
     arrivals: list[float] = []
-    rclpy.init()
-    probe = rclpy.create_node("bench_floor_probe")
-    probe.create_subscription(JointState, FLOOR_TOPIC, lambda _msg: arrivals.append(time.monotonic()),
-                              topics.live_stream_qos())
-    executor = SingleThreadedExecutor()
-    executor.add_node(probe)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
-    process = subprocess.Popen([sys.executable, __file__, "--floor-publisher", str(rate)],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        deadline = time.monotonic() + startup_timeout
-        while not arrivals and time.monotonic() < deadline and process.poll() is None:
-            time.sleep(0.02)
-        if not arrivals:
-            raise RuntimeError(f"floor publisher at {rate} Hz sent nothing (exit code {process.poll()})")
-        start = arrivals[0] + 0.5
-        end = start + steady
-        time.sleep(max(0.0, end + 0.1 - time.monotonic()))
-    finally:
-        process.send_signal(signal.SIGINT)
+
+    def subscribe(probe) -> None:
+        probe.create_subscription(JointState, FLOOR_TOPIC, lambda _msg: arrivals.append(time.monotonic()),
+                                  topics.live_stream_qos())
+
+    with listening_probe("bench_floor_probe", subscribe):
+        process = subprocess.Popen([sys.executable, __file__, "--floor-publisher", str(rate)],
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         try:
-            process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-        executor.shutdown()
-        probe.destroy_node()
-        rclpy.try_shutdown()
-        spinner.join(timeout=5)
-        if saved_domain is None:
-            os.environ.pop("ROS_DOMAIN_ID", None)
-        else:
-            os.environ["ROS_DOMAIN_ID"] = saved_domain
+            deadline = time.monotonic() + startup_timeout
+            while not arrivals and time.monotonic() < deadline and process.poll() is None:
+                time.sleep(0.02)
+            if not arrivals:
+                raise RuntimeError(f"floor publisher at {rate} Hz sent nothing (exit code {process.poll()})")
+            start = arrivals[0] + 0.5
+            end = start + steady
+            time.sleep(max(0.0, end + 0.1 - time.monotonic()))
+        finally:
+            process.send_signal(signal.SIGINT)
+            stop_process(process)
     window = np.array([a for a in arrivals if start <= a <= end])
     periods = np.diff(window) * 1e3
     return {"floor_p50": float(np.percentile(periods, 50)), "floor_p99": float(np.percentile(periods, 99)),

@@ -20,13 +20,17 @@ import signal
 import subprocess
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 
 import numpy as np
 
 from uvms_core.messages import FLAG_HOLD, FLAG_STALE_INPUT
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
 
 SEQUENCED_TOPIC = "/uvms/joint_states_sequenced"
 
@@ -107,6 +111,49 @@ class Relay:
     command: list[str]
 
 
+def stop_process(process: subprocess.Popen[str], timeout: float = 15.0) -> None:
+    """Wait up to ``timeout`` s for ``process`` to end (after its SIGINT), then kill it."""
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
+@contextmanager
+def listening_probe(name: str, subscribe: Callable[[Node], None], domain_id: int | None = None) -> Iterator[Node]:
+    """A node ``name`` of its own on ROS domain ``domain_id`` (default :func:`private_domain_id`) to listen to a
+    run: ``subscribe(node)`` makes its subscriptions, then it spins in a background thread.
+
+    Processes started inside the block inherit the domain (``ROS_DOMAIN_ID``). On exit the node, its
+    context and the thread end, and ``ROS_DOMAIN_ID`` is as it was before.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    saved_domain = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if domain_id is None else domain_id)
+    rclpy.init()
+    node = rclpy.create_node(name)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    try:
+        subscribe(node)
+        spinner.start()
+        yield node
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        if spinner.ident is not None:
+            spinner.join(timeout=5)
+        if saved_domain is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = saved_domain
+
+
 def guidance_input_topic(sequenced: bool) -> str:
     """The topic guidance reads q_a from: the bridge's sequenced copy, or ``/uvms/joint_states``."""
     from uvms_ros import topics
@@ -133,8 +180,6 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     """
     if restart_bridge_after is not None and stop_feedback_after is not None:
         raise ValueError("restart_bridge_after and stop_feedback_after cannot be combined")
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
     from uvms_msgs.msg import GuidanceStatus
@@ -176,12 +221,6 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
         commands["relay"] = relay.command
     record = RunRecord()
     lock = threading.Lock()
-    saved_domain = os.environ.get("ROS_DOMAIN_ID")
-    os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if domain_id is None else domain_id)
-    rclpy.init()
-    probe = rclpy.create_node("realtime_probe")
-    executor = SingleThreadedExecutor()
-    executor.add_node(probe)
 
     def stamp(msg) -> int:
         return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -197,82 +236,73 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                                      list(msg.velocity)))
         return on_joint_state
 
-    probe.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, on_status, topics.live_stream_qos())
-    probe.create_subscription(JointState, topics.JOINT_STATES, joint_recorder(record.actual), topics.live_stream_qos())
-    probe.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, joint_recorder(record.references),
-                              topics.live_stream_qos())
-    if sequenced:
-        probe.create_subscription(JointState, SEQUENCED_TOPIC, joint_recorder(record.guidance_input),
+    def subscribe(probe: Node) -> None:
+        probe.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, on_status, topics.live_stream_qos())
+        probe.create_subscription(JointState, topics.JOINT_STATES, joint_recorder(record.actual),
                                   topics.live_stream_qos())
-    stop_pub = probe.create_publisher(String, "/fake_controller/stop", 10)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
-    drained: dict[str, tuple[threading.Thread, list[str]]] = {}
+        probe.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, joint_recorder(record.references),
+                                  topics.live_stream_qos())
+        if sequenced:
+            probe.create_subscription(JointState, SEQUENCED_TOPIC, joint_recorder(record.guidance_input),
+                                      topics.live_stream_qos())
 
-    def start(name: str) -> subprocess.Popen[str]:
-        """Start ``commands[name]`` with a thread draining its output as it comes: a process whose
-        output pipe is full blocks in its next log line (a chatty node once stalled here that way)."""
-        process = subprocess.Popen(commands[name], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        lines: list[str] = []
-        reader = threading.Thread(target=lambda: lines.extend(process.stdout), daemon=True)
-        reader.start()
-        drained[name] = (reader, lines)
-        return process
+    with listening_probe("realtime_probe", subscribe, domain_id) as probe:
+        stop_pub = probe.create_publisher(String, "/fake_controller/stop", 10)
+        drained: dict[str, tuple[threading.Thread, list[str]]] = {}
 
-    def output_of(name: str) -> str:
-        """All ``name`` printed, once its process has ended."""
-        reader, lines = drained[name]
-        reader.join(timeout=5)
-        return "".join(lines)
+        def start(name: str) -> subprocess.Popen[str]:
+            """Start ``commands[name]`` with a thread draining its output as it comes: a process whose
+            output pipe is full blocks in its next log line (a chatty node once stalled here that way)."""
+            process = subprocess.Popen(commands[name], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            lines: list[str] = []
+            reader = threading.Thread(target=lambda: lines.extend(process.stdout), daemon=True)
+            reader.start()
+            drained[name] = (reader, lines)
+            return process
 
-    processes = {name: start(name) for name in commands}
-    try:
-        def first_tick_after(start_time: float) -> float | None:
-            """Arrival (monotonic s) of the first q_a after ``start_time``; None if none within startup_timeout."""
-            deadline = time.monotonic() + startup_timeout
-            while time.monotonic() < deadline and not any(p.poll() is not None for p in processes.values()):
-                with lock:
-                    arrivals = [a.arrival for a in record.actual if a.arrival > start_time]
-                if arrivals:
-                    return arrivals[0]  # samples are appended as they arrive
-                time.sleep(0.02)
-            return None
+        def output_of(name: str) -> str:
+            """All ``name`` printed, once its process has ended."""
+            reader, lines = drained[name]
+            reader.join(timeout=5)
+            return "".join(lines)
 
-        first = first_tick_after(-1.0)
-        if first is not None:
-            end = first + duration
-            if restart_bridge_after is not None:
-                time.sleep(max(0.0, first + restart_bridge_after - time.monotonic()))
-                processes["bridge"].kill()
-                processes["bridge"].wait()
-                record.outputs["killed bridge"] = output_of("bridge")
-                record.restart_time = time.monotonic()
-                processes["bridge"] = start("bridge")
-                resumed = first_tick_after(record.restart_time)
-                end = (time.monotonic() if resumed is None else resumed) + duration - restart_bridge_after
-            if stop_feedback_after is not None:
-                time.sleep(max(0.0, first + stop_feedback_after - time.monotonic()))
-                record.stop_time = time.monotonic()
-                stop_pub.publish(String(data="all"))
-            time.sleep(max(0.0, end - time.monotonic()))
-    finally:
-        for process in processes.values():
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-        for name, process in processes.items():
-            try:
-                process.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
-            record.outputs[name] = output_of(name)
-            record.return_codes[name] = process.returncode
-        executor.shutdown()
-        probe.destroy_node()
-        rclpy.try_shutdown()
-        spinner.join(timeout=5)
-        if saved_domain is None:
-            os.environ.pop("ROS_DOMAIN_ID", None)
-        else:
-            os.environ["ROS_DOMAIN_ID"] = saved_domain
+        processes = {name: start(name) for name in commands}
+        try:
+            def first_tick_after(start_time: float) -> float | None:
+                """Arrival (monotonic s) of the first q_a after ``start_time``; None if none within
+                startup_timeout."""
+                deadline = time.monotonic() + startup_timeout
+                while time.monotonic() < deadline and not any(p.poll() is not None for p in processes.values()):
+                    with lock:
+                        arrivals = [a.arrival for a in record.actual if a.arrival > start_time]
+                    if arrivals:
+                        return arrivals[0]  # samples are appended as they arrive
+                    time.sleep(0.02)
+                return None
+
+            first = first_tick_after(-1.0)
+            if first is not None:
+                end = first + duration
+                if restart_bridge_after is not None:
+                    time.sleep(max(0.0, first + restart_bridge_after - time.monotonic()))
+                    processes["bridge"].kill()
+                    processes["bridge"].wait()
+                    record.outputs["killed bridge"] = output_of("bridge")
+                    record.restart_time = time.monotonic()
+                    processes["bridge"] = start("bridge")
+                    resumed = first_tick_after(record.restart_time)
+                    end = (time.monotonic() if resumed is None else resumed) + duration - restart_bridge_after
+                if stop_feedback_after is not None:
+                    time.sleep(max(0.0, first + stop_feedback_after - time.monotonic()))
+                    record.stop_time = time.monotonic()
+                    stop_pub.publish(String(data="all"))
+                time.sleep(max(0.0, end - time.monotonic()))
+        finally:
+            for process in processes.values():
+                if process.poll() is None:
+                    process.send_signal(signal.SIGINT)
+            for name, process in processes.items():
+                stop_process(process)
+                record.outputs[name] = output_of(name)
+                record.return_codes[name] = process.returncode
     return record
