@@ -181,7 +181,7 @@ class RecorderNode(Node):
         for type_name in set(subscribe_now.values()):
             message_class(type_name)
             message_definition(type_name)
-        self._bag = create_bag(output, chunk_size, compression)
+        self._bag = create_bag(output, chunk_size, compression, as_received=True)  # DDS payloads, exact
         self._last_message = time.monotonic()
         self._types: dict[str, str] = {}
         self._recorded: dict[str, tuple[Subscription, QoSProfile]] = {}

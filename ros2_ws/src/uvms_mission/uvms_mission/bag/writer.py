@@ -80,6 +80,8 @@ class BagWriter:
         metadata_path: the ``metadata.yaml`` to keep up to date, or None for none.
         chunk_size: bytes of messages (payload plus :data:`MESSAGE_OVERHEAD` each) that close a chunk.
         compression: chunk compression, a key of :data:`COMPRESSIONS`.
+        as_received: the messages are DDS payloads as a subscription received them (the recorder's),
+            whose length is what the writer serialised: written as given, not trimmed.
     """
 
     def __init__(
@@ -88,8 +90,10 @@ class BagWriter:
         metadata_path: Path | None,
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         compression: str = "zstd",
+        as_received: bool = False,
     ) -> None:
         check_options(chunk_size, compression)
+        self._as_received = as_received
         self._mcap_path = Path(mcap_path)
         self._metadata_path = metadata_path
         self._chunk_size = chunk_size
@@ -136,10 +140,12 @@ class BagWriter:
         channel_id = self._writer.register_channel(
             topic, MESSAGE_ENCODING, self._schemas[schema_key], {"offered_qos_profiles": offered_qos_profiles}
         )
-        try:
-            layout: CdrLayout | None = CdrLayout(type_name, definition)
-        except CdrLayoutError:
-            layout = None
+        layout: CdrLayout | None = None
+        if not self._as_received:
+            try:
+                layout = CdrLayout(type_name, definition)
+            except CdrLayoutError:
+                pass  # a definition the layout cannot walk: its messages are written as given
         self._topics[topic] = _Topic(topic, type_name, offered_qos_profiles, channel_id, layout)
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
@@ -255,8 +261,10 @@ def default_bag_name(now: datetime | None = None) -> str:
     return (now or datetime.now(timezone.utc)).strftime("%Y%m%dT%H%M%SZ")
 
 
-def create_bag(bag_dir: str | Path, chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = "zstd") -> BagWriter:
-    """Create the bag folder ``bag_dir`` (must not exist or be empty) and its writer."""
+def create_bag(bag_dir: str | Path, chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = "zstd",
+               as_received: bool = False) -> BagWriter:
+    """Create the bag folder ``bag_dir`` (must not exist or be empty) and its writer (``as_received``: see
+    :class:`BagWriter`)."""
     check_options(chunk_size, compression)
     folder = Path(bag_dir)
     try:
@@ -267,4 +275,5 @@ def create_bag(bag_dir: str | Path, chunk_size: int = DEFAULT_CHUNK_SIZE, compre
         raise BagOutputError(f"bag folder {folder} exists and is not empty")
     if not os.access(folder, os.W_OK):
         raise BagOutputError(f"bag folder {folder} is not writable")
-    return BagWriter(folder / f"{folder.resolve().name}_0.mcap", folder / METADATA_FILE, chunk_size, compression)
+    return BagWriter(folder / f"{folder.resolve().name}_0.mcap", folder / METADATA_FILE, chunk_size, compression,
+                     as_received)
