@@ -364,3 +364,46 @@ def test_a_corrupt_chunk_marks_the_bag_incomplete(runs: dict[str, Path], tmp_pat
     assert document["warnings"] == [f"the file's summary counts {full} messages, {read} could be read "
                                     "(a corrupt chunk ends the reading)"]
     assert "warning: the file's summary counts" in capsys.readouterr().out
+
+
+def test_report_shows_the_main_jobs_outcome_and_timing(runs: dict[str, Path], tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    shutil.copytree(runs["abrupt"], run, ignore=shutil.ignore_patterns("review"))
+    mcap = next((run / "bag").glob("*.mcap"))
+    summary = {"outcome": "run complete", "ticks": 150, "held_ticks": 0, "wall_time": 1.5, "total_wall_time": 4.25,
+               "real_time_factor": 2.0, "bag": str(mcap), "counted_nodes": ["uvms_mission", "uvms_sim"],
+               "published_counts": {"/uvms/joint_states": 151, "/clock": 151}, "messages_lost": {}}
+    (run / "summary.json").write_text(json.dumps(summary))
+    text = (review(run / "bag", scenario=SCENARIO, animation=False).report).read_text()
+    assert "outcome: <strong>run complete</strong>; 150 ticks, 0 held" in text
+    assert "wall time 1.50 s stepping, 4.25 s in all; real-time factor 2.0" in text
+    assert "publisher counts of uvms_mission, uvms_sim: 302 published, lost in the bag: none" in text
+    assert "7.1.1" in text and "not recorded: nothing" not in text
+    # A summary of another bag is not this run's.
+    (run / "summary.json").write_text(json.dumps({**summary, "bag": str(tmp_path / "other" / mcap.name)}))
+    text = (review(run / "bag", scenario=SCENARIO, animation=False).report).read_text()
+    assert "no summary of the main job next to this bag" in text and "outcome:" not in text
+
+
+def test_the_runs_foxglove_layout_points_at_its_task_variables(runs: dict[str, Path], tmp_path: Path) -> None:
+    result = review(runs["abrupt"], tmp_path / "out", scenario=SCENARIO, animation=False)
+    layout = json.loads(result.layout.read_text())
+    first = raw_messages(runs["abrupt"])["/uvms/task_reference"][0][1]
+    task_paths = [p for p in layout["configById"]["Plot!task"]["paths"] if p["value"].startswith("/uvms/task_ref")]
+    shown = [first.name[int(re.search(r"\[(\d+)\]", p["value"]).group(1))] for p in task_paths]
+    assert shown == ["q_t1", "q_t2", "q_t3"] and [p["label"] for p in task_paths] == [f"desired {n}" for n in shown]
+    joints = raw_messages(runs["abrupt"])["/uvms/joint_states"][0][1]
+    labels = [p["label"] for p in layout["configById"]["Plot!positions"]["paths"] if p["label"].startswith("actual")]
+    assert labels == [f"actual {name}" for name in joints.name[:len(labels)]]
+
+
+def test_the_runs_foxglove_layout_follows_the_runs_namespace(runs: dict[str, Path]) -> None:
+    from dataclasses import replace
+
+    from uvms_mission.review.foxglove import run_layout
+
+    run = replace(load_run(runs["abrupt"], SCENARIO), namespace="/rov1")
+    panels = run_layout(run)["configById"].values()
+    values = [p["value"] for c in panels for p in c.get("paths", [])]
+    values += [c[key] for c in panels for key in ("topicPath", "topicToRender") if key in c]
+    assert values and all(v.startswith(("/rov1/uvms/", "/rov1/diagnostics")) for v in values), values

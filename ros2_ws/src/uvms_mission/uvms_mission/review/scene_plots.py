@@ -18,8 +18,7 @@ from uvms_mission.review.kinematics import Kinematics, matched_rows, scene_colum
 from uvms_ros.topics import TASK_REFERENCE
 
 SCENE_SNAPSHOTS = 6
-SNAPSHOT_COLOURS = "viridis"  # colour map of the scene picture's instants (early: dark blue, late: yellow)
-SCENE_START_GREY, SCENE_END_GREY = "0.7", "0.35"   # the scene under the paths, at the start and at the end
+SCENE_START_COLOUR, SCENE_END_COLOUR = "tab:cyan", "0.2"   # the scene under the paths: start wide, end thin on it
 ANIMATION_FRAMES = 60
 ANIMATION_FPS = 10
 ANIMATION_DPI = 80
@@ -68,8 +67,8 @@ def plot_trajectories(run: Run, kinematics: Kinematics | None, path: Path) -> Pa
     figure = plt.figure(figsize=(8 + ROW_LEGEND_WIDTH, 7))
     ax = figure.add_subplot(projection="3d" if spatial else None)
     dims = 3 if spatial else 2
-    _draw_scene(ax, geometry[0], dims, 0.5, SCENE_START_GREY, label="scene at start")
-    _draw_scene(ax, geometry[-1], dims, 0.8, SCENE_END_GREY, label="scene at end")
+    _draw_scene(ax, geometry[0], dims, 0.5, SCENE_START_COLOUR, label="scene at start (wide, light)", width=4.0)
+    _draw_scene(ax, geometry[-1], dims, 0.9, SCENE_END_COLOUR, label="scene at end (thin, dark)", width=1.0)
     colours = iter(plt.get_cmap("tab10")(np.arange(10)))
     for name, poses in kinematics.vehicles.items():
         colour = next(colours, None)
@@ -107,23 +106,23 @@ def _subsample(count: int, wanted: int) -> list[int]:
 
 
 def _draw_scene(ax: Axes, geometry: dict[str, Any], dims: int, alpha: float, colour: Any = None,
-                label: str | None = None) -> list[Any]:
-    """Draw one configuration; returns the artists (for animation).
+                label: str | None = None, width: float = 1.5) -> list[Any]:
+    """Draw one configuration with lines ``width`` points wide; returns the artists (for animation).
 
     Vehicles are outlines, arms lines with joint dots, the object (task frame) a square with its grasps;
-    by default each kind in its own colour, with ``colour`` everything in that colour (one instant of several).
+    by default each kind in its own colour, with ``colour`` everything in that colour.
     """
     artists = []
     vehicle, arm_colour, grasp_colour = ("tab:blue", "tab:orange", "tab:green") if colour is None else (colour,) * 3
     for hull in geometry["vehicles"]:
-        artists += ax.plot(*hull.T[:dims], color=vehicle, lw=1.5, alpha=alpha)
+        artists += ax.plot(*hull.T[:dims], color=vehicle, lw=width, alpha=alpha)
     for arm in geometry["arms"]:
-        artists += ax.plot(*arm.T[:dims], "-o", color=arm_colour, lw=2, ms=3, alpha=alpha)
+        artists += ax.plot(*arm.T[:dims], "-o", color=arm_colour, lw=width + 0.5, ms=2 + width, alpha=alpha)
     if geometry["object"] is not None:
-        artists += ax.plot(*geometry["object"][:dims, None], "s", color=grasp_colour, ms=6, alpha=alpha)
+        artists += ax.plot(*geometry["object"][:dims, None], "s", color=grasp_colour, ms=4 + width, alpha=alpha)
         for grasp in geometry["grasps"]:
             segment = np.array([geometry["object"], grasp])
-            artists += ax.plot(*segment.T[:dims], color=grasp_colour, lw=1.5, alpha=alpha)
+            artists += ax.plot(*segment.T[:dims], color=grasp_colour, lw=width, alpha=alpha)
     if label and artists:
         artists[0].set_label(label)
     return artists
@@ -138,23 +137,25 @@ def _draw_obstacles(ax: Axes, built: BuiltScene, dims: int) -> None:
         ax.plot(*ring.T[:dims], ":", color="tab:red", lw=1)
 
 
-def _scene_figure(run: Run, geometry: list[dict[str, Any]], width: float, title_room: float,
-                  dpi: int = FIGURE_DPI) -> tuple[Figure, Axes, int]:
-    """A figure ``width`` inches wide whose axes fit every configuration and obstacle (equal scales in the plane)."""
+def _scene_bounds(run: Run, geometry: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) corners (m) of a box holding every configuration of ``geometry`` and every obstacle."""
     assert run.built is not None
-    spatial = run.built.scenario.spec.screw_system == "spatial"
-    dims = 3 if spatial else 2
     parts = [np.concatenate(g["arms"] + g["vehicles"] + [np.reshape(g["grasps"], (-1, 3))] +
                             [np.reshape(g["object"] if g["object"] is not None else [], (-1, 3))]) for g in geometry]
     for obstacle in run.built.scenario.spec.obstacles:
         centre = np.array(list(obstacle.position) + [0.0] * (3 - len(obstacle.position)))
         parts.append(np.array([centre - obstacle.safe_distance, centre + obstacle.safe_distance]))
     points = np.concatenate(parts)
-    low, high = points.min(axis=0) - 0.5, points.max(axis=0) + 0.5
-    ratio = (high[1] - low[1]) / (high[0] - low[0])
-    height = width * 0.8 if spatial else min(max(width * ratio, 0.35 * width), 1.2 * width) + title_room
-    figure = plt.figure(figsize=(width, height), dpi=dpi)
-    ax = figure.add_subplot(projection="3d" if spatial else None)
+    return points.min(axis=0) - 0.5, points.max(axis=0) + 0.5
+
+
+def _scene_axes(figure: Figure, run: Run, low: np.ndarray, high: np.ndarray,
+                position: tuple[int, int, int] = (1, 1, 1)) -> Axes:
+    """Axes of ``figure`` at subplot (rows, columns, index) ``position`` spanning [low, high] with equal
+    scales, obstacles drawn."""
+    assert run.built is not None
+    spatial = run.built.scenario.spec.screw_system == "spatial"
+    ax = figure.add_subplot(*position, projection="3d" if spatial else None)
     ax.set_xlim(low[0], high[0])
     ax.set_ylim(low[1], high[1])
     ax.set_xlabel("x [m]")
@@ -166,25 +167,47 @@ def _scene_figure(run: Run, geometry: list[dict[str, Any]], width: float, title_
     else:
         ax.set_aspect("equal")
         ax.grid(alpha=0.3)
-    _draw_obstacles(ax, run.built, dims)
-    return figure, ax, dims
+    _draw_obstacles(ax, run.built, 3 if spatial else 2)
+    return ax
+
+
+def _panel_height(run: Run, low: np.ndarray, high: np.ndarray, width: float) -> float:
+    """Height (inches) of a scene panel ``width`` inches wide: the plane's aspect, within bounds."""
+    assert run.built is not None
+    if run.built.scenario.spec.screw_system == "spatial":
+        return width * 0.8
+    ratio = (high[1] - low[1]) / (high[0] - low[0])
+    return min(max(width * ratio, 0.35 * width), 1.2 * width)
+
+
+SCENE_COLUMNS = 3             # panels per row of the scene picture
 
 
 def plot_scene(run: Run, kinematics: Kinematics | None, path: Path, count: int = SCENE_SNAPSHOTS) -> Path | None:
-    """The scene at ``count`` evenly spread instants in one picture, one colour per instant."""
+    """The scene at ``count`` evenly spread instants, one panel per instant on common axes.
+
+    Separate panels keep every instant visible: on one axes the last configuration hides the first
+    wherever the run returns to where it started.
+    """
     if run.built is None or kinematics is None:
         return None
     rows = _subsample(kinematics.times.size, count)
     geometry = [scene_geometry(run.built, q) for q in kinematics.positions[rows]]
-    figure, ax, dims = _scene_figure(run, geometry, 9.0, title_room=0.9)
-    colours = plt.get_cmap(SNAPSHOT_COLOURS)(np.linspace(0.0, 0.85, len(rows)))
-    for row, g, colour in zip(rows, geometry, colours):
-        _draw_scene(ax, g, dims, 0.9, colour, label=f"t = {kinematics.times[row]:.1f} s")
-    ax.set_title("scene at several instants\nvehicle outlines, arms with joints, square: task frame / object "
-                 "(lines to it: grasps)", fontsize=10)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="sim time", title_fontsize=8,
-              frameon=False)
-    set_margins(figure, top=0.75, right=1.3)
+    low, high = _scene_bounds(run, geometry)
+    columns = min(SCENE_COLUMNS, len(rows))
+    grid_rows = -(-len(rows) // columns)
+    panel_width = 4.2
+    panel_height = _panel_height(run, low, high, panel_width)
+    figure = plt.figure(figsize=(panel_width * columns, panel_height * grid_rows + 1.0), dpi=FIGURE_DPI)
+    dims = 3 if run.built.scenario.spec.screw_system == "spatial" else 2
+    for k, (row, g) in enumerate(zip(rows, geometry)):
+        ax = _scene_axes(figure, run, low, high, (grid_rows, columns, k + 1))
+        _draw_scene(ax, g, dims, 0.9)
+        ax.set_title(f"t = {kinematics.times[row]:.1f} s", fontsize=10)
+    figure.suptitle("scene at several instants: vehicle outlines (blue), arms with joints (orange), "
+                    "square: task frame / object (green lines to it: grasps)", fontsize=10)
+    set_margins(figure, top=0.6, left=0.7)
+    figure.subplots_adjust(hspace=0.45)   # room for each panel's instant above it
     return save_figure(figure, path)
 
 
@@ -197,7 +220,11 @@ def animate(run: Run, kinematics: Kinematics | None, path: Path, frames: int = A
         return None
     rows = _subsample(kinematics.times.size, frames)
     geometry = [scene_geometry(run.built, q) for q in kinematics.positions[rows]]
-    figure, ax, dims = _scene_figure(run, geometry, ANIMATION_WIDTH, title_room=0.4, dpi=ANIMATION_DPI)
+    low, high = _scene_bounds(run, geometry)
+    figure = plt.figure(figsize=(ANIMATION_WIDTH, _panel_height(run, low, high, ANIMATION_WIDTH) + 0.4),
+                        dpi=ANIMATION_DPI)
+    ax = _scene_axes(figure, run, low, high)
+    dims = 3 if run.built.scenario.spec.screw_system == "spatial" else 2
     set_margins(figure, top=0.4, bottom=0.5, left=0.7)
     clock = figure.text(0.5, 1 - 0.25 / figure.get_size_inches()[1], "", ha="center", va="center")
     canvas = figure.canvas

@@ -1,8 +1,9 @@
 """Plots over sim time: task variables and errors, joint states, guidance status.
 
-Operating-state episodes are shaded and switches dotted in every panel; small
-values are drawn in milli, micro or nano units so that tick labels stay plain
-numbers.
+Operating-state episodes are shaded lightly and switches dotted in every panel;
+small values are drawn in milli, micro or nano units so that tick labels stay
+plain numbers, and a panel whose values all stay below :data:`ROUND_OFF` says
+so in words instead of drawing floating-point round-off as if it were signal.
 """
 
 from __future__ import annotations
@@ -25,6 +26,10 @@ from uvms_mission.review.kpis import TaskErrors, finite_max
 LOG_SCALE_SPAN = 100.0        # a status series spanning more than this ratio (two decades) is plotted on a log scale
 SMALL_VALUES = 1e-2           # a panel whose |values| stay under this (m, rad) is drawn in milli/micro/nano units
 SI_PREFIXES = ((1e-3, "m"), (1e-6, "µ"), (1e-9, "n"))
+ROUND_OFF = 1e-9              # |values| (m, rad, m/s, rad/s) all under this: round-off, not drawn
+STATE_BAND_ALPHA = 0.15       # opacity of the operating-state shading (light: the data stays in front)
+VEHICLE_VARIABLE_MEANING = {"x": "x", "y": "y", "z": "z", "psi": "yaw ψ", "theta": "pitch θ",
+                            "phi": "roll φ"}   # local variables of the vehicle chains (SNAME, §3.1)
 
 
 def variable_groups(run: Run, names: Sequence[str]) -> list[tuple[str, list[str], str]]:
@@ -48,6 +53,32 @@ def variable_groups(run: Run, names: Sequence[str]) -> list[tuple[str, list[str]
     return [(title_of.get(chain, chain), members, unit) for (chain, unit), members in groups.items()]
 
 
+def variable_label(run: Run, name: str) -> str:
+    """``name`` as a legend shows it: a vehicle variable with its meaning (``q_v3 (yaw ψ)``)."""
+    built = run.built
+    if built is None or name not in built.scene_name:
+        return name
+    chain, _, local = built.scene_name[name].partition(".")
+    if built.scene.chain(chain).role.value != "vehicle" or local not in VEHICLE_VARIABLE_MEANING:
+        return name
+    return f"{name} ({VEHICLE_VARIABLE_MEANING[local]})"
+
+
+def mark_round_off(ax: Axes, values: np.ndarray) -> bool:
+    """Write "below 1e-09 throughout" on ``ax`` when every finite |value| is under :data:`ROUND_OFF`.
+
+    Returns True when it did (the caller then draws no lines: they would show only round-off).
+    """
+    largest = finite_max(np.abs(values))
+    if largest is None or largest >= ROUND_OFF:
+        return False
+    text = "0" if largest == 0 else f"below {ROUND_OFF:g} (round-off, max {largest:.1g})"
+    text += " wherever recorded" if np.isnan(values).any() else " throughout"
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.35", fontsize=9)
+    ax.set_yticks([])
+    return True
+
+
 def _shade_states(axes: Axes, run: Run, end: float) -> None:
     """Shade operating-state episodes and mark switches with vertical lines."""
     if not run.state_labels:
@@ -57,7 +88,7 @@ def _shade_states(axes: Axes, run: Run, end: float) -> None:
     for k, label in enumerate(labels):
         palette.setdefault(label, plt.cm.Pastel1(len(palette) % 9))
         stop = run.state_times[k + 1] if k + 1 < len(labels) else end
-        axes.axvspan(run.state_times[k], stop, color=palette[label], alpha=0.35, lw=0)
+        axes.axvspan(run.state_times[k], stop, color=palette[label], alpha=STATE_BAND_ALPHA, lw=0)
     for switch in run.switches:
         axes.axvline(switch.time, color="k", ls=":", lw=1)
 
@@ -67,7 +98,8 @@ def _state_legend(figure: Figure, run: Run) -> None:
         return
     labels = list(dict.fromkeys(", ".join(f"{s}:{st}" for s, st in sorted(states.items()))
                                   for states in run.state_labels))
-    handles = [plt.Rectangle((0, 0), 1, 1, color=plt.cm.Pastel1(k % 9), alpha=0.6) for k in range(len(labels))]
+    handles = [plt.Rectangle((0, 0), 1, 1, color=plt.cm.Pastel1(k % 9), alpha=2 * STATE_BAND_ALPHA)
+               for k in range(len(labels))]
     handles.append(plt.Line2D([], [], color="k", ls=":"))
     figure.legend(handles, labels + ["state switch"], loc="upper center", ncol=min(4, len(labels) + 1),
                   fontsize=8, frameon=False)
@@ -109,21 +141,24 @@ def plot_task(run: Run, task: TaskErrors | None, path: Path) -> Path | None:
         left, right = axes[row]
         scale, scaled_unit = si_scale(np.concatenate([task.desired[:, columns], task.actual[:, columns]]), unit)
         error_scale, error_unit = si_scale(task.errors[:, columns], unit)
+        measured = [column for name, column in zip(members, columns) if name not in task.unmeasured]
+        errors_shown = bool(measured) and not mark_round_off(right, task.errors[:, measured])
         handles, labels = [], []
         for name, column in zip(members, columns):
             line, = left.plot(task.times, task.desired[:, column] / scale, "--", lw=1.2)
             handles.append(line)
             if name in task.unmeasured:
-                labels.append(f"{name} (q_a not measured)")
+                labels.append(f"{variable_label(run, name)} (q_a not measured)")
                 continue
-            labels.append(name)
+            labels.append(variable_label(run, name))
             left.plot(task.times, task.actual[:, column] / scale, color=line.get_color(), lw=0.9)
-            right.plot(task.times, task.errors[:, column] / error_scale, color=line.get_color(), lw=0.9)
+            if errors_shown:
+                right.plot(task.times, task.errors[:, column] / error_scale, color=line.get_color(), lw=0.9)
         handles += [plt.Line2D([], [], color="0.3", ls="--"), plt.Line2D([], [], color="0.3")]
         labels += ["desired q_d", "actual q_a"]
         left.set_ylabel(f"{title} [{scaled_unit}]")
         right.set_ylabel(f"{title} error [{error_unit}]")
-        if not right.lines:
+        if not measured:
             right.text(0.5, 0.5, "not measured (imposed)", ha="center", va="center", transform=right.transAxes,
                        color="0.4")
         _row_legend(right, handles, labels)
@@ -164,18 +199,25 @@ def plot_joints(run: Run, path: Path) -> Path | None:
     end = float(joints.stamps[-1])
     for row, (title, members, unit) in enumerate(groups):
         columns = [joints.column(name) for name in members]
+        colours = [f"C{k % 10}" for k in range(len(members))]
         for column, (attribute, axis_unit) in enumerate((("positions", unit), ("velocities", f"{unit}/s"))):
             ax = axes[row, column]
-            scale, scaled_unit = si_scale(getattr(joints, attribute)[:, columns], axis_unit)
-            for name, index in zip(members, columns):
-                line, = ax.plot(joints.stamps, getattr(joints, attribute)[:, index] / scale, lw=0.9, label=name)
-                if reference is not None and name in reference.names:
-                    ax.plot(reference.stamps, getattr(reference, attribute)[:, reference.column(name)] / scale, "--",
-                            color=line.get_color(), lw=1.2, alpha=0.8)
+            actual = getattr(joints, attribute)[:, columns]
+            referenced = [(name, colour) for name, colour in zip(members, colours)
+                          if reference is not None and name in reference.names]
+            planned = (getattr(reference, attribute)[:, [reference.column(name) for name, _ in referenced]]
+                       if reference is not None and referenced else np.zeros((0, 0)))
+            scale, scaled_unit = si_scale(actual, axis_unit)
+            if not mark_round_off(ax, np.concatenate([actual.ravel(), planned.ravel()])):
+                for k, colour in enumerate(colours):
+                    ax.plot(joints.stamps, actual[:, k] / scale, lw=0.9, color=colour)
+                for k, (_, colour) in enumerate(referenced):
+                    ax.plot(reference.stamps, planned[:, k] / scale, "--", color=colour, lw=1.2, alpha=0.8)
             ax.set_ylabel(f"{title} [{scaled_unit}]")
             ax.grid(alpha=0.3)
             _shade_states(ax, run, end)
-        handles, labels = axes[row, 0].get_legend_handles_labels()
+        handles: list[Any] = [plt.Line2D([], [], color=colour) for colour in colours]
+        labels = [variable_label(run, name) for name in members]
         if reference is not None:
             handles += [plt.Line2D([], [], color="0.3", ls="--"), plt.Line2D([], [], color="0.3")]
             labels += ["reference q_r", "actual"]
