@@ -46,12 +46,13 @@ def test_environment_published_before_the_run_moves_the_obstacle_over_dds(tmp_pa
     """A latched Environment with the pillar far away: the run never enters 'avoiding', and the bag
     records the message."""
     require_built_workspace()
+    from geometry_msgs.msg import Point
     from uvms_msgs.msg import Environment
 
     rclpy.init()
     node = rclpy.create_node("environment_source")
     publisher = node.create_publisher(Environment, topics.ENVIRONMENT, topics.latched_qos())
-    publisher.publish(Environment(obstacle_names=["pillar"], obstacle_positions=FAR))
+    publisher.publish(Environment(obstacle_names=["pillar"], obstacle_positions=[Point(x=FAR[0], y=FAR[1], z=FAR[2])]))
     process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(tmp_path),
                                 "--no-review"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -70,6 +71,6 @@ def test_environment_published_before_the_run_moves_the_obstacle_over_dds(tmp_pa
         if message.topic == "/uvms/operating_state":
             states += [s.state_name for s in decoded.systems]
         elif message.topic == topics.qualified(topics.ENVIRONMENT, ""):
-            environment.append((list(decoded.obstacle_names), list(decoded.obstacle_positions)))
+            environment.append((list(decoded.obstacle_names), [[p.x, p.y, p.z] for p in decoded.obstacle_positions]))
     assert states == ["stationary"]
-    assert environment == [(["pillar"], FAR)]
+    assert environment == [(["pillar"], [FAR])]

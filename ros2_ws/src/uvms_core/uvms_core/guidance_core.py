@@ -50,6 +50,7 @@ from uvms_core.messages import (  # noqa: F401 (the
     FLAG_RANK_DEFICIENT,
     FLAG_STALE_INPUT,
 )
+from uvms_core.poses import PoseError, matrix_from_pose
 from uvms_core.protected import ProtectedValue, SignalEvaluator, protected_values
 from uvms_core.reconfiguration import (
     ReconfigurationError,
@@ -127,18 +128,19 @@ def runtime_chains(msg: Any) -> tuple[RuntimeChain, ...]:
     """The run-time chains an active-chain message describes (``added_chain_*`` fields)."""
     names = list(msg.added_chain_names)
     columns = (list(msg.added_chain_kinds), list(msg.added_chain_bases), list(msg.added_chain_ends))
-    mounts = np.asarray(msg.added_chain_mounts, dtype=float)
-    if any(len(c) != len(names) for c in columns) or mounts.size != 16 * len(names):
+    poses = list(msg.added_chain_mounts)
+    if any(len(c) != len(names) for c in columns) or len(poses) != len(names):
         raise GuidanceInputError(f"active chain describes {len(names)} added chains with "
-                                 f"{[len(c) for c in columns]} kinds/bases/ends and "
-                                 f"{mounts.size} mount numbers (16 each)")
-    if not np.all(np.isfinite(mounts)):
-        raise GuidanceInputError("active chain: added chain mounts are not finite")
+                                 f"{[len(c) for c in columns]} kinds/bases/ends and {len(poses)} mount poses")
+    try:
+        mounts = [matrix_from_pose(pose) for pose in poses]
+    except PoseError as error:
+        raise GuidanceInputError(f"active chain: an added chain mount is not a rigid transform: {error}") from None
     owner = list(msg.subchain_of_variable)
     variables = list(msg.variable_names)
-    return tuple(RuntimeChain.with_mount(name, kind, base, end or None, mounts[16 * i: 16 * (i + 1)].reshape(4, 4),
+    return tuple(RuntimeChain.with_mount(name, kind, base, end or None, mount,
                                          [v for v, c in zip(variables, owner) if c == name])
-                 for i, (name, kind, base, end) in enumerate(zip(names, *columns)))
+                 for name, kind, base, end, mount in zip(names, *columns, mounts))
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from uvms_core.kinematics.subchains import (
     spatial_cartesian_rpy,
     spatial_spherical,
 )
+from uvms_core.poses import PoseData, pose_from_matrix
 
 WORLD = "world"
 RUNTIME_CHAIN_ROLES = {"obstacle": ChainRole.OBSTACLE, "task": ChainRole.TASK, "grasp": ChainRole.GRASP}
@@ -116,6 +117,6 @@ def scenario_variables(scene: Scene, scene_name: dict[str, str]) -> list[str]:
     return [by_scene[name] for name in scene.variables]
 
 
-def mounts_flat(chains: Sequence[RuntimeChain]) -> list[float]:
-    """The chains' mounts as one row-major list, 16 numbers per chain (the active-chain message field)."""
-    return [x for chain in chains for x in chain.mount]
+def mount_poses(chains: Sequence[RuntimeChain]) -> list[PoseData]:
+    """The chains' mounts as poses, one per chain (the active chain's ``added_chain_mounts``)."""
+    return [pose_from_matrix(chain.mount_matrix()) for chain in chains]

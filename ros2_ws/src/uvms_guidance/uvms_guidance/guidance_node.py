@@ -49,6 +49,7 @@ from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanos
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_ros import topics
+from uvms_ros.definitions import DefinitionWatch
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 
@@ -98,6 +99,8 @@ class GuidanceNode(CountingNode):
                                 (self.diagnostics.publisher, recorders)])
         self.diagnostics.gate = self._gate
         self.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
+        DefinitionWatch(self, topics.ACTIVE_CHAIN, "added_chain_mounts as geometry_msgs/Pose[] (one per added chain)",
+                        lambda text: self.diagnostics.report(DiagnosticsReporter.WARN, text))
         self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
                                  topics.live_stream_qos())
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())

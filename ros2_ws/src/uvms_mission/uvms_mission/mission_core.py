@@ -38,12 +38,13 @@ from uvms_core.guidance_core import WeightBlend
 from uvms_core.kinematics.scene import ROOT
 from uvms_core.lockstep import new_sample_stamps, seconds, stage_stamps, tick_count
 from uvms_core.messages import STATE_CODES
+from uvms_core.poses import PoseData
 from uvms_core.protected import OBSTACLE_SIGNAL_PREFIX, ProtectedValue, SignalError, SignalEvaluator
 from uvms_core.reconfiguration import (
     ReconfigurationError,
     RuntimeChain,
     add_runtime_chain,
-    mounts_flat,
+    mount_poses,
     remove_runtime_chain,
 )
 from uvms_core.scenario import MEASURES, WORLD, Scenario, ScenarioError
@@ -87,7 +88,7 @@ class ActiveChainData:
     added_chain_kinds: list[str]
     added_chain_bases: list[str]
     added_chain_ends: list[str]    # '' for an open chain
-    added_chain_mounts: list[float]  # 16 per chain, row-major 4×4 (m)
+    added_chain_mounts: list[PoseData]  # one per chain: its base offset (m, unit quaternion)
 
 
 @dataclass(frozen=True)
@@ -356,7 +357,7 @@ class MissionSupervisor:
             added_chain_kinds=[c.kind for c in self.added.values()],
             added_chain_bases=[c.base for c in self.added.values()],
             added_chain_ends=[c.end or "" for c in self.added.values()],
-            added_chain_mounts=mounts_flat(list(self.added.values())),
+            added_chain_mounts=mount_poses(list(self.added.values())),
         )
 
     def samples(self, stamps: Sequence[int]) -> list[TaskSample]:

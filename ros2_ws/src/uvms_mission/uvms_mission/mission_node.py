@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Pose, Quaternion
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
@@ -54,14 +55,24 @@ from uvms_core.lockstep import (
     step_nanoseconds,
     tick_count,
 )
+from uvms_core.poses import PoseData
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import TrajectorySample
 from uvms_ros import topics
+from uvms_ros.definitions import DefinitionWatch
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
+
+ENVIRONMENT_FORM = "obstacle_positions as geometry_msgs/Point[] (one point per name, m)"
+
+
+def pose_message(pose: PoseData) -> Pose:
+    """The ``geometry_msgs/Pose`` of a :class:`~uvms_core.poses.PoseData`."""
+    p, q = pose.position, pose.orientation
+    return Pose(position=Point(x=p.x, y=p.y, z=p.z), orientation=Quaternion(x=q.x, y=q.y, z=q.z, w=q.w))
 
 
 def _time(stamp_ns: int) -> Time:
@@ -103,13 +114,17 @@ class MissionNode(CountingNode):
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
+        DefinitionWatch(self, topics.ENVIRONMENT, ENVIRONMENT_FORM,
+                        lambda text: self.diagnostics.report(DiagnosticsReporter.WARN, text))
         self._publish_model(0)
         self.get_logger().info(f"scenario {spec.name!r}: primary {list(self._mission.primary)}, switching {switching}")
 
     def _publish_model(self, stamp_ns: int) -> None:
         """Publish the active chain and the operating state of the model in force (latched), stamped ``stamp_ns``."""
         data = self._mission.active_chain()
-        chain = ActiveChain(**{name: getattr(data, name) for name in data.__dataclass_fields__})
+        fields = {name: getattr(data, name) for name in data.__dataclass_fields__}
+        fields["added_chain_mounts"] = [pose_message(pose) for pose in data.added_chain_mounts]
+        chain = ActiveChain(**fields)
         chain.header.stamp = _time(stamp_ns)
         self._gate.publish(self._chain_pub, chain)
         state = OperatingState(chain_revision=data.revision)
@@ -131,16 +146,17 @@ class MissionNode(CountingNode):
 
     def _on_environment(self, msg: Environment) -> None:
         """Obstacle positions to apply at the next tick; a malformed message is refused whole (WARN)."""
-        names, flat = list(msg.obstacle_names), list(msg.obstacle_positions)
+        names = list(msg.obstacle_names)
+        points = [[p.x, p.y, p.z] for p in msg.obstacle_positions]
         known = self._mission.machine.obstacle_positions
-        problem = (f"{len(flat)} positions for {len(names)} obstacles (3 each)" if len(flat) != 3 * len(names) else
+        problem = (f"{len(points)} positions for {len(names)} obstacles (one each)" if len(points) != len(names) else
                    f"unknown obstacles {sorted(set(names) - set(known))} (scenario: {sorted(known)})"
                    if not set(names) <= set(known) else
-                   "positions are not finite" if not all(map(math.isfinite, flat)) else "")
+                   "positions are not finite" if not all(math.isfinite(c) for p in points for c in p) else "")
         if problem:
             self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.ENVIRONMENT} refused: {problem}")
             return
-        self._moved_obstacles.update({n: flat[3 * i: 3 * i + 3] for i, n in enumerate(names)})
+        self._moved_obstacles.update(zip(names, points))
 
     def _on_joint_states(self, msg: JointState) -> None:
         stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec

@@ -29,4 +29,4 @@ string[] added_chain_names
 string[] added_chain_kinds       # obstacle | task | grasp
 string[] added_chain_bases       # base link: world, <chain> (its end) or <chain>:<k> (its link k)
 string[] added_chain_ends        # end link of a closing chain, '' for an open chain
-float64[] added_chain_mounts     # 16 per chain: row-major 4x4 transform of the base offset (m)
+geometry_msgs/Pose[] added_chain_mounts  # one per chain: the base offset, position (m) and orientation

@@ -6,4 +6,4 @@
 
 std_msgs/Header header
 string[] obstacle_names          # names of the scenario's obstacles (obstacles[].name)
-float64[] obstacle_positions     # 3 per obstacle: x, y, z in the world frame (m); z = 0 in planar scenes
+geometry_msgs/Point[] obstacle_positions  # one per obstacle name: in the world frame (m); z = 0 in planar scenes
