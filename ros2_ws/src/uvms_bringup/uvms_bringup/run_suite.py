@@ -45,6 +45,7 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
 from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
 from uvms_core.scenario import ScenarioError, load_scenario
+from uvms_core.scene_builder import build_scene
 from uvms_mission.bag import BagError, bag_info, decode_messages
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_ros import topics
@@ -106,6 +107,13 @@ def resolve_scenario(argument: Path | None) -> Path:
         if (root / DEFAULT_SCENARIO).is_file():
             return (root / DEFAULT_SCENARIO).resolve()
     return Path(get_package_share_directory("uvms_core")) / "scenarios" / DEFAULT_SCENARIO.name
+
+
+def checked_scenario_name(scenario: Path) -> str:
+    """The name of the scenario at ``scenario``, validated whole before any node starts, as each node
+    validates it at its start: loaded within the limits of :mod:`uvms_core.scenario.limits` and its
+    scene built once (URDFs checked, then read; circuits closed). :class:`ScenarioError` otherwise."""
+    return build_scene(load_scenario(scenario)).scenario.spec.name
 
 
 @dataclass
@@ -259,7 +267,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     started = time.monotonic()
     try:
         scenario = resolve_scenario(args.scenario)
-        name = load_scenario(scenario).spec.name
+        name = checked_scenario_name(scenario)
         stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
         run_dir = args.output if args.output is not None else Path("runs") / f"{scenario.stem}-{stamp}"
         bag_dir = run_dir / "bag"

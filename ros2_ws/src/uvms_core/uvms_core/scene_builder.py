@@ -57,6 +57,7 @@ from uvms_core.scenario import (
     load_scenario,
     resolve_scenario_file,
 )
+from uvms_core.scenario.files import PACKAGE_PREFIX, FileLimitError, check_urdf, split_package_url
 
 CLOSURE_TOLERANCE = 1e-10      # max |closure error| (m, rad) of the initial configuration
 MAX_NEWTON_ITERATIONS = 100
@@ -93,10 +94,20 @@ def mount_transform(mount: Mount) -> np.ndarray:
 
 
 def resolve_urdf_path(file: str, scenario_file: str) -> Path:
-    """A URDF path: ``package://<package>/<path>`` (ament index, then Python-wheel data), or
-    a path relative to the scenario file's folder."""
-    if file.startswith("package://"):
-        package, _, relative = file[len("package://"):].partition("/")
+    """A URDF path, checked (:func:`~uvms_core.scenario.files.check_urdf`: a regular file within
+    the URDF size and joint limits): ``package://<package>/<path>`` (ament index, then Python-wheel
+    data; the path relative, without ``..``), or a path relative to the scenario file's folder."""
+    path = _urdf_location(file, scenario_file)
+    try:
+        check_urdf(path)
+    except FileLimitError as error:
+        raise FileLimitError(f"URDF {path}: {error}") from None
+    return path
+
+
+def _urdf_location(file: str, scenario_file: str) -> Path:
+    if file.startswith(PACKAGE_PREFIX):
+        package, relative = split_package_url(file)
         roots = []
         try:
             roots.append(Path(get_package_share_directory(package)))
@@ -170,6 +181,8 @@ def build_scene(scenario: Scenario) -> BuiltScene:
             scene.add_chain(chain.name, sub_chain, base=_link(chain.spec.base),
                             end=None if chain.spec.end is None else _link(chain.spec.end),
                             mount=mount_transform(chain.spec.mount), positions=start)
+        except FileLimitError as error:  # the URDF a chain's params name
+            raise ScenarioError(scenario.file, (*key, "params", "file"), str(error)) from None
         except (KinematicsError, FileNotFoundError, ValueError) as error:
             if isinstance(error, ScenarioError):
                 raise

@@ -16,7 +16,9 @@ Every error names the file, the key path, the YAML line and the reason, as a
 Modules: :mod:`.schema` (with :mod:`.base` and :mod:`.events`) the pydantic
 models of the file format, :mod:`.checks` the cross-reference checks,
 :mod:`.library` the chain library, :mod:`.loader` reading, ``extends`` merging
-and :class:`Scenario`; :mod:`.errors` and :mod:`.yaml_lines` where a problem is.
+and :class:`Scenario`; :mod:`.errors` and :mod:`.yaml_lines` where a problem is;
+:mod:`.limits` the resource limits every scenario is held to and :mod:`.files`
+the bounded reading of the files it names (``docs/limits.md``).
 """
 
 from .base import NAME_PATTERN, SCHEMA_VERSION, WORLD, Name, PositiveFloat

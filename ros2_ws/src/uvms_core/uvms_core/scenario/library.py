@@ -12,8 +12,10 @@ from pydantic import Field, ValidationError
 from .base import _Strict
 from .checks import _link_chain
 from .errors import KeyPath, _Problem, _pydantic_problem
+from .files import FileLimitError, read_bounded
+from .limits import MAX_SCENARIO_BYTES
 from .schema import CHAIN_PARAMS, FIXED_DOF, VIRTUAL_CHAIN_TYPES, ChainSpec, ScenarioSpec, _SerialParams
-from .yaml_lines import _UniqueKeyLoader
+from .yaml_lines import load_bounded
 
 
 @dataclass(frozen=True)
@@ -75,9 +77,9 @@ def _library_entry(name: str, dirs: Iterable[Path], key_path: KeyPath) -> tuple[
         searched.append(str(folder))
         if path.is_file():
             try:
-                data = yaml.load(path.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)  # noqa: S506
+                data, _ = load_bounded(read_bounded(path, MAX_SCENARIO_BYTES, "MAX_SCENARIO_BYTES"))
                 return LibraryEntry.model_validate(data), path
-            except (yaml.YAMLError, ValidationError) as error:
+            except (yaml.YAMLError, ValidationError, FileLimitError) as error:
                 raise _Problem(key_path, f"library chain {name!r} ({path}) is malformed: {error}") from None
     raise _Problem(key_path, f"no library chain {name!r} in {searched}")
 

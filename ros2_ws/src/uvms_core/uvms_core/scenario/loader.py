@@ -1,5 +1,5 @@
 """Loading a scenario: the :class:`Scenario` model, ``extends`` merging, ``package://`` resolution,
-and the errors of a file located at the file and line that wrote the key."""
+the limits of :mod:`.limits`, and the errors of a file located at the file and line that wrote the key."""
 
 from __future__ import annotations
 
@@ -12,9 +12,11 @@ from pydantic import ValidationError
 
 from .checks import _check_references
 from .errors import KeyPath, ScenarioError, _Problem, _pydantic_problem
+from .files import PACKAGE_PREFIX, FileLimitError, read_bounded, split_package_url
 from .library import ResolvedChain, _resolve_chains, default_library_dirs
+from .limits import MAX_EXTENDS_DEPTH, MAX_SCENARIO_BYTES, check_limits
 from .schema import ScenarioSpec
-from .yaml_lines import _line_index, _UniqueKeyLoader
+from .yaml_lines import YamlLimitError, _line_index, load_bounded
 
 
 @dataclass(frozen=True)
@@ -64,12 +66,11 @@ Locator = Callable[[KeyPath], tuple[int, str, int | None]]
 
 
 def _read_text(path: Path) -> str:
+    """The text of a scenario file: a regular file of at most :data:`~.limits.MAX_SCENARIO_BYTES`."""
     try:
-        return path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(str(path), (), f"cannot read the file: {error.strerror}") from None
-    except UnicodeDecodeError as error:
-        raise ScenarioError(str(path), (), f"not UTF-8 text: {error.reason} at byte {error.start}") from None
+        return read_bounded(path, MAX_SCENARIO_BYTES, "MAX_SCENARIO_BYTES")
+    except FileLimitError as error:
+        raise ScenarioError(str(path), (), str(error)) from None
 
 
 def _deepest_line(lines: dict[KeyPath, int], key_path: KeyPath) -> tuple[int, int | None]:
@@ -98,8 +99,10 @@ def _document(text: str, file: str, ancestors: frozenset[Path]) -> tuple[dict[st
     the file's keys are merged over the base's (:func:`_deep_merge`).
     """
     try:
-        node = yaml.compose(text, Loader=_UniqueKeyLoader)
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+        data, node = load_bounded(text)
+    except YamlLimitError as error:
+        line = None if error.problem_mark is None else error.problem_mark.line + 1
+        raise ScenarioError(file, (), f"YAML beyond the limits: {error.problem}", line) from None
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         line = None if mark is None else mark.line + 1
@@ -122,6 +125,9 @@ def _document(text: str, file: str, ancestors: frozenset[Path]) -> tuple[dict[st
     parent_path = (Path(file).parent / parent).resolve()
     if parent_path in ancestors:
         raise ScenarioError(file, ("extends",), f"{parent} extends this file again (a cycle)", lines.get(("extends",)))
+    if len(ancestors) >= MAX_EXTENDS_DEPTH:
+        raise ScenarioError(file, ("extends",), f"{parent}: more than {MAX_EXTENDS_DEPTH} files in the extends "
+                            "chain (MAX_EXTENDS_DEPTH)", lines.get(("extends",)))
     try:
         parent_text = _read_text(parent_path)
     except ScenarioError as error:
@@ -152,6 +158,7 @@ def parse_scenario(text: str, file: str = "<string>", library_dirs: list[Path] |
     try:
         chains = _resolve_chains(spec, library_dirs or [])
         _check_references(spec)
+        check_limits(spec, chains)
     except _Problem as problem:
         _, where, line = locate(problem.key_path)
         raise ScenarioError(where, problem.key_path, problem.reason, line) from None
@@ -164,10 +171,13 @@ DEFAULT_SCENARIO = "package://uvms_core/scenarios/7.1.1.yaml"
 def resolve_scenario_file(spec: str) -> Path:
     """The file a node's ``scenario`` parameter names: ``package://<package>/<path>`` under the
     package's installed share folder (``uvms_core`` installs its ``scenarios/`` and ``chains/``
-    there), or a path (relative to the working directory)."""
-    if not spec.startswith("package://"):
+    there; the path relative, without ``..``), or a path (relative to the working directory)."""
+    if not spec.startswith(PACKAGE_PREFIX):
         return Path(spec)
-    package, _, relative = spec[len("package://"):].partition("/")
+    try:
+        package, relative = split_package_url(spec)
+    except FileLimitError as error:
+        raise ScenarioError(spec, (), str(error)) from None
     from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
     try:
