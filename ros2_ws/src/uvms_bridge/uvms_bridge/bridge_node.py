@@ -58,7 +58,8 @@ matches reliable publishers), keep last 10 for feedback):
 
 Feedback in wrong frames or without a mapped joint is refused (WARN on
 ``/diagnostics``) and does not refresh its stream, so a persistent mismatch
-pauses the clock and guidance holds.
+pauses the clock and guidance holds. A reference whose arrays hold more
+entries than the scene has variables is refused before any work (WARN).
 """
 
 from __future__ import annotations
@@ -87,6 +88,8 @@ from uvms_bridge.config import (
 from uvms_bridge.controller_side import FeedbackStream, command_qos, feedback_qos
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
+from uvms_core.messages import JOINT_STATE_ARRAYS, oversized
+from uvms_core.scenario.limits import variable_bound
 from uvms_ros import topics
 from uvms_ros.node_support import DiagnosticsReporter, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, Bounds, NodeConfigurationError, declare
@@ -126,6 +129,7 @@ class BridgeNode(Node):
         self._last_command = -float("inf")
         built = load_and_build(scenario)
         spec = built.scenario.spec
+        self._variable_bound = variable_bound(spec)  # the longest array a suite message of this scene holds
         self._config = parse_bridge_config(params, hardware_chains(built.scenario, built.positions()), source)
         self._mapping = BridgeMapping(self._config)
         self._step_ns = step_nanoseconds(spec.time.step)
@@ -316,6 +320,10 @@ class BridgeNode(Node):
 
     # ------------------------------------------------------------------ references → commands
     def _on_reference(self, msg: JointState) -> None:
+        problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
+        if problem:  # refused before any work
+            self._report(f"reference refused: {problem}")
+            return
         now = time.monotonic()
         if now - self._last_command < self._command_period:
             return  # command_rate: controllers get the newest reference at most that often

@@ -110,9 +110,13 @@ class GuidanceScheduler:
         try:
             self._samples.add(stamp_ns, revision, names, positions, velocities)
         except LockstepError as error:
-            self._refused.add(stamp_ns)
-            return f"task reference stamped {seconds(stamp_ns):.9g} s refused: {error}"
+            return self.refuse_sample(stamp_ns, str(error))
         return ""
+
+    def refuse_sample(self, stamp_ns: int, reason: str) -> str:
+        """The sample stamped ``stamp_ns`` is refused for ``reason`` (its step will hold); the report."""
+        self._refused.add(stamp_ns)
+        return f"task reference stamped {seconds(stamp_ns):.9g} s refused: {reason}"
 
     def offer_joint_states(self, stamp_ns: int, names: Sequence[str], positions: Sequence[float],
                            now: float) -> None:

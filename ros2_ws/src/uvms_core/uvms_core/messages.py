@@ -1,4 +1,5 @@
-"""The constants of the suite's messages, mirrored once for code that does not import ROS.
+"""The constants of the suite's messages, mirrored once for code that does not import ROS, and the
+length check every node applies to a message's arrays before any other work.
 
 ``GuidanceStatus.FLAG_*`` and ``SystemOperatingState`` state codes, as the
 ``.msg`` files of ``uvms_msgs`` define them (``ros2_ws/src/uvms_mission/test/test_guidance_core.py``
@@ -7,6 +8,8 @@ message classes).
 """
 
 from __future__ import annotations
+
+from typing import Any, Sequence
 
 FLAG_DAMPED = 1            # damped least squares was used (near-singular N_s)
 FLAG_RANK_DEFICIENT = 2    # N_s lost rank
@@ -22,3 +25,33 @@ STATE_CODES = {"stationary": 0, "mobile": 1, "joint_fault": 2, "avoiding": 3, "c
 
 STATE_NAMES = {0: "stationary", 1: "mobile", 2: "joint_fault", 3: "collision_avoidance", 4: "hold", 5: "cooperative"}
 """``SystemOperatingState`` constants → their names (a scenario may name its states otherwise)."""
+
+
+JOINT_STATE_ARRAYS = ("name", "position", "velocity", "effort")
+"""The per-joint arrays of ``sensor_msgs/JointState``."""
+TASK_REFERENCE_ARRAYS = ("name", "position", "velocity")
+"""The per-variable arrays of ``uvms_msgs/TaskReference``."""
+ACTIVE_CHAIN_ARRAYS = ("variable_names", "subchain_of_variable", "subchain_names", "active_subchains",
+                       "primary_mask", "weights", "clik_gains", "initial_weights", "added_chain_names",
+                       "added_chain_kinds", "added_chain_bases", "added_chain_ends")
+"""The arrays of ``uvms_msgs/ActiveChain`` of at most one entry per variable (a chain has a variable
+at least); ``added_chain_mounts`` holds 16 per added chain and ``circuit_matrix`` one row of F per
+circuit."""
+
+
+def oversized(msg: Any, fields: Sequence[str], limit: int, what: str = "the scene's variables") -> str:
+    """Why ``msg`` is refused when an array of ``fields`` holds more than ``limit`` entries (``what``
+    the limit counts), else ``""``.
+
+    Only lengths are read, so a message with a million entries costs nothing
+    more before it is refused (``limit``: the scene's variable bound,
+    :func:`uvms_core.scenario.limits.variable_bound`, or its obstacles)."""
+    over = [f"{field} has {len(getattr(msg, field))}" for field in fields if len(getattr(msg, field)) > limit]
+    return f"{', '.join(over)} entries, more than {limit} ({what})" if over else ""
+
+
+def oversized_active_chain(msg: Any, variables: int) -> str:
+    """:func:`oversized` of a ``uvms_msgs/ActiveChain`` in a scene of at most ``variables`` variables."""
+    return (oversized(msg, ACTIVE_CHAIN_ARRAYS, variables)
+            or oversized(msg, ("added_chain_mounts",), 16 * variables, "16 per variable of the scene")
+            or oversized(msg, ("circuit_matrix",), variables * variables, "the square of the scene's variables"))

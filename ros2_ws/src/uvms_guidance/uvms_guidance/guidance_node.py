@@ -3,7 +3,9 @@
 Parameter ``scenario``: the scene is built from the same file the mission
 loads (the sub-chain geometry); the latched ``/uvms/active_chain`` says which
 partition and revision apply. A chain whose variable names differ from the
-scenario's is refused: diagnostic on ``/diagnostics`` and hold. The first
+scenario's is refused: diagnostic on ``/diagnostics`` and hold. A message
+whose arrays hold more entries than the scene has variables is refused
+before any work (a WARN; a refused task-reference sample holds its step). The first
 chain is adopted as it arrives (there is nothing to switch from, and its
 configuration, numpy's first lazy imports among it, is then not paid inside
 the first tick); a new revision is adopted at the tick boundary whose samples
@@ -46,7 +48,9 @@ from uvms_core import guidance_core
 from uvms_core.guidance_core import GuidanceCore, GuidanceInputError, TickOutcome
 from uvms_core.guidance_scheduler import Action, GuidanceScheduler, ScheduledTick
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
+from uvms_core.messages import JOINT_STATE_ARRAYS, TASK_REFERENCE_ARRAYS, oversized, oversized_active_chain
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.scenario.limits import variable_bound
 from uvms_core.scene_builder import load_and_build
 from uvms_ros import topics
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
@@ -67,6 +71,7 @@ class GuidanceNode(CountingNode):
         super().__init__("uvms_guidance", "solver", cli_args=cli_args)
         built = load_and_build(declare(self, "scenario", DEFAULT_SCENARIO, SCENARIO))
         spec = built.scenario.spec
+        self._variable_bound = variable_bound(spec)  # the longest array a suite message of this scene holds
         self._mode = declare(self, "mode", "lockstep", "lockstep: a tick as soon as q_a(t_k) and the task reference "
                              "of step k are in | realtime: a tick per wall-time timer period (rate)")
         if self._mode not in ("lockstep", "realtime"):
@@ -111,17 +116,27 @@ class GuidanceNode(CountingNode):
 
     # ------------------------------------------------------------------ inputs
     def _on_chain(self, msg: ActiveChain) -> None:
+        problem = oversized_active_chain(msg, self._variable_bound)
+        if problem:
+            self._report(f"{topics.ACTIVE_CHAIN} revision {msg.revision} refused: {problem}")
+            return
         self._act(self._schedule.offer_chain(msg))
         self._lockstep_tick()
 
     def _on_task_reference(self, msg: TaskReference) -> None:
-        refused = self._schedule.offer_sample(_stamp_ns(msg), msg.chain_revision, msg.name, msg.position,
-                                              msg.velocity)
+        problem = oversized(msg, TASK_REFERENCE_ARRAYS, self._variable_bound)
+        refused = (self._schedule.refuse_sample(_stamp_ns(msg), problem) if problem else
+                   self._schedule.offer_sample(_stamp_ns(msg), msg.chain_revision, msg.name, msg.position,
+                                               msg.velocity))
         if refused:
             self._report(refused)
         self._lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
+        problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
+        if problem:
+            self._report(f"{topics.JOINT_STATES} refused: {problem}")
+            return
         self._schedule.offer_joint_states(_stamp_ns(msg), msg.name, msg.position, time.monotonic())
         self._lockstep_tick()
 

@@ -17,7 +17,9 @@ Then it publishes the q_d samples step k needs on ``/uvms/task_reference``
 time, tagged with the chain revision; see :mod:`uvms_core.lockstep`).
 Obstacle positions on ``/uvms/environment`` (uvms_msgs/Environment, latched)
 replace the scenario's from the next tick boundary on (a malformed message
-is refused whole with a WARN diagnostic); in lockstep a message that arrives
+is refused whole with a WARN diagnostic, one with more obstacles than the
+scenario's, or joint states with more entries than its variables, before
+any work); in lockstep a message that arrives
 during the run applies at the first tick after its arrival.
 Joint states of the tick just answered (the sim sends a tick again when no
 reference came) get every stage sample of that step again, for a guidance
@@ -54,7 +56,9 @@ from uvms_core.lockstep import (
     step_nanoseconds,
     tick_count,
 )
+from uvms_core.messages import JOINT_STATE_ARRAYS, oversized
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.scenario.limits import variable_bound
 from uvms_core.scene_builder import load_and_build
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
@@ -85,6 +89,7 @@ class MissionNode(CountingNode):
         except MissionError as error:
             raise NodeConfigurationError(str(error)) from None
         spec = built.scenario.spec
+        self._variable_bound = variable_bound(spec)  # the longest array a suite message of this scene holds
         self._step_ns = step_nanoseconds(spec.time.step)
         self._method = spec.time.integrator
         self._chain_pub = self.create_publisher(ActiveChain, topics.ACTIVE_CHAIN, topics.latched_qos())
@@ -130,9 +135,15 @@ class MissionNode(CountingNode):
         self._gate.publish(self._state_pub, state)
 
     def _on_environment(self, msg: Environment) -> None:
-        """Obstacle positions to apply at the next tick; a malformed message is refused whole (WARN)."""
-        names, flat = list(msg.obstacle_names), list(msg.obstacle_positions)
+        """Obstacle positions to apply at the next tick; a malformed message is refused whole (WARN),
+        one with more obstacles than the scenario's before anything is built from it."""
         known = self._mission.machine.obstacle_positions
+        problem = (oversized(msg, ("obstacle_names",), len(known), "the scenario's obstacles")
+                   or oversized(msg, ("obstacle_positions",), 3 * len(known), "3 per obstacle of the scenario"))
+        if problem:
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.ENVIRONMENT} refused: {problem}")
+            return
+        names, flat = list(msg.obstacle_names), list(msg.obstacle_positions)
         problem = (f"{len(flat)} positions for {len(names)} obstacles (3 each)" if len(flat) != 3 * len(names) else
                    f"unknown obstacles {sorted(set(names) - set(known))} (scenario: {sorted(known)})"
                    if not set(names) <= set(known) else
@@ -143,6 +154,10 @@ class MissionNode(CountingNode):
         self._moved_obstacles.update({n: flat[3 * i: 3 * i + 3] for i, n in enumerate(names)})
 
     def _on_joint_states(self, msg: JointState) -> None:
+        problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
+        if problem:
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.JOINT_STATES} refused: {problem}")
+            return
         stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
         tick = self._schedule.on_joint_states(stamp_ns, bool(self._stopped))
         k = tick.k

@@ -12,7 +12,8 @@ counts what it publishes and reports the counts on ``/diagnostics`` when it
 stops. Signals are handled on the node's thread (:class:`StopRequest`);
 a node that must not lose what is still on its way at Ctrl-C (the recorder)
 keeps spinning until it has been idle for a while. :class:`DiagnosticsReporter`
-logs a problem and publishes it on ``/diagnostics``; :class:`StartGate` holds a node's first
+logs a problem and publishes it on ``/diagnostics``, its text bounded
+(:mod:`uvms_ros.log_limits`); :class:`StartGate` holds a node's first
 stream messages until their subscribers are matched.
 """
 
@@ -39,6 +40,7 @@ from rclpy.publisher import Publisher
 from rclpy.signals import SignalHandlerOptions
 
 from uvms_ros import topics
+from uvms_ros.log_limits import MAX_LOG_CHARS, MAX_STATUS_CHARS, LogThrottle, truncate
 from uvms_ros.parameters import NodeConfigurationError, declare
 
 EXIT_BAD_CONFIGURATION = 2
@@ -231,14 +233,25 @@ class DiagnosticsReporter:
         self.topic = self.publisher.topic_name
         self.gate: StartGate | None = None  # when set, statuses wait with the node's other first messages
         self.stamp: Callable[[], TimeMessage] = lambda: node.get_clock().now().to_msg()
+        self._throttle = LogThrottle()
 
     def report(self, level: bytes, message: str, values: dict[str, str] | None = None) -> None:
-        """Publish one status (with ``values`` as key-value pairs); WARN and ERROR are also logged."""
-        if level == self.ERROR:
-            self._node.get_logger().error(message)
-        elif level == self.WARN:
-            self._node.get_logger().warning(message)
-        pairs = [KeyValue(key=key, value=value) for key, value in (values or {}).items()]
+        """Publish one status (with ``values`` as key-value pairs); WARN and ERROR are also logged.
+
+        Text is bounded (:mod:`uvms_ros.log_limits`): the status's message and
+        values are truncated, the log line more, and WARN and ERROR lines are
+        rate-limited per level (the next line logged counts those held back).
+        """
+        message = truncate(message, MAX_STATUS_CHARS)
+        if level in (self.ERROR, self.WARN):
+            admitted, held = self._throttle.admit(level)
+            if admitted:
+                line = truncate(message, MAX_LOG_CHARS) + (f" [{held} more lines of this level not logged; "
+                                                            f"{self.topic} has them]" if held else "")
+                log = self._node.get_logger()
+                (log.error if level == self.ERROR else log.warning)(line)
+        pairs = [KeyValue(key=truncate(key, MAX_STATUS_CHARS), value=truncate(value, MAX_STATUS_CHARS))
+                 for key, value in (values or {}).items()]
         diagnostics = DiagnosticArray(status=[DiagnosticStatus(level=level, name=self._name, message=message,
                                                                values=pairs)])
         diagnostics.header.stamp = self.stamp()

@@ -28,6 +28,9 @@ Modes (parameter ``mode``):
   it and the run resumes.
 - ``realtime``: one step per Δt of wall time, applying the latest reference.
 
+A reference whose arrays hold more entries than the scene has variables is
+refused before any work, with a WARN diagnostic.
+
 Diagnostics are stamped on the run's time base: in lockstep with the current
 tick time ``t_k`` (the peers, on ``use_sim_time``, stamp theirs with the
 ``/clock`` the sim sends), in realtime with the node clock.
@@ -58,7 +61,9 @@ from uvms_core.lockstep import (
     step_nanoseconds,
     tick_count,
 )
+from uvms_core.messages import JOINT_STATE_ARRAYS, oversized
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
+from uvms_core.scenario.limits import variable_bound
 from uvms_core.scene_builder import load_and_build
 from uvms_ros import topics
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, run_node
@@ -92,6 +97,7 @@ class SimNode(CountingNode):
         built = load_and_build(declare(self, "scenario", DEFAULT_SCENARIO, SCENARIO))
         scenario = built.scenario
         spec = scenario.spec
+        self._variable_bound = variable_bound(spec)  # the longest array a suite message of this scene holds
         self._mode = declare(self, "mode", "lockstep", "lockstep: a step once the reference of the tick arrived | "
                              "realtime: a step per scenario step of wall time, with the latest reference")
         if self._mode not in ("lockstep", "realtime"):
@@ -239,6 +245,10 @@ class SimNode(CountingNode):
                                  {limit.replace(" ", "_"): ",".join(items)})
 
     def _on_reference(self, msg: JointState) -> None:
+        problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
+        if problem:  # refused before any work; in lockstep the tick waits on
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.REFERENCE_JOINT_STATES} refused: {problem}")
+            return
         if self._mode == "realtime":
             self._latest_reference = msg
             return
