@@ -1,5 +1,5 @@
-# expect-key: chains[1]
-# expect-reason: cannot build chain 'm1'
+# expect-key: chains[1].params.file
+# expect-reason: missing.urdf: cannot read the file: No such file or directory
 version: 1
 name: "7.1.1 straight-line task, stationary vehicle"
 description: >
