@@ -13,7 +13,7 @@ from typing import Any, Callable
 import pytest
 import yaml
 
-from support.ros_env import INSTALL, SCENARIO_DIR, require_built_workspace
+from support.ros_env import INSTALL, SCENARIO_DIR, installed_node_command, require_built_workspace
 
 PEAK_RSS_BOUND_KB = 300 * 1024  # ru_maxrss is in KiB on Linux
 # Runs one command as its only child and writes the child's exit code, stderr and peak RSS (KiB) as JSON.
@@ -100,3 +100,23 @@ def test_run_suite_refuses_the_probe_before_any_node_starts(tmp_path: Path, prob
     assert stderr.startswith(f"run_suite: {scenario}") and f": {key}: " in stderr and limit in stderr, stderr
     assert not run.exists() and "run folder" not in result["stdout"]  # no node was started, nothing recorded
     assert result["maxrss_kb"] < PEAK_RSS_BOUND_KB, f"peak RSS {result['maxrss_kb'] / 1024:.0f} MiB"
+
+
+@pytest.mark.dds
+@pytest.mark.parametrize(("package", "executable", "params"), [
+    ("uvms_mission", "mission_node", "mission.yaml"), ("uvms_guidance", "guidance_node", "guidance.yaml"),
+    ("uvms_sim", "sim_node", "sim.yaml")])
+def test_each_node_applies_the_same_checks_at_its_start(tmp_path: Path, package: str, executable: str,
+                                                        params: str) -> None:
+    """A node started on its own with a probe (here the 500-joint URDF arm) refuses it as run_suite does:
+    a one-line fatal log and exit code 2, before Pinocchio builds the arm."""
+    require_built_workspace()
+    scenario = tmp_path / "probe.yaml"
+    scenario.write_text(_urdf_arm("big.urdf")(tmp_path))
+    result = subprocess.run(installed_node_command(package, executable, params, f"scenario:={scenario}"),
+                            capture_output=True, text=True, timeout=60)
+    output = result.stdout + result.stderr
+    assert result.returncode == 2, output
+    fatal = [line for line in output.splitlines() if "FATAL" in line]
+    assert len(fatal) == 1 and "chains[1].params.file" in fatal[0] and "MAX_URDF_JOINTS" in fatal[0], output
+    assert "Traceback" not in output
