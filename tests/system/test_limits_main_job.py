@@ -73,6 +73,8 @@ PROBES: dict[str, tuple[Callable[[Path], str], str, str]] = {  # probe → (scen
     "URDF /etc": (_urdf_arm("/etc"), "chains[1].params.file", "not a regular file (a directory)"),
     "package:// traversal": (_urdf_arm("package://uvms_guidance/../../../../etc/passwd"), "chains[1].params.file",
                              "inside the package's share folder"),
+    "plant file /dev/zero": (_edited(lambda d: d.update(plant={"model": "dynamic", "file": "/dev/zero"})),
+                             "plant.file", "not a regular file (a character device)"),
     "CLIK gain 1e300": (_edited(lambda d: d["clik_gains"].update(q_t1=1.0e300)), "clik_gains.q_t1",
                         "MAX_CLIK_GAIN"),
     "mount 1e300": (_edited(lambda d: d["chains"][1]["mount"].update(x=1.0e300)), "chains[1].mount.x",

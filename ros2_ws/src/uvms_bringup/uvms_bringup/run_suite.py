@@ -50,6 +50,7 @@ from uvms_mission.bag import BagError, bag_info, decode_messages
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_ros import topics
 from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
+from uvms_sim.dynamics.parameters import scenario_plant_parameters
 
 
 def node_command(node: SuiteNode) -> list[str]:
@@ -109,11 +110,16 @@ def resolve_scenario(argument: Path | None) -> Path:
     return Path(get_package_share_directory("uvms_core")) / "scenarios" / DEFAULT_SCENARIO.name
 
 
-def checked_scenario_name(scenario: Path) -> str:
+def checked_scenario_name(scenario: Path, plant: str | None) -> str:
     """The name of the scenario at ``scenario``, validated whole before any node starts, as each node
-    validates it at its start: loaded within the limits of :mod:`uvms_core.scenario.limits` and its
-    scene built once (URDFs checked, then read; circuits closed). :class:`ScenarioError` otherwise."""
-    return build_scene(load_scenario(scenario)).scenario.spec.name
+    validates it at its start: loaded within the limits of :mod:`uvms_core.scenario.limits`, its
+    scene built once (URDFs checked, then read; circuits closed) and, for a dynamic plant (``plant``,
+    the ``--plant`` option, else the scenario's ``plant.model``), its plant parameters validated.
+    :class:`ScenarioError` otherwise."""
+    loaded = build_scene(load_scenario(scenario)).scenario
+    if (plant or loaded.spec.plant.model) == "dynamic":
+        scenario_plant_parameters(loaded)
+    return loaded.spec.name
 
 
 @dataclass
@@ -267,7 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     started = time.monotonic()
     try:
         scenario = resolve_scenario(args.scenario)
-        name = checked_scenario_name(scenario)
+        name = checked_scenario_name(scenario, args.plant)
         stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
         run_dir = args.output if args.output is not None else Path("runs") / f"{scenario.stem}-{stamp}"
         bag_dir = run_dir / "bag"

@@ -28,6 +28,9 @@ from ament_index_python.packages import PackageNotFoundError, get_package_share_
 
 from uvms_core.errors import UvmsError
 from uvms_core.scenario import Scenario, ScenarioError, format_key_path
+from uvms_core.scenario.files import FileLimitError, read_bounded
+from uvms_core.scenario.limits import MAX_SCENARIO_BYTES
+from uvms_core.scenario.yaml_lines import load_bounded
 
 DEFAULT_PLANT = "bluerov2_heavy.yaml"
 """The default parameter set: ``plants/`` of the uvms_sim package, installed in ``share/uvms_sim/plants``."""
@@ -307,10 +310,11 @@ def default_plant_file() -> Path:
 
 
 def read_plant_file(path: str | Path) -> dict[str, Any]:
-    """The mapping of a plant parameter file (YAML, safe loader: plain data only)."""
+    """The mapping of a plant parameter file (YAML, safe loader: plain data only), read within the
+    limits of a scenario file (a regular file, size and YAML nodes bounded: ``docs/limits.md``)."""
     try:
-        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as error:
+        data, _ = load_bounded(read_bounded(Path(path), MAX_SCENARIO_BYTES, "MAX_SCENARIO_BYTES"))
+    except (FileLimitError, yaml.YAMLError) as error:
         raise PlantParameterError(("plant",), f"cannot read {path}: {error}") from None
     if not isinstance(data, Mapping):
         raise PlantParameterError(("plant",), f"{path} must hold a mapping, got {type(data).__name__}")
