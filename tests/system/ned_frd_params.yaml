@@ -14,6 +14,7 @@ uvms_bridge:
         body_frame_id: rov_frd
         angle_unit: deg
         origin: {x: 0.0, y: 0.0, z: 0.0, roll: 0.0, pitch: 0.0, yaw: 0.0}
+        setpoint: separate       # a NED/FRD controller taking pose and twist setpoints
         pose_topic: /rov/pose_setpoint
         twist_topic: /rov/twist_setpoint
         twist_frame: body

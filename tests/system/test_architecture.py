@@ -31,7 +31,9 @@ ALLOWED = {  # package → the suite packages it may import (itself always)
     "uvms_bringup": {"uvms_core", "uvms_ros", "uvms_msgs", "uvms_guidance", "uvms_mission", "uvms_sim", "uvms_bridge"},
 }
 ROS_PACKAGES = ("rclpy", "rosidl", "rosgraph_msgs", "sensor_msgs", "std_msgs", "geometry_msgs", "diagnostic_msgs",
-                "builtin_interfaces", "visualization_msgs", "action_msgs", "uvms_msgs", "launch")
+                "builtin_interfaces", "visualization_msgs", "action_msgs", "uvms_msgs", "mavros_msgs", "launch")
+# Interface packages (no Python of their own): the suite's, and the copy of MAVROS's PositionTarget.
+INTERFACES = {"uvms_msgs", "mavros_msgs"}
 
 
 def modules(package: str) -> list[Path]:
@@ -58,7 +60,7 @@ def imported(path: Path) -> list[tuple[int, str]]:
 
 def test_every_suite_package_is_in_the_layering() -> None:
     found = {p.name for p in SRC.iterdir() if (p / "package.xml").is_file()}
-    assert found == set(ALLOWED) | {"uvms_msgs"}
+    assert found == set(ALLOWED) | INTERFACES
 
 
 @pytest.mark.parametrize("package", sorted(ALLOWED))

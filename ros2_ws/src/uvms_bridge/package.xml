@@ -3,7 +3,7 @@
 <package format="3">
   <name>uvms_bridge</name>
   <version>0.1.0</version>
-  <description>Bridge between the suite's joint-space references and real vehicle/arm controllers (MAVROS setpoints, ros2_control trajectory and forward controllers), their feedback back to the suite; a fake controller for tests.</description>
+  <description>Bridge between the suite's joint-space references and real vehicle/arm controllers (MAVROS setpoint_raw or pose and velocity setpoints, ros2_control trajectory and forward controllers), their feedback back to the suite; a fake controller for tests.</description>
   <maintainer email="uvms@example.org">UVMS motion planning maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +15,7 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>mavros_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

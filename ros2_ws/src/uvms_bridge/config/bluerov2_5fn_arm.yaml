@@ -36,9 +36,12 @@ uvms_bridge:
           roll: 0.0
           pitch: 0.0
           yaw: 0.0
-        pose_topic: /mavros/setpoint_position/local      # geometry_msgs/PoseStamped
-        twist_topic: /mavros/setpoint_velocity/cmd_vel   # geometry_msgs/TwistStamped (feed forward)
-        twist_frame: world       # MAVROS cmd_vel takes the velocity in the local (map) axes
+        # One mavros_msgs/PositionTarget per command: position + velocity feed-forward + yaw + yaw rate,
+        # ArduSub's posvel submode. (setpoint: separate sends PoseStamped and TwistStamped on
+        # pose_topic / twist_topic instead, which ArduSub takes as two targets: it switches between its
+        # position and velocity submodes on every message. See docs/connect-your-rov.md.)
+        setpoint: raw
+        setpoint_topic: /mavros/setpoint_raw/local       # mavros_msgs/PositionTarget (ENU, FLU)
         odometry_topic: /mavros/local_position/odom      # nav_msgs/Odometry
         feedback_timeout: 0.1    # s: odometry older than this pauses the run (ArduSub streams ~50 Hz)
     arms:

@@ -21,9 +21,8 @@ uvms_bridge:
         angle_unit: rad          # rad | deg, of the origin angles
         origin: {x: 0.0, y: 0.0, z: 0.0, roll: 0.0, pitch: 0.0, yaw: 0.0}
         planar_z: -2.0           # m: z of the planar vehicle in the suite world (2 m deep)
-        pose_topic: /mavros/setpoint_position/local
-        twist_topic: /mavros/setpoint_velocity/cmd_vel
-        twist_frame: world       # world | body
+        setpoint: raw            # raw: one mavros_msgs/PositionTarget | separate: pose_topic + twist_topic
+        setpoint_topic: /mavros/setpoint_raw/local   # planar: z = planar_z, vz = 0 (depth held)
         odometry_topic: /mavros/local_position/odom
         feedback_timeout: 0.1
     arms:

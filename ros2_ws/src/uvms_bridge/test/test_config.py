@@ -40,8 +40,9 @@ def test_bluerov2_example_maps_the_scenario(bluerov2_chains: list[HardwareChain]
     assert vehicle.variables == ("q_v1", "q_v2", "q_v3", "q_v4", "q_v5", "q_v6") and vehicle.spatial
     assert (vehicle.world, vehicle.body, vehicle.world_frame_id, vehicle.body_frame_id) == \
         ("enu", "flu", "map", "base_link")
-    assert (vehicle.pose_topic, vehicle.twist_topic, vehicle.odometry_topic) == \
-        ("/mavros/setpoint_position/local", "/mavros/setpoint_velocity/cmd_vel", "/mavros/local_position/odom")
+    assert (vehicle.setpoint, vehicle.setpoint_topic, vehicle.odometry_topic) == \
+        ("raw", "/mavros/setpoint_raw/local", "/mavros/local_position/odom")
+    assert (vehicle.pose_topic, vehicle.twist_topic) == ("", "")     # raw: no separate pose and twist
     assert [j.joint for j in arm.joints] == ["axis_e", "axis_d", "axis_c", "axis_b", "axis_a"]
     assert [j.variable for j in arm.joints] == ["q_m1", "q_m2", "q_m3", "q_m4", None]
     assert arm.joints[-1].fixed == 0.0
@@ -65,7 +66,11 @@ def test_default_parameters_map_the_default_scenario() -> None:
     ("world_frame_id: map", "world_frame_id: /map", "vehicles.v1.world_frame_id", "'/map' is not a valid frame name"),
     ("body_frame_id: base_link", "body_frame_id: map", "vehicles.v1.body_frame_id",
      "is the world frame 'map' too"),
-    ("twist_frame: world", "twist_frame: local", "vehicles.v1.twist_frame", "'local' is not a twist frame"),
+    ("setpoint: raw", "setpoint: both", "vehicles.v1.setpoint", "'both' is not a setpoint mode"),
+    ("setpoint_topic: /mavros/setpoint_raw/local", "pose_topic: /mavros/setpoint_position/local",
+     "vehicles.v1.pose_topic", "applies to setpoint: separate only"),
+    ("world: enu               # MAVROS", "world: ned               # MAVROS", "vehicles.v1.world",
+     "setpoint: raw needs world: enu and body: flu"),
     ("angle_unit: deg", "angle_unit: grad", "vehicles.v1.angle_unit", "'grad' is not an angle unit"),
     ("axis_d: {variable: q_m2, unit: rad,", "axis_d: {variable: q_m2, unit: deg,", None, None),  # fine: degrees
     ("axis_c: {variable: q_m3, unit: rad,", "axis_c: {variable: q_m3, unit: mm,", "arms.m1.joints.axis_c.unit",
@@ -79,7 +84,7 @@ def test_default_parameters_map_the_default_scenario() -> None:
      "'mavros odom' is not a valid ROS topic name"),
     ("feedback_reliability: best_effort", "feedback_reliability: sometimes", "qos.feedback_reliability",
      "'sometimes' is not a reliability"),
-    ("twist_frame: world", "twist_fame: world", "vehicles.v1.twist_fame", "unknown parameter"),
+    ("feedback_timeout: 0.1 ", "feedback_timeot: 0.1 ", "vehicles.v1.feedback_timeot", "unknown parameter"),
 ])
 def test_a_wrong_value_names_file_line_key_and_reason(tmp_path: Path, bluerov2_chains: list[HardwareChain],
                                                       old: str, new: str, key: str | None, reason: str | None) -> None:
@@ -128,9 +133,14 @@ def test_later_files_and_overrides_win_and_are_located(tmp_path: Path, bluerov2_
     with pytest.raises(BridgeConfigError) as caught:
         load_bridge_config([BLUEROV2, override], bluerov2_chains)
     assert (caught.value.file, caught.value.line, caught.value.key) == (str(override), 5, "vehicles.v1.world")
-    override.write_text("/**:\n  ros__parameters:\n    vehicles:\n      v1:\n        world: ned\n        body: frd\n")
+    override.write_text("/**:\n  ros__parameters:\n    vehicles:\n      v1:\n        world_frame_id: odom\n"
+                        "        planar_z: 1.0\n")
+    with pytest.raises(BridgeConfigError) as caught:    # a spatial vehicle has no planar_z
+        load_bridge_config([BLUEROV2, override], bluerov2_chains)
+    assert (caught.value.file, caught.value.line, caught.value.key) == (str(override), 6, "vehicles.v1.planar_z")
+    override.write_text("/**:\n  ros__parameters:\n    vehicles:\n      v1:\n        world_frame_id: odom\n")
     config = load_bridge_config([BLUEROV2, override], bluerov2_chains)
-    assert (config.vehicles[0].world, config.vehicles[0].body) == ("ned", "frd")
+    assert config.vehicles[0].world_frame_id == "odom"
 
 
 def test_yaml_tags_are_never_evaluated(tmp_path: Path, bluerov2_chains: list[HardwareChain]) -> None:

@@ -20,7 +20,7 @@ def vehicle_params(**overrides: object) -> dict[str, object]:
     params: dict[str, object] = {
         "vehicles.v1.world": "ned", "vehicles.v1.body": "frd",
         "vehicles.v1.world_frame_id": "world_ned", "vehicles.v1.body_frame_id": "rov",
-        "vehicles.v1.pose_topic": "/pose", "vehicles.v1.twist_topic": "/twist",
+        "vehicles.v1.setpoint": "separate", "vehicles.v1.pose_topic": "/pose", "vehicles.v1.twist_topic": "/twist",
         "vehicles.v1.odometry_topic": "/odom",
     }
     params.update({f"vehicles.v1.{k}": v for k, v in overrides.items()})

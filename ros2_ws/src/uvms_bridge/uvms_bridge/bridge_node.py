@@ -46,9 +46,14 @@ Controller side (reliable, volatile, keep last ``qos.command_depth`` for
 commands; ``qos.feedback_reliability`` (best effort by default, which also
 matches reliable publishers), keep last 10 for feedback):
 
-- vehicles: ``geometry_msgs/PoseStamped`` on ``pose_topic`` and
+- vehicles: ``setpoint: raw`` one ``mavros_msgs/PositionTarget`` on
+  ``setpoint_topic`` (position, velocity, yaw, yaw rate: ArduSub's
+  position-with-velocity submode, :mod:`uvms_bridge.ardusub`), or
+  ``setpoint: separate`` ``geometry_msgs/PoseStamped`` on ``pose_topic`` and
   ``geometry_msgs/TwistStamped`` on ``twist_topic`` (stamped with the node's
-  clock), feedback ``nav_msgs/Odometry`` on ``odometry_topic``;
+  clock); feedback ``nav_msgs/Odometry`` on ``odometry_topic``. A raw vehicle
+  whose scenario plans pitch or roll gets one WARN (start-up log and
+  ``/diagnostics``), :mod:`uvms_bridge.attitude`;
 - arms: ``trajectory_msgs/JointTrajectory`` on ``trajectory_topic`` (one
   point, ``time_from_start`` later, header stamp 0 = start at once, as
   joint_trajectory_controller reads it), ``std_msgs/Float64MultiArray`` on
@@ -69,6 +74,7 @@ from typing import Any, Callable, Sequence
 
 from builtin_interfaces.msg import Duration as DurationMsg
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from mavros_msgs.msg import PositionTarget
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -76,6 +82,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from uvms_msgs.msg import TaskReference
 
+from uvms_bridge.attitude import AttitudeWatch
 from uvms_bridge.config import (
     BridgeConfigError,
     CommandLineSource,
@@ -152,6 +159,7 @@ class BridgeNode(Node):
         self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
                                  topics.live_stream_qos())
         qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
+        self._raw_pubs: dict[str, Any] = {}
         self._pose_pubs: dict[str, Any] = {}
         self._twist_pubs: dict[str, Any] = {}
         self._trajectory_pubs: dict[str, Any] = {}
@@ -159,6 +167,8 @@ class BridgeNode(Node):
         self._streams: list[FeedbackStream] = []
         for vehicle in self._mapping.vehicles:
             c = vehicle.config
+            if c.setpoint == "raw":
+                self._raw_pubs[c.chain] = self.create_publisher(PositionTarget, c.setpoint_topic, qos_out)
             if c.pose_topic:
                 self._pose_pubs[c.chain] = self.create_publisher(PoseStamped, c.pose_topic, qos_out)
             if c.twist_topic:
@@ -186,6 +196,9 @@ class BridgeNode(Node):
             f"subscription(s) on {topics.JOINT_STATES}"
             + (f" and guidance on {guidance_topic} (run it with -r {topics.JOINT_STATES}:={guidance_topic})"
                if guidance_topic else ""))
+        self._attitude = AttitudeWatch(self._config.vehicles)
+        for warning in self._attitude.at_start(spec.task):
+            self._diagnostics.report(DiagnosticsReporter.WARN, warning)
 
     # ------------------------------------------------------------------ feedback
     def _odometry_callback(self, vehicle: VehicleMapping, stream: FeedbackStream) -> Callable[[Odometry], None]:
@@ -325,7 +338,16 @@ class BridgeNode(Node):
         except ReferenceMappingError as error:
             self._report(f"reference refused: {error}")
             return
+        for warning in self._attitude.check(msg.name, msg.position):
+            self._diagnostics.report(DiagnosticsReporter.WARN, warning)
         stamp = self.get_clock().now().to_msg()
+        for vehicle, raw in commands.raws:
+            target = PositionTarget(coordinate_frame=raw.coordinate_frame, type_mask=raw.type_mask,
+                                    yaw=raw.yaw, yaw_rate=raw.yaw_rate)
+            target.header.stamp, target.header.frame_id = stamp, raw.frame_id
+            target.position.x, target.position.y, target.position.z = raw.position
+            target.velocity.x, target.velocity.y, target.velocity.z = raw.velocity
+            self._raw_pubs[vehicle.config.chain].publish(target)
         for vehicle, pose in commands.poses:
             out = PoseStamped()
             out.header.stamp, out.header.frame_id = stamp, pose.frame_id

@@ -6,10 +6,22 @@ joint names and units as the bridge, and starts at the scenario's initial
 configuration. Like an ArduSub ROV behind MAVROS and an arm behind
 ros2_control it:
 
-- follows ``PoseStamped`` setpoints with a first-order lag
-  (``vehicle_time_constant`` s) plus the ``TwistStamped`` velocity as feed
-  forward (dropped when older than ``feedforward_timeout`` s), in its own world
-  frame (rotation by the matrix exponential of the orientation error);
+- takes ``mavros_msgs/PositionTarget`` on ``setpoint_topic`` (``setpoint:
+  raw``) and ``PoseStamped`` / ``TwistStamped`` on ``pose_topic`` /
+  ``twist_topic`` (``setpoint: separate``), each as the target MAVROS makes of
+  it, and enters the guided submode ArduSub picks from its type mask
+  (:func:`~uvms_bridge.ardusub.guided_submode`: position + velocity →
+  ``posvel``, position → ``position``, velocity → ``velocity``); in its own
+  world frame it then moves with a first-order lag (``vehicle_time_constant``
+  s) towards the target position (``posvel``, ``position``) plus the target
+  velocity (``posvel``, ``velocity``; zero when older than
+  ``feedforward_timeout`` s), turns towards the target heading (or keeps its
+  own) plus the yaw rate, and holds roll and pitch level as ArduSub does
+  (rotation by the matrix exponential of the attitude error);
+- reports its submode, the switches between submodes and the targets per
+  submode (:class:`~uvms_bridge.ardusub.SubmodeLog`) once a second on
+  ``/diagnostics`` (status ``fake_controller: ardusub <chain>``, key-values)
+  and in a log line when it stops (``ArduSub guided submodes of <chain>: ...``);
 - moves each arm joint towards the latest ``JointTrajectory`` point (with its
   velocities as feed forward) or, for an arm without a trajectory topic, the
   ``Float64MultiArray`` command, with lag ``arm_time_constant`` s;
@@ -31,16 +43,28 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from mavros_msgs.msg import PositionTarget
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 
+from uvms_bridge.ardusub import (
+    POSE_TYPE_MASK,
+    TWIST_TYPE_MASK,
+    GuidedTarget,
+    SubmodeLog,
+    guided_target,
+    heading,
+    level_rotation,
+)
 from uvms_bridge.config import BridgeConfigError, hardware_chains, load_bridge_config, read_params_file
 from uvms_bridge.frames import quaternion_from_rotation, rotation_from_quaternion
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, VehicleMapping
+from uvms_ros import topics
 from uvms_ros.node_support import run_node
 from uvms_ros.parameters import NON_NEGATIVE, POSITIVE, NodeConfigurationError, declare
 
@@ -69,18 +93,17 @@ def so3_log(rotation: np.ndarray) -> np.ndarray:
 
 @dataclass
 class VehiclePlant:
-    """One vehicle in the controller's world frame: position (m), body-to-world rotation, world velocities."""
+    """One vehicle in the controller's world frame: position (m), body-to-world rotation, world velocities,
+    and ArduSub's guided target (submode, position, heading, velocity and yaw rate with their arrival)."""
 
     mapping: VehicleMapping
     position: np.ndarray
     rotation: np.ndarray
-    target_position: np.ndarray
-    target_rotation: np.ndarray
-    feedforward_linear: np.ndarray
-    feedforward_angular: np.ndarray
-    feedforward_time: float = -math.inf
+    target: GuidedTarget
+    target_time: float = -math.inf    # monotonic s of the target (its velocity and yaw rate expire)
     linear: np.ndarray = None          # type: ignore[assignment]  # m/s, world
     angular: np.ndarray = None         # type: ignore[assignment]  # rad/s, world
+    submodes: SubmodeLog = None        # type: ignore[assignment]
 
 
 @dataclass
@@ -115,8 +138,8 @@ class FakeController(Node):
                                           "towards its pose setpoint", POSITIVE))
         self._tau_arm = float(declare(self, "arm_time_constant", 0.05, "s: first-order lag of an arm joint towards "
                                       "its command", POSITIVE))
-        self._ff_timeout = float(declare(self, "feedforward_timeout", 0.2, "s: age after which a twist setpoint no "
-                                         "longer feeds forward", POSITIVE))
+        self._ff_timeout = float(declare(self, "feedforward_timeout", 0.2, "s: age after which a target's velocity and "
+                                         "yaw rate no longer count (ArduSub: velocity timeout)", POSITIVE))
         odometry_rate = float(declare(self, "odometry_rate", 50.0, "Hz of the odometry", POSITIVE))
         joint_state_rate = float(declare(self, "joint_state_rate", 100.0, "Hz of the joint states", POSITIVE))
         self._odometry_delay = float(declare(self, "odometry_delay", 0.02, "s: age of the state an odometry "
@@ -138,8 +161,9 @@ class FakeController(Node):
         self._vehicles: list[VehiclePlant] = []
         for vehicle in mapping.vehicles:
             p, r = vehicle.controller_pose([initial[v] for v in vehicle.variables])
-            self._vehicles.append(VehiclePlant(vehicle, p, r, p.copy(), r.copy(), np.zeros(3), np.zeros(3),
-                                               linear=np.zeros(3), angular=np.zeros(3)))
+            hold = GuidedTarget("position", p.copy(), None, heading(r), None)  # guided mode starts holding
+            self._vehicles.append(VehiclePlant(vehicle, p, r, hold, linear=np.zeros(3), angular=np.zeros(3),
+                                               submodes=SubmodeLog()))
         self._arms: list[ArmPlant] = []
         for arm in mapping.arms:
             command = arm.command(initial, {v: 0.0 for v in arm.variables})
@@ -151,6 +175,8 @@ class FakeController(Node):
         self._stopped: set[str] = set()
         for plant in self._vehicles:
             c = plant.mapping.config
+            if c.setpoint == "raw":
+                self.create_subscription(PositionTarget, c.setpoint_topic, self._raw_callback(plant), 10)
             if c.pose_topic:
                 self.create_subscription(PoseStamped, c.pose_topic, self._pose_callback(plant), 10)
             if c.twist_topic:
@@ -168,7 +194,9 @@ class FakeController(Node):
         self._joint_pubs = [self.create_publisher(JointState, a.mapping.config.joint_states_topic, 10)
                             for a in self._arms]
         self.create_subscription(String, "fake_controller/stop", self._on_stop, 10)
+        self._diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.stream_qos())
         if self._vehicles:
+            self.create_timer(1.0, self._report_submodes)
             self.create_timer(1.0 / odometry_rate, self._publish_odometry)
         if self._arms:
             self.create_timer(1.0 / joint_state_rate, self._publish_joint_states)
@@ -184,12 +212,17 @@ class FakeController(Node):
         steps = max(1, math.ceil(elapsed / MAX_SUBSTEP))
         dt = elapsed / steps
         for plant in self._vehicles:
-            fresh = now - plant.feedforward_time <= self._ff_timeout
-            v_ff = plant.feedforward_linear if fresh else np.zeros(3)
-            w_ff = plant.feedforward_angular if fresh else np.zeros(3)
+            target, c = plant.target, plant.mapping.config
+            fresh = now - plant.target_time <= self._ff_timeout
+            v_ff = target.velocity if fresh and target.velocity is not None else np.zeros(3)
+            w_ff = np.array([0.0, 0.0, target.yaw_rate if fresh and target.yaw_rate is not None else 0.0])
             for _ in range(steps):
-                plant.linear = v_ff + (plant.target_position - plant.position) / self._tau_vehicle
-                plant.angular = w_ff + so3_log(plant.target_rotation @ plant.rotation.T) / self._tau_vehicle
+                # velocity submode: no position target (the vehicle goes where the velocity takes it)
+                goal = plant.position if target.position is None else target.position
+                yaw = heading(plant.rotation) if target.yaw is None else target.yaw
+                attitude = level_rotation(yaw, c.world, c.body)  # roll and pitch held level
+                plant.linear = v_ff + (goal - plant.position) / self._tau_vehicle
+                plant.angular = w_ff + so3_log(attitude @ plant.rotation.T) / self._tau_vehicle
                 plant.position = plant.position + dt * plant.linear
                 plant.rotation = so3_exp(dt * plant.angular) @ plant.rotation
         for arm in self._arms:
@@ -217,15 +250,34 @@ class FakeController(Node):
         return chosen
 
     # ------------------------------------------------------------------ commands
+    def _set_target(self, plant: VehiclePlant, type_mask: int, position: np.ndarray, velocity: np.ndarray,
+                    yaw: float, yaw_rate: float) -> None:
+        """Take one target as ArduSub does: its submode from ``type_mask`` (counted), or drop it."""
+        self._advance()
+        target = guided_target(type_mask, position, velocity, yaw, yaw_rate)
+        plant.submodes.add(None if target is None else target.submode)
+        if target is not None:
+            plant.target, plant.target_time = target, time.monotonic()
+
+    def _raw_callback(self, plant: VehiclePlant):
+        def on_raw(msg: PositionTarget) -> None:
+            if msg.coordinate_frame != PositionTarget.FRAME_LOCAL_NED:
+                self.get_logger().warning(f"position target in coordinate_frame {msg.coordinate_frame} ignored "
+                                          f"(this controller takes FRAME_LOCAL_NED only)", once=True)
+                return
+            p, v = msg.position, msg.velocity
+            self._set_target(plant, msg.type_mask, np.array([p.x, p.y, p.z]), np.array([v.x, v.y, v.z]),
+                             msg.yaw, msg.yaw_rate)
+        return on_raw
+
     def _pose_callback(self, plant: VehiclePlant):
         def on_pose(msg: PoseStamped) -> None:
             if msg.header.frame_id != plant.mapping.config.world_frame_id:
                 self.get_logger().warning(f"pose setpoint in frame {msg.header.frame_id!r} ignored", once=True)
                 return
-            self._advance()
             p, o = msg.pose.position, msg.pose.orientation
-            plant.target_position = np.array([p.x, p.y, p.z])
-            plant.target_rotation = rotation_from_quaternion((o.x, o.y, o.z, o.w))
+            yaw = heading(rotation_from_quaternion((o.x, o.y, o.z, o.w)))
+            self._set_target(plant, POSE_TYPE_MASK, np.array([p.x, p.y, p.z]), np.zeros(3), yaw, 0.0)
         return on_pose
 
     def _twist_callback(self, plant: VehiclePlant):
@@ -233,14 +285,12 @@ class FakeController(Node):
             c = plant.mapping.config
             linear = np.array([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
             angular = np.array([msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z])
-            self._advance()
             if msg.header.frame_id == c.body_frame_id:
                 linear, angular = plant.rotation @ linear, plant.rotation @ angular
             elif msg.header.frame_id != c.world_frame_id:
                 self.get_logger().warning(f"twist setpoint in frame {msg.header.frame_id!r} ignored", once=True)
                 return
-            plant.feedforward_linear, plant.feedforward_angular = linear, angular
-            plant.feedforward_time = time.monotonic()
+            self._set_target(plant, TWIST_TYPE_MASK, np.zeros(3), linear, 0.0, float(angular[2]))
         return on_twist
 
     def _trajectory_callback(self, arm: ArmPlant):
@@ -267,6 +317,23 @@ class FakeController(Node):
             if not arm.mapping.config.trajectory_topic:
                 arm.feedforward = np.zeros(len(arm.target))
         return on_forward
+
+    def _report_submodes(self) -> None:
+        """One /diagnostics status per vehicle: its guided submode, switches and targets per submode."""
+        status = [DiagnosticStatus(level=DiagnosticStatus.OK, name=f"fake_controller: ardusub {p.mapping.config.chain}",
+                                   message=f"guided submode {p.submodes.current or 'none'}",
+                                   values=[KeyValue(key=k, value=v) for k, v in p.submodes.values().items()])
+                  for p in self._vehicles]
+        array = DiagnosticArray(status=status)
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics.publish(array)
+
+    def destroy_node(self) -> None:
+        """Log each vehicle's submode summary (the stop report), then destroy the node."""
+        for plant in self._vehicles:
+            self.get_logger().info(f"ArduSub guided submodes of {plant.mapping.config.chain}: "
+                                   f"{plant.submodes.summary()}")
+        super().destroy_node()
 
     def _on_stop(self, msg: String) -> None:
         streams = {"all": {"odometry", "joint_states"}}.get(msg.data, {msg.data})

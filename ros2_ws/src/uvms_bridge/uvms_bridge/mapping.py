@@ -14,7 +14,10 @@ a suite pose ``(p_s, R_s)`` is the controller pose ``p_c = t_o + R_wc p_s``,
 ``R_c = R_wc R_s M_bᵀ`` (PoseStamped in ``world_frame_id``). Velocities:
 ``v_c = R_wc ṗ_s`` and ``ω_c = R_wc R_s ω_b`` with ``ω_b`` the body rate of
 the Euler rates (TwistStamped in ``world_frame_id``; ``twist_frame: body``
-gives ``R_cᵀ v_c``, ``R_cᵀ ω_c`` in ``body_frame_id``). Odometry (pose in
+gives ``R_cᵀ v_c``, ``R_cᵀ ω_c`` in ``body_frame_id``). ``setpoint: raw``
+sends them as one mavros_msgs/PositionTarget instead: ``p_c``, ``v_c``, the
+heading ``atan2(R_c[1,0], R_c[0,0])`` and the yaw rate ``ω_c,z``
+(:mod:`uvms_bridge.ardusub` says why one target). Odometry (pose in
 ``world_frame_id``, twist in ``body_frame_id`` as nav_msgs/Odometry defines)
 is inverted the same way; yaw and roll are unwrapped next to the previous
 value so they stay continuous like joint variables.
@@ -32,6 +35,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from uvms_bridge.ardusub import FRAME_LOCAL_NED, RAW_TYPE_MASK, heading
 from uvms_bridge.config import ArmConfig, BridgeConfig, VehicleConfig
 from uvms_bridge.frames import (
     body_axes,
@@ -71,6 +75,24 @@ class TwistSetpoint:
     frame_id: str
     linear: tuple[float, float, float]
     angular: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class RawSetpoint:
+    """mavros_msgs/PositionTarget content (``setpoint: raw``): one target with position and velocity feed-forward.
+
+    Values in the controller world frame ``frame_id`` (ENU, MAVROS converts to NED): position (m), velocity
+    (m/s), yaw (rad, heading of the body x axis about world z) and yaw rate (rad/s about world z);
+    ``coordinate_frame`` FRAME_LOCAL_NED and ``type_mask`` :data:`~uvms_bridge.ardusub.RAW_TYPE_MASK`.
+    """
+
+    frame_id: str
+    coordinate_frame: int
+    type_mask: int
+    position: tuple[float, float, float]
+    velocity: tuple[float, float, float]
+    yaw: float
+    yaw_rate: float
 
 
 @dataclass(frozen=True)
@@ -139,6 +161,14 @@ class VehicleMapping:
             r_c = self.r_wc @ r_s @ self.m_b.T
             linear, angular, frame = r_c.T @ linear, r_c.T @ angular, self.config.body_frame_id
         return TwistSetpoint(frame, tuple(linear.tolist()), tuple(angular.tolist()))
+
+    def raw_setpoint(self, q: Sequence[float], qdot: Sequence[float]) -> RawSetpoint:
+        """The PositionTarget of ``q``, ``q̇``: the pose setpoint's position and heading with the twist setpoint's
+        world velocity and its angular velocity about world z (a planar vehicle: ``z = planar_z``, ``vz = 0``)."""
+        p_c, r_c = self.controller_pose(q)
+        twist = self.twist_setpoint(q, qdot)  # world axes: raw mode needs twist_frame world (validated)
+        return RawSetpoint(self.config.world_frame_id, FRAME_LOCAL_NED, RAW_TYPE_MASK, tuple(p_c.tolist()),
+                           twist.linear, heading(r_c), twist.angular[2])
 
     # ----------------------------------------------------------------- controller → suite
     def from_odometry(self, frame_id: str, child_frame_id: str, position: Sequence[float],
@@ -220,6 +250,7 @@ class ArmMapping:
 class Commands:
     """Everything one reference turns into."""
 
+    raws: list[tuple[VehicleMapping, RawSetpoint]]
     poses: list[tuple[VehicleMapping, PoseSetpoint]]
     twists: list[tuple[VehicleMapping, TwistSetpoint]]
     arms: list[tuple[ArmMapping, ArmCommand]]
@@ -246,14 +277,16 @@ class BridgeMapping:
             raise ReferenceMappingError("reference has non-finite values")
         by_name = dict(zip(self.variables, q.tolist()))
         rate_by_name = dict(zip(self.variables, qdot.tolist()))
-        poses, twists, arms = [], [], []
+        raws, poses, twists, arms = [], [], [], []
         for vehicle in self.vehicles:
             qv = [by_name[v] for v in vehicle.variables]
             qdv = [rate_by_name[v] for v in vehicle.variables]
+            if vehicle.config.setpoint == "raw":
+                raws.append((vehicle, vehicle.raw_setpoint(qv, qdv)))
             if vehicle.config.pose_topic:
                 poses.append((vehicle, vehicle.pose_setpoint(qv)))
             if vehicle.config.twist_topic:
                 twists.append((vehicle, vehicle.twist_setpoint(qv, qdv)))
         for arm in self.arms:
             arms.append((arm, arm.command(by_name, rate_by_name)))
-        return Commands(poses, twists, arms)
+        return Commands(raws, poses, twists, arms)

@@ -20,8 +20,13 @@ Parameters (units and frames; defaults in brackets):
   ``origin.{x,y,z}`` (m) and ``origin.{roll,pitch,yaw}`` (``angle_unit``):
   pose of the suite world frame in the controller world frame [0],
   ``angle_unit`` [rad] (``rad`` | ``deg``), ``planar_z`` (m, suite world) for
-  planar vehicles [0], ``pose_topic``, ``twist_topic`` (empty: not published),
-  ``twist_frame`` [world] (``world`` | ``body``: axes of the twist setpoint),
+  planar vehicles [0], ``setpoint`` [raw] (``raw``: one
+  ``mavros_msgs/PositionTarget`` on ``setpoint_topic`` (required) with
+  position, velocity, yaw and yaw rate, needs ``world: enu``, ``body: flu``;
+  ``separate``: ``PoseStamped`` on ``pose_topic`` and ``TwistStamped`` on
+  ``twist_topic``, empty: not published, with ``twist_frame`` [world]
+  (``world`` | ``body``: axes of the twist setpoint); see
+  :mod:`uvms_bridge.ardusub` for why ArduSub needs ``raw``),
   ``odometry_topic`` (required), ``feedback_timeout`` (s) [0.1];
 - ``arms.<chain>``, one per arm chain of the scenario: ``joint_names`` (the
   controller's joint order, required), ``joints.<controller joint>`` with
@@ -76,6 +81,7 @@ from uvms_bridge.config.validation import (
                                       NODE_PARAMETERS,
                                       PRISMATIC_UNITS,
                                       REVOLUTE_UNITS,
+                                      SETPOINT_MODES,
                                       TOPIC_PATTERN,
                                       load_bridge_config,
                                       parse_bridge_config,
@@ -83,7 +89,8 @@ from uvms_bridge.config.validation import (
 
 __all__ = [
     "ANGLE_UNITS", "FRAME_ID_PATTERN", "IGNORED_PREFIXES", "NODE_NAME", "NODE_PARAMETERS", "PRISMATIC_UNITS",
-    "REVOLUTE_UNITS", "TOPIC_PATTERN", "UNITS", "ArmConfig", "BridgeConfig", "BridgeConfigError", "CommandLineSource",
+    "REVOLUTE_UNITS", "SETPOINT_MODES", "TOPIC_PATTERN", "UNITS", "ArmConfig", "BridgeConfig", "BridgeConfigError",
+    "CommandLineSource",
     "HardwareChain", "JointMap", "ParameterSource", "ParamsFile", "VehicleConfig", "hardware_chains",
     "load_bridge_config", "parameter_sources", "parse_bridge_config", "read_params_file",
 ]

@@ -63,7 +63,9 @@ class VehicleConfig:
     origin_position: tuple[float, float, float]   # m, controller world axes
     origin_rpy: tuple[float, float, float]        # rad, roll, pitch, yaw: R = Rz Ry Rx
     planar_z: float                       # m, suite world z of a planar vehicle
-    pose_topic: str
+    setpoint: str                         # raw (one PositionTarget) | separate (PoseStamped + TwistStamped)
+    setpoint_topic: str                   # raw: mavros_msgs/PositionTarget topic
+    pose_topic: str                       # separate: the topics (empty: not published)
     twist_topic: str
     twist_frame: str                      # world | body
     odometry_topic: str

@@ -21,6 +21,7 @@ FRAME_ID_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_./-]*$")
 ANGLE_UNITS = ("rad", "deg")
 REVOLUTE_UNITS = ("rad", "deg")
 PRISMATIC_UNITS = ("m", "mm")
+SETPOINT_MODES = ("raw", "separate")  # one PositionTarget | PoseStamped + TwistStamped
 # Parameters every node has, or that belong to the node executable rather than the mapping.
 NODE_PARAMETERS = {"scenario", "executor", "use_sim_time", "start_type_description_service",
                    "expected_subscribers", "start_delay", "guidance_topic", "command_rate"}
@@ -116,16 +117,36 @@ def _vehicle(reader: _Reader, chain: HardwareChain, suite_world: str, suite_body
     planar_z = reader.get(f"{p}.planar_z", "number", 0.0)
     if spatial and reader.has(f"{p}.planar_z"):
         raise reader.source.error(f"{p}.planar_z", f"chain {chain.name} is a spatial vehicle: its z is a variable")
+    setpoint = reader.choice(f"{p}.setpoint", SETPOINT_MODES, "a setpoint mode", "raw")
+    if setpoint == "raw":
+        _raw_setpoint_checks(reader, p, world, body)
+    elif reader.has(f"{p}.setpoint_topic"):
+        raise reader.source.error(f"{p}.setpoint_topic", "applies to setpoint: raw only (separate mode publishes "
+                                                         "pose_topic and twist_topic)")
     return VehicleConfig(
         chain=chain.name, variables=chain.variables, spatial=spatial, initial=chain.initial,
         suite_world=suite_world, suite_body=suite_body, world=world, body=body,
         world_frame_id=world_frame_id, body_frame_id=body_frame_id,
         origin_position=position, origin_rpy=rpy, planar_z=planar_z,
+        setpoint=setpoint, setpoint_topic=reader.topic(f"{p}.setpoint_topic", setpoint == "raw"),
         pose_topic=reader.topic(f"{p}.pose_topic", False), twist_topic=reader.topic(f"{p}.twist_topic", False),
         twist_frame=reader.choice(f"{p}.twist_frame", ("world", "body"), "a twist frame", "world"),
         odometry_topic=reader.topic(f"{p}.odometry_topic", True),
         feedback_timeout=reader.positive(f"{p}.feedback_timeout", 0.1),
     )
+
+
+def _raw_setpoint_checks(reader: _Reader, p: str, world: str, body: str) -> None:
+    """``setpoint: raw`` (mavros_msgs/PositionTarget): ENU/FLU values, no separate pose or twist topics."""
+    for key in ("pose_topic", "twist_topic", "twist_frame"):
+        if reader.has(f"{p}.{key}"):
+            raise reader.source.error(f"{p}.{key}", "applies to setpoint: separate only (setpoint: raw sends "
+                                                    "position, velocity and yaw in one PositionTarget on "
+                                                    "setpoint_topic)")
+    if (world, body) != ("enu", "flu"):
+        raise reader.source.error(f"{p}.world" if world != "enu" else f"{p}.body",
+                                  f"setpoint: raw needs world: enu and body: flu (MAVROS takes setpoint_raw/local "
+                                  f"in ENU/FLU and converts to NED itself), got {world}/{body}")
 
 
 def _arm(reader: _Reader, chain: HardwareChain) -> ArmConfig:
