@@ -5,18 +5,22 @@ takes every setpoint as ArduSub does (its guided submode from the type mask MAVR
 it stops, the submode it is in, the switches between submodes and the targets per submode. With
 ``setpoint: raw`` every target is position + velocity (posvel, no switch); with ``setpoint: separate`` (the
 PoseStamped + TwistStamped pair) ArduSub switches between its position and velocity submodes, which shows
-this test can fail.
+this test can fail. A third test sends the fake controller targets of chosen type masks and reads its
+``/diagnostics`` report.
 """
 
 from __future__ import annotations
 
 import re
+import signal
+import time
 from pathlib import Path
 
 import pytest
 
-from support.ros_env import require_built_workspace
-from uvms_bridge.realtime_run import RunRecord, run_realtime, share
+from support.ros_env import require_built_workspace, start
+from uvms_bridge.ardusub import IGNORE_PZ, RAW_TYPE_MASK
+from uvms_bridge.realtime_run import RunRecord, executable, private_domain_id, run_realtime, share
 
 pytestmark = pytest.mark.dds
 
@@ -74,3 +78,51 @@ def test_separate_pose_and_twist_make_ardusub_switch(tmp_path: Path) -> None:
     assert report["posvel"] == 0 and report["dropped"] == 0
     assert report["position"] >= 10 and report["velocity"] >= 10
     assert report["switches"] > 0, "two targets per command, yet ArduSub never switched its submode"
+
+
+def test_the_fake_controller_reports_its_submode_on_diagnostics(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Targets of chosen type masks, straight to the fake controller: its /diagnostics key-values follow them."""
+    require_built_workspace()
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from mavros_msgs.msg import PositionTarget
+
+    from uvms_ros import topics
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(private_domain_id()))
+    process = start([executable("uvms_bridge", "fake_controller"), "--ros-args",
+                     "-p", f"bridge_params_file:={share('uvms_bridge', 'config/bluerov2_5fn_arm.yaml')}"])
+    rclpy.init()
+    node = rclpy.create_node("fake_controller_probe")
+    reports: list[dict[str, str]] = []
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        reports.extend({kv.key: kv.value for kv in s.values} for s in msg.status
+                       if s.name == "fake_controller: ardusub v1")
+
+    node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diagnostics, topics.live_stream_qos())
+    target_pub = node.create_publisher(PositionTarget, "/mavros/setpoint_raw/local", 10)
+    # 5 posvel targets, then 1 with z ignored: ArduSub drops the whole position and flies velocity only
+    masks = [RAW_TYPE_MASK] * 5 + [RAW_TYPE_MASK | IGNORE_PZ]
+    try:
+        deadline = time.monotonic() + 40.0
+        while time.monotonic() < deadline and process.poll() is None and not target_pub.get_subscription_count():
+            rclpy.spin_once(node, timeout_sec=0.05)
+        for mask in masks:
+            target_pub.publish(PositionTarget(coordinate_frame=PositionTarget.FRAME_LOCAL_NED, type_mask=mask))
+            rclpy.spin_once(node, timeout_sec=0.05)
+        expected = {"submode": "velocity", "switches": "1", "targets": "6", "targets_posvel": "5",
+                    "targets_velocity": "1", "dropped": "0"}
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not (reports and expected.items() <= reports[-1].items()):
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+        output, _ = process.communicate(timeout=15)
+    assert reports, f"no submode status on /diagnostics:\n{output[-3000:]}"
+    assert expected.items() <= reports[-1].items(), reports[-1]
+    assert process.returncode == 0, output
+    assert "ArduSub guided submodes of v1: velocity, 6 targets, 1 switches" in output
