@@ -93,9 +93,13 @@ def test_raw_mode_refuses_what_it_cannot_send(key: str, value: object, reason: s
         parse_bridge_config(raw_params(**{key: value}), [SPATIAL])
 
 
-def test_separate_mode_refuses_a_setpoint_topic() -> None:
+def test_separate_mode_refuses_a_setpoint_topic_and_checks_its_twist_frame() -> None:
     with pytest.raises(BridgeConfigError, match="applies to setpoint: raw only"):
         parse_bridge_config(raw_params(setpoint="separate"), [SPATIAL])
+    params = raw_params(setpoint="separate", twist_frame="local")
+    del params["vehicles.v1.setpoint_topic"]
+    with pytest.raises(BridgeConfigError, match="'local' is not a twist frame"):
+        parse_bridge_config(params, [SPATIAL])
 
 
 # --------------------------------------------------------------------------- ArduSub's reading of a target
