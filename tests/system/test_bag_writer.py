@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -189,3 +190,24 @@ def test_bad_outputs_are_refused(tmp_path: Path) -> None:
         bag.create_bag(tmp_path / "zero", chunk_size=0)
     with pytest.raises(bag.BagConfigurationError):
         bag.create_bag(tmp_path / "rar", compression="rar")
+
+
+def test_a_full_disk_is_a_bag_output_error_naming_the_file(tmp_path: Path) -> None:
+    """/dev/full takes the open but fails every write with ENOSPC. A bag created on it, and a bag whose
+    file descriptor is turned to it mid-recording (a disk that fills after the start), fail each write
+    with a BagOutputError naming the file and the reason, never a bare OSError."""
+    require_built_workspace()
+    with pytest.raises(bag.BagOutputError, match=r"^cannot write /dev/full: No space left on device$"):
+        bag.BagWriter(Path("/dev/full"), None)  # its header
+    writer = bag.create_bag(tmp_path / "b")
+    writer.add_topic("/uvms/joint_states", "sensor_msgs/msg/JointState", [STREAM_QOS])
+    descriptor = next(int(fd.name) for fd in Path("/proc/self/fd").iterdir()
+                      if fd.resolve() == writer.path.resolve())
+    full = os.open("/dev/full", os.O_WRONLY)
+    os.dup2(full, descriptor)
+    os.close(full)
+    writer.write("/uvms/joint_states", serialize_message(sample(message_class("sensor_msgs/msg/JointState"), 1)), 1)
+    with pytest.raises(bag.BagOutputError, match=rf"^cannot write {writer.path}: No space left on device$"):
+        writer.flush()
+    with pytest.raises(bag.BagOutputError, match="No space left on device"):
+        writer.close()

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from uvms_bringup.run_suite import RunSummary, describe_exit
+from uvms_bringup.run_suite import describe_exit
+from uvms_bringup.run_summary import RunSummary
 
 
 def test_exit_descriptions_name_the_signal() -> None:

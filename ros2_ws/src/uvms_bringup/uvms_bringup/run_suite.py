@@ -7,14 +7,22 @@ writes every suite topic to ``<run>/bag``. In lockstep the sim advances one
 step per reference and exits 0 after the scenario's last step: that is the
 end of the run. Then mission and guidance get SIGINT, the recorder last. A
 node that dies before (or the sim ending with an error, or ``--timeout``)
-ends the run with a message naming it; the bag stays readable. The summary
-(``summary.txt`` and ``summary.json`` in the run folder, also printed) holds
-the max task error and closure residual (from ``/uvms/guidance_status``), the
-operating-state changes, wall time and real-time factor, and the bag's count
-check: mission, guidance and sim report on ``/diagnostics`` how many messages
-they published per topic when they stop
+ends the run with a message naming it; the bag stays readable. Every node
+is started with the parent-death signal (:mod:`uvms_bringup.processes`): a
+``run_suite`` killed with SIGKILL takes its nodes with it. The run folder
+is checked at start (created, 1 MiB written and synced: a read-only or full
+file system is refused on one line, exit 2). The summary
+(``summary.json`` and ``summary.txt`` in the run folder, also printed;
+:mod:`uvms_bringup.run_summary`) holds the max task error and closure
+residual (from ``/uvms/guidance_status``) against the scenario's
+``bounds``, the held ticks, every ERROR status and active-chain revision,
+the operating-state changes, wall time and real-time factor, and the bag's
+count check: mission, guidance and sim report on ``/diagnostics`` how many
+messages they published per topic when they stop
 (:class:`~uvms_ros.node_support.CountingNode`); a completed run whose bag
-holds fewer on any topic, or lacks a node's report, is not ok.
+holds fewer on any topic, or lacks a node's report, is not ok. A run that
+reached its end is ``run complete`` (exit 0) or ``completed with faults``
+(exit 5) by the rule of :mod:`uvms_core.outcome`.
 
 With ``--compose`` mission, guidance and sim run in one process
 (``uvms_bringup suite_container``, same nodes and parameters) whose exit ends the
@@ -29,26 +37,25 @@ and the open bag die with them), so their death still ends the run.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
 
+from uvms_bringup.processes import spawn
+from uvms_bringup.run_summary import RunSummary, summarise_bag, write_summary
 from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
-from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
+from uvms_core.outcome import EXIT_BAD_INPUT, EXIT_FAILED, judged, run_faults
 from uvms_core.scenario import ScenarioError, load_scenario
-from uvms_mission.bag import BagError, bag_info, decode_messages
+from uvms_mission.bag import BagError
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_ros import topics
-from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
+from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, StopRequest
 
 
 def node_command(node: SuiteNode) -> list[str]:
@@ -73,6 +80,7 @@ RECORDER_STOP_WITHIN = StopRequest(quiet=0.5).stop_within  # s the recorder may 
 MAX_RESTARTS = 3   # restarts of one node in a run (--restart)
 STOP_GRACE = 0.5   # s between the sim's end and stopping the other nodes (last messages reach the recorder)
 POLL = 0.05        # s between process checks
+PROBE_BYTES = 1 << 20  # written (and removed) in the run folder at start: a folder without 1 MiB free is refused
 SIGNAL_NAMES = {-s.value: s.name for s in signal.Signals}
 
 
@@ -108,86 +116,6 @@ def resolve_scenario(argument: Path | None) -> Path:
     return Path(get_package_share_directory("uvms_core")) / "scenarios" / DEFAULT_SCENARIO.name
 
 
-@dataclass
-class RunSummary:
-    """What a run leaves in ``summary.json`` (times in s; errors in m or rad)."""
-
-    scenario: str
-    outcome: str
-    ok: bool
-    ticks: int = 0
-    max_task_error: float = math.nan
-    max_closure_residual: float = math.nan
-    held_ticks: int = 0
-    guard_crossing_ticks: int = 0       # ticks whose plan reached a protected value (FLAG_GUARD_CROSSING)
-    operating_state_changes: list[str] = field(default_factory=list)
-    wall_time: float = math.nan         # of the sim's stepping (first tick to last)
-    total_wall_time: float = math.nan   # of the whole job, start-up and shut-down included
-    real_time_factor: float = math.nan  # simulated time / stepping wall time
-    bag: str = ""
-    bag_complete: bool = False
-    topic_counts: dict[str, int] = field(default_factory=dict)
-    published_counts: dict[str, int] = field(default_factory=dict)  # per topic, summed over the nodes' reports
-    counted_nodes: list[str] = field(default_factory=list)          # nodes whose published counts are in the bag
-    messages_lost: dict[str, int] = field(default_factory=dict)     # published − recorded, where positive
-    restarts: list[str] = field(default_factory=list)               # nodes restarted mid-run (--restart)
-
-    def lines(self) -> list[str]:
-        """The human-readable summary."""
-        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}"]
-        out += [f"restart: {entry}" for entry in self.restarts]
-        out += [f"ticks: {self.ticks}   max task error: {self.max_task_error:.3g}   "
-                f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}   "
-                f"guard crossings: {self.guard_crossing_ticks}",
-                f"operating-state changes: {len(self.operating_state_changes)}"]
-        out += [f"  {change}" for change in self.operating_state_changes]
-        out.append(f"wall time: {self.wall_time:.3f} s stepping, {self.total_wall_time:.3f} s in all; "
-                   f"real-time factor {self.real_time_factor:.1f}")
-        out.append(f"bag {self.bag}: {sum(self.topic_counts.values())} messages on {len(self.topic_counts)} topics, "
-                   f"{'complete' if self.bag_complete else 'TRUNCATED (python -m uvms_mission.bag recover <bag>)'}")
-        out += [f"  {topic:32} {count:8d}" for topic, count in sorted(self.topic_counts.items())]
-        lost = ", ".join(f"{topic} {count}" for topic, count in sorted(self.messages_lost.items())) or "none"
-        out.append(f"publisher counts of {', '.join(self.counted_nodes) or 'no node'}: "
-                   f"{sum(self.published_counts.values())} published, lost in the bag: {lost}")
-        return out
-
-
-def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> None:
-    """Fill ``summary`` from the bag of a run in ``namespace`` (works on a truncated bag)."""
-    info = bag_info(bag_dir)
-    summary.bag, summary.bag_complete = str(info.path), info.complete
-    summary.topic_counts = {topic.name: topic.message_count for topic in info.topics}
-    status_topic, state_topic, diagnostics_topic = (
-        topics.qualified(topic, namespace) for topic in (topics.GUIDANCE_STATUS, topics.OPERATING_STATE,
-                                                          topics.DIAGNOSTICS))
-    task_errors, residuals = [], []
-    for message, decoded in decode_messages(bag_dir):
-        if message.topic == status_topic:
-            task_errors.append(decoded.task_error)
-            residuals.append(decoded.closure_residual)
-            summary.held_ticks += bool(decoded.flags & FLAG_HOLD)
-            summary.guard_crossing_ticks += bool(decoded.flags & FLAG_GUARD_CROSSING)
-        elif message.topic == state_topic:
-            states = ", ".join(f"{s.system}: {s.state_name}" for s in decoded.systems)
-            summary.operating_state_changes.append(f"revision {decoded.chain_revision}: {states}")
-        elif message.topic == diagnostics_topic:
-            for status in decoded.status:
-                values = {kv.key: kv.value for kv in status.values}
-                if status.message == CountingNode.PUBLISHED:
-                    summary.counted_nodes.append(status.name.split(":")[0])
-                    for topic, count in values.items():
-                        summary.published_counts[topic] = summary.published_counts.get(topic, 0) + int(count)
-                if "real_time_factor" in values:
-                    summary.ticks = int(values["ticks"])
-                    summary.wall_time = float(values["wall_time"])
-                    summary.real_time_factor = float(values["real_time_factor"])
-    summary.messages_lost = {topic: count - summary.topic_counts.get(topic, 0)
-                             for topic, count in summary.published_counts.items()
-                             if count > summary.topic_counts.get(topic, 0)}
-    summary.max_task_error = max(task_errors, default=math.nan)
-    summary.max_closure_residual = max(residuals, default=math.nan)
-
-
 def _supervise(processes: dict[str, subprocess.Popen[bytes]], ends_run: str, timeout: float,
                restart: dict[str, list[str]], restarts: list[str]) -> tuple[bool, str]:
     """Wait for ``ends_run`` to end the run; (ok, outcome) naming the node that ended it otherwise.
@@ -214,7 +142,7 @@ def _supervise(processes: dict[str, subprocess.Popen[bytes]], ends_run: str, tim
                 restarts.append(f"{name} restarted {time.monotonic() - started:.2f} s into the job "
                                 f"({describe_exit(code)})")
                 print(f"run_suite: {restarts[-1]}", flush=True)
-                processes[name] = subprocess.Popen(restart[name])
+                processes[name] = spawn(restart[name])
                 continue
             return False, f"node {name} died mid-run ({describe_exit(code)}); run stopped"
         time.sleep(POLL)
@@ -259,7 +187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     started = time.monotonic()
     try:
         scenario = resolve_scenario(args.scenario)
-        name = load_scenario(scenario).spec.name
+        spec = load_scenario(scenario).spec
+        name, bounds = spec.name, spec.bounds
         stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
         run_dir = args.output if args.output is not None else Path("runs") / f"{scenario.stem}-{stamp}"
         bag_dir = run_dir / "bag"
@@ -281,10 +210,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if bag_dir.exists() and any(bag_dir.iterdir()):
         parser.error(f"{bag_dir} already holds a bag; choose another --output")
-    run_dir.mkdir(parents=True, exist_ok=True)
+    unwritable = check_output_folder(run_dir)
+    if unwritable:
+        print(f"run_suite: {unwritable}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     # The recorder starts first and stops last, so it sees the whole run.
-    recording = {n: subprocess.Popen(c) for n, c in recorder.items()}
-    processes = {n: subprocess.Popen(c) for n, c in commands.items()}
+    recording = {n: spawn(c) for n, c in recorder.items()}
+    processes = {n: spawn(c) for n, c in commands.items()}
     restarts: list[str] = []
     supervised = {**recording, **processes}  # restarted nodes replace their dead process here
     try:
@@ -294,31 +226,67 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         _stop({n: p for n, p in supervised.items() if n not in recording})
         _stop(recording, timeout=RECORDER_STOP_WITHIN + 1.0)  # it first takes what is still on its way
-    summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started, restarts=restarts)
+    summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started, restarts=restarts,
+                         task_bound=bounds.task, closure_bound=bounds.closure)
     try:
         summarise_bag(summary, bag_dir, namespace)
     except BagError as error:
-        summary.ok, summary.outcome = False, f"{outcome}; bag {bag_dir} unreadable: {error}"
-    uncounted = sorted(set(COUNTING_NODES) - set(summary.counted_nodes))
-    if ok and not summary.bag_complete:
-        summary.ok, summary.outcome = False, f"{outcome}, but the bag is incomplete"
-    elif ok and (summary.messages_lost or uncounted):
-        summary.ok = False
-        summary.outcome = (f"{outcome}, but the bag lacks messages the nodes published: {summary.messages_lost}"
-                           if summary.messages_lost else f"{outcome}, but no published counts from {uncounted}")
-    elif ok and summary.guard_crossing_ticks:
-        summary.ok = False
-        summary.outcome = (f"{outcome}, but {summary.guard_crossing_ticks} ticks planned a reference that reaches a "
-                           "protected value (FLAG_GUARD_CROSSING; /diagnostics names it)")
-    text = "\n".join(summary.lines())
-    (run_dir / "summary.txt").write_text(text + "\n")
-    (run_dir / "summary.json").write_text(json.dumps(asdict(summary), indent=2, allow_nan=True) + "\n")
-    print(text)
+        ok, summary.outcome = False, f"{outcome}; bag {bag_dir} unreadable: {error}"
+    judge_run(summary, ok)
+    written = write_summary(run_dir, summary)
+    print("\n".join(summary.lines()))
     print(f"run folder: {run_dir}")
+    reviewed = True
     if not args.no_review and summary.bag_complete:
         reviewed = _review(run_dir, scenario, not args.no_animation)
-        summary.ok = summary.ok and reviewed
-    return 0 if summary.ok else 1
+    return summary.exit_code if reviewed and written else EXIT_FAILED
+
+
+def check_output_folder(run_dir: Path) -> str | None:
+    """Why the run folder cannot take the run (it cannot be created, or :data:`PROBE_BYTES` cannot be
+    written and synced to it: a read-only or full file system); None when it can."""
+    probe = run_dir / ".write-probe"
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        with open(probe, "wb") as handle:
+            handle.write(bytes(PROBE_BYTES))
+            handle.flush()
+            os.fsync(handle.fileno())
+    except OSError as error:
+        return f"cannot write to the run folder {run_dir}: {error.strerror or error} (choose another --output)"
+    finally:
+        try:
+            probe.unlink(missing_ok=True)
+        except OSError:
+            pass
+    return None
+
+
+def judge_run(summary: RunSummary, reached_end: bool) -> None:
+    """Set the outcome, ``ok``, faults and exit code of a filled ``summary``.
+
+    A run that did not reach its end keeps its outcome (exit 1). One that did
+    fails (exit 1) when its bag is incomplete, lacks messages the nodes
+    published or a node's published counts; otherwise it is judged by
+    :func:`uvms_core.outcome.run_faults` (``run complete``, exit 0, or
+    ``completed with faults``, exit 5). The faults are listed in every case.
+    """
+    summary.faults = run_faults(summary.held_ticks, summary.guard_crossing_ticks, summary.max_task_error,
+                                summary.max_closure_residual, summary.task_bound, summary.closure_bound,
+                                summary.error_statuses)
+    uncounted = sorted(set(COUNTING_NODES) - set(summary.counted_nodes))
+    summary.ok, summary.exit_code = False, EXIT_FAILED
+    if not reached_end:
+        return
+    if not summary.bag_complete:
+        summary.outcome = f"{summary.outcome}, but the bag is incomplete"
+    elif summary.messages_lost or uncounted:
+        summary.outcome = (f"{summary.outcome}, but the bag lacks messages the nodes published: "
+                           f"{summary.messages_lost}" if summary.messages_lost
+                           else f"{summary.outcome}, but no published counts from {uncounted}")
+    else:
+        summary.outcome, summary.exit_code = judged(summary.faults)
+        summary.ok = not summary.faults
 
 
 def _review(run_dir: Path, scenario: Path, animation: bool) -> bool:

@@ -16,7 +16,9 @@ messages written during the switch may be missing. Each channel records the
 QoS its publishers offer. At Ctrl-C (SIGINT or SIGTERM) the recorder first
 takes what is still on its way, until no message came for 0.5 s (at most
 10 s; a second Ctrl-C stops at once), then closes the bag cleanly; a killed
-recorder leaves every flushed chunk readable.
+recorder leaves every flushed chunk readable. A bag that cannot be written
+on (a full disk, a folder turned read-only) stops the recording with one
+FATAL line and exit code 1; the file reads up to its last complete chunk.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from __future__ import annotations
 import importlib
 import time
 from pathlib import Path
+from typing import Callable
 
 import rclpy.logging
 from rclpy.clock import Clock, ClockType
@@ -45,6 +48,7 @@ from uvms_core.errors import UvmsError
 from uvms_mission.bag import (
     DEFAULT_CHUNK_SIZE,
     BagError,
+    BagOutputError,
     QosProfileRecord,
     UnknownMessageTypeError,
     create_bag,
@@ -83,6 +87,7 @@ LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.
 # (KEEP_ALL), so a recorder that falls behind under load loses nothing while the
 # publishers' own history still holds the sample.
 RECORD_HISTORY = HistoryPolicy.KEEP_ALL
+EXIT_OUTPUT_FAILED = 1  # the bag could not be written on (a full disk, say): recording stopped
 GRAPH_POLL_PERIOD = 0.5  # s (wall time) between graph look-ups (waiting topics, offers, incompatible publishers)
 
 
@@ -159,6 +164,7 @@ class RecorderNode(Node):
 
     def __init__(self) -> None:
         super().__init__("uvms_recorder")
+        self.exit_code: int | None = None  # set when the bag output fails: the end of the recording
         requested = list(declare(self, "topics", SUITE_TOPICS, "topics to record (suite topics of a fixed type "
                                  "subscribed at start, the others once a publisher appears)"))
         output = str(declare(self, "output", "", "bag folder (metadata.yaml + <folder>_0.mcap); empty: "
@@ -193,7 +199,7 @@ class RecorderNode(Node):
         # Wall-time timers: under use_sim_time a node timer follows /clock, which may stall or never start.
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(GRAPH_POLL_PERIOD, self._poll_graph, clock=wall)
-        self.create_timer(flush_period, self._bag.flush, clock=wall)
+        self.create_timer(flush_period, lambda: self._to_bag(self._bag.flush), clock=wall)
         self.get_logger().info(
             f"recording {len(resolved)} topics to {output} (chunks of {chunk_size} B, {compression})"
         )
@@ -264,7 +270,19 @@ class RecorderNode(Node):
         self._last_message = time.monotonic()
         if not self._bag.has_topic(topic):
             self._bag.add_topic(topic, self._types[topic], self._offered_qos(topic))
-        self._bag.write(topic, data, self.get_clock().now().nanoseconds)
+        self._to_bag(lambda: self._bag.write(topic, data, self.get_clock().now().nanoseconds))
+
+    def _to_bag(self, write: Callable[[], None]) -> None:
+        """``write()`` to the bag; when the output fails (a full disk, say), a one-line FATAL and the end of
+        the recording (exit code :data:`EXIT_OUTPUT_FAILED`; the bag reads up to its last complete chunk)."""
+        if self.exit_code is not None:
+            return
+        try:
+            write()
+        except BagOutputError as error:
+            self.get_logger().fatal(f"recording stopped: {error} (the bag reads up to its last complete chunk; "
+                                    f"python -m uvms_mission.bag recover {self._bag.path.parent})")
+            self.exit_code = EXIT_OUTPUT_FAILED
 
     def destroy_node(self) -> None:
         """Close the bag (silent topics listed with their last seen offers), then destroy the node.

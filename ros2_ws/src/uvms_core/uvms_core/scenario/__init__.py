@@ -40,6 +40,7 @@ from .schema import (
                      CHAIN_PARAMS,
                      FIXED_DOF,
                      VIRTUAL_CHAIN_TYPES,
+                     BoundsSpec,
                      ChainSpec,
                      ConstGenerator,
                      DHRow,
@@ -66,5 +67,5 @@ __all__ = [
     "suite_chain_library", "DEFAULT_SCENARIO", "Locator", "Scenario", "load_scenario", "parse_scenario",
     "resolve_scenario_file", "CHAIN_PARAMS", "FIXED_DOF", "VIRTUAL_CHAIN_TYPES", "ChainSpec", "ConstGenerator", "DHRow",
     "DHSerialParams", "Generator", "JointKinds", "Mount", "NoParams", "PlanarSerialParams", "PlantSpec", "ScenarioSpec",
-    "SegmentsGenerator", "StateSpec", "SystemSpec", "TimeSpec", "UrdfParams", "WaypointGenerator",
+    "SegmentsGenerator", "StateSpec", "SystemSpec", "TimeSpec", "UrdfParams", "WaypointGenerator", "BoundsSpec",
 ]

@@ -239,6 +239,19 @@ class PlantSpec(_Strict):
     parameters: dict[str, Any] = Field(default_factory=dict)
 
 
+class BoundsSpec(_Strict):
+    """Largest errors a completed run may show and still count as ``run complete`` (``run_suite``).
+
+    ``task``: max over the ticks of guidance's task error ‖wrap(q_d − q_a)‖ over the primaries (m or
+    rad, one norm); ``closure``: max of guidance's closure residual from position kinematics (m or
+    rad). The defaults hold every shipped scenario on the kinematic plant with a margin of 20 or more
+    (its largest: 4.3e-4 task error and 4.2e-4 closure residual, §7.3.2).
+    """
+
+    task: PositiveFloat = 0.02
+    closure: PositiveFloat = 0.01
+
+
 class ScenarioSpec(_Strict):
     """Root of a scenario file (schema version 1)."""
 
@@ -257,3 +270,4 @@ class ScenarioSpec(_Strict):
     joins: list[JoinSpec] = Field(default_factory=list)
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     plant: PlantSpec = Field(default_factory=PlantSpec)
+    bounds: BoundsSpec = Field(default_factory=BoundsSpec)

@@ -110,7 +110,7 @@ class BagWriter:
         self._start_time: int | None = None
         self._end_time = 0
         self._closed = False
-        self._writer.flush()
+        self._write_file(self._writer.flush)
         self._write_metadata_file()
 
     @property
@@ -178,7 +178,7 @@ class BagWriter:
         """
         if self._pending_bytes == 0:
             return
-        self._writer.flush()
+        self._write_file(self._writer.flush)
         self._pending_bytes = 0
         self._write_metadata_file()
 
@@ -187,14 +187,22 @@ class BagWriter:
         if self._closed:
             return
         self._closed = True
-        self._writer.flush()
+        self._write_file(self._writer.flush)
         self._writer.add_metadata(
             ROSBAG2_METADATA_RECORD,
             {SERIALIZED_METADATA_KEY: dump_metadata(self.bag_metadata()), "ROS_DISTRO": ROS_DISTRO},
         )
-        self._writer.finish()
-        self._file.close()
+        self._write_file(self._writer.finish)
+        self._write_file(self._file.close)
         self._write_metadata_file()
+
+    def _write_file(self, write: Any) -> None:
+        """``write()`` to the MCAP file; an OS error (a full disk, say) as :class:`BagOutputError`. The file
+        then ends after its last complete chunk or within the one being written: readable up to there."""
+        try:
+            write()
+        except OSError as error:
+            raise BagOutputError(f"cannot write {self._mcap_path}: {error.strerror or error}") from None
 
     def __enter__(self) -> BagWriter:
         return self
