@@ -16,7 +16,11 @@ Memory growth of a node = RSS at the end − RSS after the warm-up
 (``--warmup`` s: imports, scene build, DDS discovery and the first chunks of
 the bag are done by then). The bound: growth ≤ ``--bound-mib`` MiB (default
 16) per node over the soak. Exit 1 if any node exceeds it, dies, or guidance
-stops answering; else 0. Run in ``./uvms shell`` (or after
+stops answering. Otherwise the run is judged as the main job's
+(:mod:`uvms_core.outcome`): ``passed`` (exit 0) only when no tick held after
+guidance's first solved one, the errors are within the scenario's
+``bounds`` and no ERROR status was seen; else ``completed with faults``
+(exit 5, the faults listed). Run in ``./uvms shell`` (or after
 ``source scripts/env.sh``)::
 
     python scripts/soak.py --minutes 10
@@ -43,6 +47,15 @@ from pathlib import Path
 from uvms_bringup.run_suite import node_command as suite_node_command
 from uvms_bringup.suite import SuiteNode
 from uvms_core.guidance_core import FLAG_HOLD
+from uvms_core.outcome import (
+    COMPLETED_WITH_FAULTS,
+    EXIT_COMPLETED_WITH_FAULTS,
+    ErrorStatus,
+    holds_after_first_solve,
+    largest,
+    run_faults,
+)
+from uvms_core.scenario import load_scenario
 
 ROOT = Path(os.environ.get("UVMS_ROOT", Path(__file__).resolve().parents[1]))
 SCENARIO = ROOT / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
@@ -106,13 +119,14 @@ def node_command(package: str, executable: str, params: str, *overrides: str) ->
 
 
 class Probe:
-    """Counts guidance statuses (held or not) and ERROR diagnostics in a thread of this process."""
+    """Counts guidance statuses (held or not, largest errors), ERROR diagnostics and active-chain revisions
+    (with the publishers the graph shows on the topic) in a thread of this process."""
 
     def __init__(self) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
-        from uvms_msgs.msg import GuidanceStatus
+        from uvms_msgs.msg import ActiveChain, GuidanceStatus
 
         from uvms_ros import topics
 
@@ -121,11 +135,17 @@ class Probe:
         self.node = rclpy.create_node("soak_probe")
         self.statuses = 0
         self.held = 0
-        self.errors: list[str] = []
+        self.holds: list[bool] = []         # per status, in arrival order: held
+        self.task_errors: list[float] = []
+        self.residuals: list[float] = []
+        self.errors: list[ErrorStatus] = []
+        self.revisions: dict[int, set[str]] = {}  # revision → publishers on the topic when it arrived
         self.last_status = time.monotonic()
         self.node.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, self._on_status, topics.live_stream_qos())
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
                                       topics.live_stream_qos())
+        self._chain_topic = self.node.resolve_topic_name(topics.ACTIVE_CHAIN)
+        self.node.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
         self._executor = SingleThreadedExecutor()
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -142,13 +162,30 @@ class Probe:
     def _on_status(self, msg) -> None:
         self.statuses += 1
         self.held += bool(msg.flags & FLAG_HOLD)
+        self.holds.append(bool(msg.flags & FLAG_HOLD))
+        self.task_errors.append(msg.task_error)
+        self.residuals.append(msg.closure_residual)
         self.last_status = time.monotonic()
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
             level = status.level if isinstance(status.level, int) else int.from_bytes(status.level, "little")
             if level >= ERROR:
-                self.errors.append(f"{status.name}: {status.message}")
+                self.errors.append(ErrorStatus(status.name.split(":")[0], status.message,
+                                               {kv.key: kv.value for kv in status.values}))
+
+    def _on_chain(self, msg) -> None:
+        publishers = {f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+                      for info in self.node.get_publishers_info_by_topic(self._chain_topic)}
+        self.revisions.setdefault(int(msg.revision), set()).update(publishers)
+
+    def faults(self, task_bound: float, closure_bound: float) -> list[str]:
+        """The main job's faults (:func:`uvms_core.outcome.run_faults`) of what the probe saw; holds count
+        from guidance's first solved tick on."""
+        solved = [error for error, held in zip(self.task_errors, self.holds) if not held]
+        return run_faults(holds_after_first_solve(self.holds), 0, largest(solved),
+                          largest(r for r, held in zip(self.residuals, self.holds) if not held),
+                          task_bound, closure_bound, self.errors)
 
     def close(self) -> None:
         """Shut rclpy down, join the spinning thread and destroy the probe's node."""
@@ -259,8 +296,12 @@ def main(argv: list[str] | None = None) -> int:
     elapsed = time.monotonic() - started
     failed = False
     print(f"soak: {elapsed:.0f} s of wall time; guidance statuses {probe.statuses} ({probe.held} held, "
-          f"{probe.statuses / max(elapsed, 1e-9):.1f}/s); ERROR diagnostics {len(probe.errors)}"
-          + (f" (first: {probe.errors[0]})" if probe.errors else ""))
+          f"{probe.statuses / max(elapsed, 1e-9):.1f}/s); ERROR diagnostics {len(probe.errors)}")
+    for status in probe.errors[:20]:
+        print(f"  ERROR {status.node}: {status.message} {status.values or ''}")
+    print("soak: active-chain revisions: " + (", ".join(
+        f"{revision} (published by {', '.join(sorted(publishers)) or 'unknown'})"
+        for revision, publishers in sorted(probe.revisions.items())) or "none"))
     print(f"{'node':10} {'RSS start':>10} {'at warm-up':>11} {'end':>9} {'max':>9} {'growth':>9} {'bound':>8} "
           f"{'trend':>12} {'CPU avg':>8}  verdict")
     for name, s in samples.items():
@@ -291,10 +332,15 @@ def main(argv: list[str] | None = None) -> int:
     if bag.is_dir():
         size = sum(f.stat().st_size for f in bag.iterdir())
         print(f"soak: bag {bag}: {size / 1e6:.1f} MB")
-    print(f"soak: {'FAILED' if failed else 'passed'}: memory growth per node against {args.bound_mib:g} MiB")
-    if args.output is None and not failed:
+    bounds = load_scenario(scenario).spec.bounds
+    faults = probe.faults(bounds.task, bounds.closure)
+    for fault in faults:
+        print(f"soak: fault: {fault}")
+    verdict = "FAILED" if failed else COMPLETED_WITH_FAULTS if faults else "passed"
+    print(f"soak: {verdict}: memory growth per node against {args.bound_mib:g} MiB")
+    if args.output is None and not failed and not faults:
         shutil.rmtree(folder, ignore_errors=True)
-    return 1 if failed else 0
+    return 1 if failed else EXIT_COMPLETED_WITH_FAULTS if faults else 0
 
 
 if __name__ == "__main__":

@@ -12,6 +12,8 @@ import pytest
 
 from support.ros_env import require_built_workspace
 from uvms_bridge.realtime_run import FLAG_HOLD, FLAG_STALE_INPUT, RunRecord, run_realtime, share
+from uvms_core.outcome import COMPLETED_WITH_FAULTS, EXIT_COMPLETED_WITH_FAULTS
+from uvms_core.scenario import load_scenario, resolve_scenario_file
 
 pytestmark = pytest.mark.dds
 
@@ -19,12 +21,13 @@ RATE = 200.0                # Hz, the scenario's step is 5 ms
 STALE_TIMEOUT = 1.5 / RATE  # s: guidance holds at most stale_timeout + one timer period after the last q_a
 STOP_AFTER = 3.5            # s after the first tick
 DURATION = 4.5              # s after the first tick
+SCENARIO = "package://uvms_bridge/scenarios/bluerov2_5fn_arm.yaml"
 
 
 @pytest.fixture(scope="module")
 def run() -> RunRecord:
     require_built_workspace()
-    return run_realtime("package://uvms_bridge/scenarios/bluerov2_5fn_arm.yaml",
+    return run_realtime(SCENARIO,
                         share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"), RATE, STALE_TIMEOUT, DURATION,
                         stop_feedback_after=STOP_AFTER)
 
@@ -91,3 +94,14 @@ def test_stopped_feedback_makes_guidance_hold(run: RunRecord) -> None:
     latency = final[0][0].arrival - last_input
     print(f"\nhold reported {latency * 1e3:.1f} ms = {latency * RATE:.2f} ticks after guidance's last q_a "
           f"(stale_timeout {STALE_TIMEOUT * 1e3:.1f} ms = {STALE_TIMEOUT * RATE:.1f} ticks)")
+
+
+def test_a_run_whose_feedback_was_cut_completed_with_faults(run: RunRecord) -> None:
+    """The main job's rule on the realtime run: guidance held once the feedback stopped, so the run is not
+    'run complete' (exit 5, the held ticks named)."""
+    bounds = load_scenario(resolve_scenario_file(SCENARIO)).spec.bounds
+    outcome, code, faults = run.judge(bounds.task, bounds.closure)
+    assert (outcome, code) == (COMPLETED_WITH_FAULTS, EXIT_COMPLETED_WITH_FAULTS), faults
+    final_holds = len(run.statuses) - 1 - max(i for i, s in enumerate(run.statuses) if not s.flags & FLAG_HOLD)
+    held = int(next(f for f in faults if f.endswith("ticks held (FLAG_HOLD)")).split()[0])
+    assert held >= final_holds > 0, (held, final_holds)

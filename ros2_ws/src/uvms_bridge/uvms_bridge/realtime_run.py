@@ -5,12 +5,14 @@ workspace as separate processes (mission and guidance with
 ``use_sim_time: false``, guidance in ``mode: realtime`` at ``rate`` Hz), a
 probe node in this process that records, with their monotonic arrival times,
 ``/uvms/guidance_status``, ``/uvms/joint_states`` and
-``/uvms/reference_joint_states``; optionally it cuts the fake controller's
+``/uvms/reference_joint_states``, and every ERROR status on ``/diagnostics``; optionally it cuts the fake controller's
 feedback (``fake_controller/stop``) at a given time after the first tick,
 optionally kills the bridge (SIGKILL) at a given time and starts it again,
 optionally routes one input of one process through a relay process (a fault
-injector: :class:`Relay`), and stops everything (SIGINT) at the end. Used by ``tests/system`` and
-``scripts/bench_realtime.py``; needs the environment of ``scripts/env.sh``.
+injector: :class:`Relay`), and stops everything (SIGINT) at the end. :meth:`RunRecord.judge` judges the
+run as the main job's (:mod:`uvms_core.outcome`: no held tick after the first solved one, errors within
+the scenario's bounds, no ERROR status). Used by ``tests/system`` and ``scripts/bench_realtime.py``;
+needs the environment of ``scripts/env.sh``.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 import numpy as np
 
 from uvms_core.messages import FLAG_HOLD, FLAG_STALE_INPUT
+from uvms_core.outcome import ErrorStatus, holds_after_first_solve, judged, largest, run_faults
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -37,13 +40,15 @@ SEQUENCED_TOPIC = "/uvms/joint_states_sequenced"
 
 @dataclass
 class Status:
-    """One GuidanceStatus as received: arrival (monotonic s), stamp (ns), flags, task error, message."""
+    """One GuidanceStatus as received: arrival (monotonic s), stamp (ns), flags, task error, message,
+    closure residual (m or rad)."""
 
     arrival: float
     stamp_ns: int
     flags: int
     task_error: float
     message: str
+    closure_residual: float = 0.0
 
 
 @dataclass
@@ -69,6 +74,17 @@ class RunRecord:
     restart_time: float | None = None    # monotonic s when the bridge was killed and started again
     outputs: dict[str, str] = field(default_factory=dict)
     return_codes: dict[str, int | None] = field(default_factory=dict)
+    errors: list[ErrorStatus] = field(default_factory=list)              # ERROR statuses on /diagnostics
+
+    def judge(self, task_bound: float, closure_bound: float) -> tuple[str, int, list[str]]:
+        """(outcome, exit code, faults) of the run by :mod:`uvms_core.outcome`, from the statuses as they
+        arrived: holds from guidance's first solved tick on, the largest errors of the solved ticks, the
+        ERROR statuses. ``run complete`` (0) or ``completed with faults`` (5)."""
+        solved = [s for s in self.statuses if not s.flags & FLAG_HOLD]
+        faults = run_faults(holds_after_first_solve(bool(s.flags & FLAG_HOLD) for s in self.statuses), 0,
+                            largest(s.task_error for s in solved), largest(s.closure_residual for s in solved),
+                            task_bound, closure_bound, self.errors)
+        return (*judged(faults), faults)
 
     def first_hold_after(self, t: float, flags: int = FLAG_HOLD | FLAG_STALE_INPUT) -> Status | None:
         """The first status arriving after ``t`` with all of ``flags``."""
@@ -180,6 +196,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     """
     if restart_bridge_after is not None and stop_feedback_after is not None:
         raise ValueError("restart_bridge_after and stop_feedback_after cannot be combined")
+    from diagnostic_msgs.msg import DiagnosticArray
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
     from uvms_msgs.msg import GuidanceStatus
@@ -227,7 +244,16 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
 
     def on_status(msg: GuidanceStatus) -> None:
         with lock:
-            record.statuses.append(Status(time.monotonic(), stamp(msg), msg.flags, msg.task_error, msg.message))
+            record.statuses.append(Status(time.monotonic(), stamp(msg), msg.flags, msg.task_error, msg.message,
+                                          msg.closure_residual))
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            level = status.level if isinstance(status.level, int) else int.from_bytes(status.level, "little")
+            if level >= 2:  # DiagnosticStatus.ERROR
+                with lock:
+                    record.errors.append(ErrorStatus(status.name.split(":")[0], status.message,
+                                                     {kv.key: kv.value for kv in status.values}))
 
     def joint_recorder(target: list[ReceivedJointState]):
         def on_joint_state(msg: JointState) -> None:
@@ -238,6 +264,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
 
     def subscribe(probe: Node) -> None:
         probe.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, on_status, topics.live_stream_qos())
+        probe.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diagnostics, topics.live_stream_qos())
         probe.create_subscription(JointState, topics.JOINT_STATES, joint_recorder(record.actual),
                                   topics.live_stream_qos())
         probe.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, joint_recorder(record.references),

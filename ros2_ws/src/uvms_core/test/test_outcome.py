@@ -14,6 +14,7 @@ from uvms_core.outcome import (
     ErrorStatus,
     HoldEpisode,
     hold_episodes,
+    holds_after_first_solve,
     judged,
     largest,
     run_faults,
@@ -62,3 +63,8 @@ def test_bounds_default_and_are_validated(tmp_path: Path) -> None:
     bad.write_text(f"extends: {DEFAULT_SCENARIO}\nbounds: {{task: -1.0}}\n")
     with pytest.raises(ScenarioError, match="bounds.task"):
         load_scenario(bad)
+
+
+def test_realtime_holds_count_from_the_first_solved_tick() -> None:
+    assert holds_after_first_solve([True, True, False, False, True, False, True]) == 2
+    assert holds_after_first_solve([True, True]) == 2  # never solved: every hold counts

@@ -74,6 +74,19 @@ def hold_episodes(ticks: Iterable[tuple[float, bool, str]]) -> list[HoldEpisode]
     return episodes
 
 
+def holds_after_first_solve(held: Iterable[bool]) -> int:
+    """Held ticks of a realtime run, in tick order, from its first solved tick on: the ticks before guidance
+    first had joint states and a reference hold by design (start-up), every later hold is a fault. A run
+    that never solved a tick counts every tick it held."""
+    solved = False
+    before = after = 0
+    for is_held in held:
+        solved = solved or not is_held
+        after += solved and is_held
+        before += not solved
+    return after if solved else before
+
+
 def largest(values: Iterable[float]) -> float:
     """max of ``values``; NaN when there are none, and the first non-finite value when one is not finite."""
     out = math.nan
