@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
-from uvms_bringup.run_suite import describe_exit
+from uvms_bringup.run_suite import check_output_folder, describe_exit
 from uvms_bringup.run_summary import RunSummary
 
 
@@ -26,3 +27,11 @@ def test_summary_lines_hold_the_figures() -> None:
 def test_truncated_bag_says_how_to_recover() -> None:
     text = "\n".join(RunSummary("x", "node died", False, wall_time=math.nan).lines())
     assert "TRUNCATED" in text and "recover" in text
+
+
+def test_the_run_folder_is_probed_and_left_clean(tmp_path: Path) -> None:
+    assert check_output_folder(tmp_path / "run") is None
+    assert list((tmp_path / "run").iterdir()) == []  # the probe is removed
+    (tmp_path / "file").write_text("x")
+    assert check_output_folder(tmp_path / "file" / "run") == (
+        f"cannot write to the run folder {tmp_path / 'file' / 'run'}: Not a directory (choose another --output)")

@@ -293,7 +293,7 @@ def _review(run_dir: Path, scenario: Path, animation: bool) -> bool:
     """Review the run's bag into ``<run>/review`` and print its KPI table; False when it fails."""
     try:
         result = review(run_dir / "bag", run_dir / "review", scenario, animation=animation)
-    except ReviewError as error:
+    except (ReviewError, OSError) as error:  # OSError: the run folder full or read-only by now
         print(f"review failed: {error}", file=sys.stderr)
         return False
     print(kpi_table(result.kpis))
