@@ -1,7 +1,9 @@
 """The main job's summary: what its bag recorded, judged by :mod:`uvms_core.outcome`, and where it is written.
 
 :func:`summarise_bag` reads a run's bag (complete or truncated): guidance's
-task error, closure residual and held ticks (``/uvms/guidance_status``), the
+task error, closure residual, held ticks and guard crossings
+(``/uvms/guidance_status``, one status per tick stamp: a tick answered
+again counts once), the
 operating-state changes, every active-chain revision, every ERROR status and
 the nodes' published counts (``/diagnostics``), and the sim's final report.
 The tick count is the sim's report, or, when the sim ended without one (a
@@ -115,6 +117,7 @@ def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> No
                                                           topics.DIAGNOSTICS, topics.ACTIVE_CHAIN,
                                                           topics.JOINT_STATES))
     statuses: dict[int, tuple[float, float, bool, str]] = {}  # by stamp: task error, residual, held, message
+    crossing: dict[int, bool] = {}                            # by stamp: FLAG_GUARD_CROSSING
     revisions: dict[tuple[int, str], int] = {}
     joint_stamps: set[int] = set()
     sim_ticks: int | None = None
@@ -122,7 +125,7 @@ def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> No
         if message.topic == status_topic:
             statuses[_stamp(decoded.header)] = (decoded.task_error, decoded.closure_residual,
                                                 bool(decoded.flags & FLAG_HOLD), decoded.message)
-            summary.guard_crossing_ticks += bool(decoded.flags & FLAG_GUARD_CROSSING)
+            crossing[_stamp(decoded.header)] = bool(decoded.flags & FLAG_GUARD_CROSSING)
         elif message.topic == joints_topic:
             joint_stamps.add(_stamp(decoded.header))
         elif message.topic == chain_topic:
@@ -156,6 +159,7 @@ def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> No
     summary.max_task_error = largest(error for error, _, _, _ in ordered)
     summary.max_closure_residual = largest(residual for _, residual, _, _ in ordered)
     summary.held_ticks = sum(held for _, _, held, _ in ordered)
+    summary.guard_crossing_ticks = sum(crossing.values())
     episodes = hold_episodes((stamp / 1e9, statuses[stamp][2], statuses[stamp][3]) for stamp in sorted(statuses))
     summary.hold_episodes = [episode.describe() for episode in episodes[:MAX_LISTED]]
     if len(episodes) > MAX_LISTED:
