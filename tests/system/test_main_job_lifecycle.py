@@ -11,7 +11,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
 import pytest
 
@@ -44,7 +44,7 @@ def _kill(pids: list[int]) -> None:
 
 
 @pytest.fixture
-def mount(tmp_path: Path) -> Iterator[callable]:
+def mount(tmp_path: Path) -> Iterator[Callable[[str], Path]]:
     """``mount(options)``: a tmpfs mounted with ``options`` on a new folder, unmounted at the end."""
     mounted: list[Path] = []
 
@@ -120,7 +120,8 @@ def test_a_guidance_stalled_past_the_reference_timeout_leaves_the_recorded_ticks
 
 
 @pytest.mark.parametrize("options", ["size=4m,ro", "size=256k"], ids=["read-only", "full"])
-def test_a_run_folder_that_cannot_be_written_is_refused_at_start(tmp_path: Path, mount, options: str) -> None:
+def test_a_run_folder_that_cannot_be_written_is_refused_at_start(tmp_path: Path, mount: Callable[[str], Path],
+                                                                  options: str) -> None:
     """A read-only file system, and one with less room than the start probe (1 MiB): one line, exit 2, no
     node started (no bag)."""
     run = mount(options) / "run"
@@ -133,7 +134,8 @@ def test_a_run_folder_that_cannot_be_written_is_refused_at_start(tmp_path: Path,
     assert not (run / "bag").exists()
 
 
-def test_a_disk_that_fills_mid_run_ends_the_run_with_one_line_and_a_recoverable_bag(tmp_path: Path, mount) -> None:
+def test_a_disk_that_fills_mid_run_ends_the_run_with_one_line_and_a_recoverable_bag(
+        tmp_path: Path, mount: Callable[[str], Path]) -> None:
     """The run folder's file system is filled once the run recorded 1000 messages: the recorder stops with
     one FATAL line, the run ends (exit 1), the summary goes to stderr (no room for summary.json), no traceback;
     with room again the bag recovers."""
