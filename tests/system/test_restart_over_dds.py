@@ -86,7 +86,7 @@ def test_a_restarted_node_resumes_the_run_and_it_ends_as_the_library_run(tmp_pat
         revision = int(joined[0].rsplit(" ", 1)[1])
         assert revision > 3  # above any revision the first mission could have reached
         # The first mission's model (and the second's at its start), then the second's as it joined.
-        changes = summary["operating_state_changes"]
+        changes = summary["operating_states"]
         assert changes[-1] == f"revision {revision}: uvms1: stationary", changes
         assert changes[:-1] == ["revision 1: uvms1: stationary"] * 2, changes
 
@@ -118,7 +118,7 @@ def test_a_mission_restarted_after_a_model_change_holds_the_vehicle_where_it_is(
     assert sorted(recorded) == [k * STEP_NS for k in range(len(library.t))]
     worst = deviation_from_library(recorded, library, STEP_NS)
     assert worst <= 1e-9, worst
-    changes = summary["operating_state_changes"]
+    changes = summary["operating_states"]
     assert changes[:3] == ["revision 1: uvms1: stationary", "revision 2: uvms1: mobile",
                            "revision 3: uvms1: stationary"], changes
     assert changes[-1].endswith(": uvms1: stationary") and "mobile" not in " ".join(changes[3:]), changes
@@ -160,7 +160,7 @@ def test_a_mission_killed_in_a_non_initial_state_joins_in_the_initial_one_withou
     library = run_mission(load_scenario(scenario))
     assert library.states["uvms1"][k] == "mobile"  # the kill fell in the mobile state
     # First mobile, then the new mission's start and its join stationary, then the guard's switch.
-    assert summary["operating_state_changes"] == [
+    assert summary["operating_states"] == [
         "revision 1: uvms1: stationary", "revision 2: uvms1: mobile", "revision 1: uvms1: stationary",
         f"revision {revision}: uvms1: stationary", f"revision {revision + 1}: uvms1: mobile"], summary
     recorded = recorded_joints(folder / "bag")

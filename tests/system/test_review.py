@@ -407,3 +407,14 @@ def test_the_runs_foxglove_layout_follows_the_runs_namespace(runs: dict[str, Pat
     values = [p["value"] for c in panels for p in c.get("paths", [])]
     values += [c[key] for c in panels for key in ("topicPath", "topicToRender") if key in c]
     assert values and all(v.startswith(("/rov1/uvms/", "/rov1/diagnostics")) for v in values), values
+
+
+def test_the_summary_and_the_kpis_count_the_same_state_switches(runs: dict[str, Path], reviewed: Path) -> None:
+    from uvms_bringup.run_summary import RunSummary, summarise_bag
+
+    summary = RunSummary("synthetic", "run complete", True)
+    summarise_bag(summary, runs["abrupt"] / "bag")
+    kpis = json.loads((reviewed / "kpis.json").read_text())["kpis"]
+    assert summary.state_switches == kpis["state_switches"]["value"] == 2
+    assert len(summary.operating_states) == 3   # the initial state and one message per switch
+    assert "operating states: 3 recorded, 2 switches" in summary.lines()

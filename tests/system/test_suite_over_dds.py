@@ -138,7 +138,7 @@ def test_summary_reports_the_run(runs: list[Path]) -> None:
     assert summary["ok"] and summary["ticks"] == TICKS
     assert summary["max_task_error"] < 1e-3 and summary["max_closure_residual"] < 1e-3
     assert summary["held_ticks"] == 0 and summary["real_time_factor"] > 1.0
-    assert summary["operating_state_changes"] == ["revision 1: uvms1: stationary"]
+    assert summary["operating_states"] == ["revision 1: uvms1: stationary"]
     assert "real-time factor" in (runs[0] / "summary.txt").read_text()
 
 

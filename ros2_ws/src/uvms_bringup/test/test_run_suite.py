@@ -16,7 +16,7 @@ def test_exit_descriptions_name_the_signal() -> None:
 
 def test_summary_lines_hold_the_figures() -> None:
     summary = RunSummary("7.1.1", "run complete", True, ticks=3200, max_task_error=1e-5, max_closure_residual=2e-5,
-                         operating_state_changes=["revision 1: uvms1: stationary"], wall_time=2.0,
+                         operating_states=["revision 1: uvms1: stationary"], wall_time=2.0,
                          total_wall_time=4.0, real_time_factor=16.0, bag="b.mcap", bag_complete=True,
                          topic_counts={"/clock": 3201})
     text = "\n".join(summary.lines())

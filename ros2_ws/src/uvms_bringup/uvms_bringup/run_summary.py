@@ -27,6 +27,7 @@ from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
 from uvms_core.outcome import MAX_LISTED, ErrorStatus, hold_episodes, largest
 from uvms_core.scenario import BoundsSpec
 from uvms_mission.bag import bag_info, decode_messages
+from uvms_mission.review.data import operating_state_labels, state_switches
 from uvms_ros import topics
 from uvms_ros.node_support import CountingNode
 
@@ -55,7 +56,8 @@ class RunSummary:
     guard_crossing_ticks: int = 0       # ticks whose plan reached a protected value (FLAG_GUARD_CROSSING)
     error_statuses: list[ErrorStatus] = field(default_factory=list)   # every ERROR on /diagnostics
     chain_revisions: list[dict[str, object]] = field(default_factory=list)  # every /uvms/active_chain recorded
-    operating_state_changes: list[str] = field(default_factory=list)
+    operating_states: list[str] = field(default_factory=list)   # every /uvms/operating_state recorded
+    state_switches: int = 0             # state changes between consecutive ones (the review's KPI)
     wall_time: float = math.nan         # of the sim's stepping (first tick to last)
     total_wall_time: float = math.nan   # of the whole job, start-up and shut-down included
     real_time_factor: float = math.nan  # simulated time / stepping wall time
@@ -82,8 +84,8 @@ class RunSummary:
         out.append("active-chain revisions: " + (", ".join(
             f"{entry['revision']} ({entry['scenario_name']!r}, {entry['messages']} messages)"
             for entry in self.chain_revisions) or "none"))
-        out.append(f"operating-state changes: {len(self.operating_state_changes)}")
-        out += [f"  {change}" for change in self.operating_state_changes]
+        out.append(f"operating states: {len(self.operating_states)} recorded, {self.state_switches} switches")
+        out += [f"  {state}" for state in self.operating_states]
         out.append(f"wall time: {self.wall_time:.3f} s stepping, {self.total_wall_time:.3f} s in all; "
                    f"real-time factor {self.real_time_factor:.1f}")
         out.append(f"bag {self.bag}: {sum(self.topic_counts.values())} messages on {len(self.topic_counts)} topics, "
@@ -120,6 +122,8 @@ def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> No
     crossing: dict[int, bool] = {}                            # by stamp: FLAG_GUARD_CROSSING
     revisions: dict[tuple[int, str], int] = {}
     joint_stamps: set[int] = set()
+    state_times: list[float] = []                             # s, of each operating-state message
+    state_labels: list[dict[str, str]] = []                   # its system → state name
     sim_ticks: int | None = None
     for message, decoded in decode_messages(bag_dir):
         if message.topic == status_topic:
@@ -133,7 +137,9 @@ def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> No
             revisions[key] = revisions.get(key, 0) + 1
         elif message.topic == state_topic:
             states = ", ".join(f"{s.system}: {s.state_name}" for s in decoded.systems)
-            summary.operating_state_changes.append(f"revision {decoded.chain_revision}: {states}")
+            summary.operating_states.append(f"revision {decoded.chain_revision}: {states}")
+            state_times.append(_stamp(decoded.header) * 1e-9)
+            state_labels.append(operating_state_labels(decoded))
         elif message.topic == diagnostics_topic:
             for status in decoded.status:
                 values = {kv.key: kv.value for kv in status.values}
@@ -164,6 +170,7 @@ def summarise_bag(summary: RunSummary, bag_dir: Path, namespace: str = "") -> No
     summary.hold_episodes = [episode.describe() for episode in episodes[:MAX_LISTED]]
     if len(episodes) > MAX_LISTED:
         summary.hold_episodes.append(f"... and {len(episodes) - MAX_LISTED} more episodes")
+    summary.state_switches = len(state_switches(state_times, state_labels))
     summary.chain_revisions = [{"revision": revision, "scenario_name": name, "messages": count}
                                for (revision, name), count in revisions.items()]
 

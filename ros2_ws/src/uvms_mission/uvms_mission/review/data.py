@@ -27,7 +27,7 @@ import os
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 from mcap.reader import make_reader
@@ -201,7 +201,8 @@ def _joint_series(rows: list[tuple[float, float, Any]]) -> JointSeries:
                        positions, velocities)
 
 
-def _state_labels(message: Any) -> dict[str, str]:
+def operating_state_labels(message: Any) -> dict[str, str]:
+    """System → state name of one ``uvms_msgs/OperatingState`` message (the code's name when unnamed)."""
     labels = {}
     for system in getattr(message, "systems", []):
         name = getattr(system, "state_name", "") or STATE_NAMES.get(getattr(system, "state", -1), "unknown")
@@ -209,7 +210,7 @@ def _state_labels(message: Any) -> dict[str, str]:
     return labels
 
 
-def _switches(times: np.ndarray, labels: list[dict[str, str]]) -> list[Switch]:
+def state_switches(times: Sequence[float], labels: list[dict[str, str]]) -> list[Switch]:
     """State changes between consecutive operating-state messages (the first message is the initial state)."""
     switches = []
     for k in range(1, len(labels)):
@@ -277,7 +278,7 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
                 status[name] = np.array([float(getattr(m, name)) for m in messages])
     state_rows = rows.get(OPERATING_STATE, [])
     state_times = np.array([s for s, _l, _m in state_rows])
-    state_labels = [_state_labels(m) for _s, _l, m in state_rows]
+    state_labels = [operating_state_labels(m) for _s, _l, m in state_rows]
     chains = [m for _s, _l, m in rows.get(ACTIVE_CHAIN, [])]
     subchain_of: dict[str, str] = {}
     hint = None
@@ -291,7 +292,7 @@ def load_run(path: str | Path, scenario: str | Path | None = None) -> Run:
         warnings.append(f"the file's summary counts {summary_count} messages, {read_count} could be read "
                         "(a corrupt chunk ends the reading)")
     run = Run(file, summary_count == read_count, dict(counts), series, status, state_times, state_labels,
-              _switches(state_times, state_labels), subchain_of, hint,
+              state_switches(state_times, state_labels), subchain_of, hint,
               _run_complete(m for _s, _l, m in rows.get(DIAGNOSTICS, [])), warnings, namespace=namespace)
     chosen = scenario if scenario is not None else _find_scenario(hint)
     if chosen is not None:
