@@ -8,15 +8,14 @@ ros2_ws/src/uvms_core/scenarios/7.4.1.yaml --no-review``) into ``--run`` (defaul
 ``runs/bench-review-7.4.1``) and reused afterwards. Each repetition runs the
 installed ``review`` command on it, as a user would, into a fresh output
 folder; the script prints every wall time (s) and their median, and compares
-the median with the target of 30 s. A run the bench produces uses a private
-ROS domain (``ROS_DOMAIN_ID``) unless one is set, so other runs on the machine
-cannot talk into its bag.
+the median with the target of 30 s. The main job runs on a ROS domain of its
+own (``run_suite --domain auto``), so other runs on the machine cannot talk
+into its bag.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -33,7 +32,6 @@ SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.4.1.yaml"
 DEFAULT_RUN = REPO / "runs" / "bench-review-7.4.1"
 TARGET = 30.0               # s: the median review time must stay under this
 EXPECTED_TICKS = 4500       # 45 s at 100 Hz
-BENCH_DOMAIN = 77           # ROS_DOMAIN_ID of the run the bench produces when none is set
 
 
 def executable(name: str) -> str:
@@ -44,10 +42,8 @@ def executable(name: str) -> str:
 def produce_bag(run: Path) -> None:
     """Run the main job on §7.4.1 into ``run`` (bag only, no review)."""
     print(f"producing the bag: main job on {SCENARIO.name} into {run} ...", flush=True)
-    env = dict(os.environ)
-    env.setdefault("ROS_DOMAIN_ID", str(BENCH_DOMAIN))
     result = subprocess.run([executable("run_suite"), "--scenario", str(SCENARIO), "--output", str(run),
-                             "--no-review"], env=env, capture_output=True, text=True)
+                             "--no-review"], capture_output=True, text=True)
     if result.returncode != 0:
         sys.exit(f"bench_review: the main job failed (exit {result.returncode}):\n{result.stdout[-2000:]}"
                  f"{result.stderr[-2000:]}")

@@ -43,6 +43,7 @@ from pathlib import Path
 from uvms_bringup.run_suite import node_command as suite_node_command
 from uvms_bringup.suite import SuiteNode
 from uvms_core.guidance_core import FLAG_HOLD
+from uvms_ros.domains import session_domain
 
 ROOT = Path(os.environ.get("UVMS_ROOT", Path(__file__).resolve().parents[1]))
 SCENARIO = ROOT / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
@@ -195,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         print("soak: the workspace environment is not sourced (run in './uvms shell' or source scripts/env.sh)",
               file=sys.stderr)
         return 2
-    os.environ.setdefault("ROS_DOMAIN_ID", str(101 + os.getpid() % 100))  # never domain 0 (a live system's)
+    domain = session_domain()  # reserved (never domain 0, a live system's) while the soak runs, unless given
     folder = args.output or Path(tempfile.mkdtemp(prefix="uvms-soak-"))
     folder.mkdir(parents=True, exist_ok=True)
     scenario = looped_scenario(folder, wall)
@@ -211,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(f"soak: {args.minutes:g} min of {scenario.name} in real time (step {step} s), sampling every "
           f"{args.interval:g} s; growth measured after {warmup:g} s against {args.bound_mib:g} MiB per node; "
-          f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}; output {folder}", flush=True)
+          f"ROS_DOMAIN_ID {domain.domain}; output {folder}", flush=True)
     probe = Probe()
     logs = {name: open(folder / f"{name}.log", "w") for name in commands}
     processes = {name: subprocess.Popen(command, stdout=logs[name], stderr=subprocess.STDOUT)

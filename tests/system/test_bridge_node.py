@@ -10,7 +10,6 @@ from pathlib import Path
 import pytest
 
 from support.ros_env import INSTALL, require_built_workspace, start
-from uvms_bridge.realtime_run import private_domain_id
 
 pytestmark = pytest.mark.dds
 
@@ -22,10 +21,9 @@ S30, C30 = 0.5, math.sqrt(3.0) / 2.0
 
 
 @pytest.fixture(autouse=True)
-def private_domain(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Every process of these tests in a domain of its own: concurrent suite runs on the host stay apart."""
+def built_workspace() -> None:
+    """Every process of these tests runs on the session's domain (tests/conftest.py), reserved for it."""
     require_built_workspace()
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(private_domain_id()))
 
 
 def run_to_exit(*args: str) -> tuple[int, str]:

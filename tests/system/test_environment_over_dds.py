@@ -44,7 +44,7 @@ def test_bad_obstacle_moves_are_refused() -> None:
 @pytest.mark.dds
 def test_environment_published_before_the_run_moves_the_obstacle_over_dds(tmp_path: Path) -> None:
     """A latched Environment with the pillar far away: the run never enters 'avoiding', and the bag
-    records the message."""
+    records the message. The job runs on the session's domain (``--domain env``) to hear this process."""
     require_built_workspace()
     from geometry_msgs.msg import Point
     from uvms_msgs.msg import Environment
@@ -54,7 +54,8 @@ def test_environment_published_before_the_run_moves_the_obstacle_over_dds(tmp_pa
     publisher = node.create_publisher(Environment, topics.ENVIRONMENT, topics.latched_qos())
     publisher.publish(Environment(obstacle_names=["pillar"], obstacle_positions=[Point(x=FAR[0], y=FAR[1], z=FAR[2])]))
     process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(tmp_path),
-                                "--no-review"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                "--no-review", "--domain", "env"],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         deadline = time.monotonic() + 240
         while process.poll() is None and time.monotonic() < deadline:

@@ -10,7 +10,6 @@ domain.
 
 from __future__ import annotations
 
-import os
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,12 +35,6 @@ SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1
              "7.1.1-obstacle", "7.3.1-join", "3d-ur5-mobile", "3d-two-uvms", "3d-panda-limits")
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 PARALLEL = 2
-
-
-def _domain(slot: int) -> int:
-    """ROS_DOMAIN_ID of concurrent run ``slot``: the session's own (tests/conftest.py), then 50 apart,
-    so that concurrent runs do not hear each other."""
-    return 1 + (int(os.environ["ROS_DOMAIN_ID"]) - 1 + 50 * slot) % 100
 
 
 @dataclass
@@ -73,19 +66,19 @@ def _read(bag: Path) -> Recorded:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """One main-job run per scenario, PARALLEL at a time on distinct DDS domains; each must exit 0."""
+    """One main-job run per scenario, PARALLEL at a time, each on a domain of its own (run_suite's --domain
+    auto); each must exit 0."""
     require_built_workspace()
     folders = {name: tmp_path_factory.mktemp(name) for name in SCENARIOS}
     pending = list(SCENARIOS)
     while pending:
         batch, pending = pending[:PARALLEL], pending[PARALLEL:]
         started = {}
-        for slot, name in enumerate(batch):
-            env = {**os.environ, "ROS_DOMAIN_ID": str(_domain(slot))}
+        for name in batch:
             command = [str(RUN_SUITE), "--scenario", str(SCENARIO_DIR / f"{name}.yaml"),
                        "--output", str(folders[name]), "--no-review"]
             with open(folders[name] / "output.log", "w") as log:  # a file, not a pipe nobody reads meanwhile
-                started[name] = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+                started[name] = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
         for name, process in started.items():
             process.wait(timeout=300)
             output = (folders[name] / "output.log").read_text()

@@ -25,7 +25,11 @@ def test_run_suite_refuses_to_overwrite_a_bag(tmp_path: Path) -> None:
 @pytest.mark.parametrize("options, reason", [
     (["--timeout", "0"], "--timeout must be positive"),
     (["--compose", "--restart"], "--restart cannot be combined with --compose"),
-], ids=["non-positive timeout", "restart of a composed layout"])
+    (["--domain", "233"], "ROS domain 233 is outside 0..232"),
+    (["--domain", "lab"], "ROS domain 'lab' is not an integer"),
+    (["--discovery", "everywhere"], "invalid choice: 'everywhere'"),
+], ids=["non-positive timeout", "restart of a composed layout", "domain out of range", "domain not a number",
+        "unknown discovery"])
 def test_run_suite_rejects_bad_options(options: list[str], reason: str) -> None:
     require_built_workspace()
     executable = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"

@@ -3,12 +3,14 @@
 Every suite topic of a namespaced run, ``/clock`` and ``/diagnostics`` included, lies under its
 namespace (``run_suite --namespace``), so two suites share a domain without hearing each other:
 each bag holds only its own namespace's topics, one joint state per tick, and the library run's
-joints; each summary counts only its own nodes' messages.
+joints; each summary counts only its own nodes' messages. Both jobs are put on the session's
+domain (``--domain env``; on their own each would take a domain of its own).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -25,7 +27,8 @@ NAMESPACES = ("rov1", "rov2")
 
 
 def test_two_suites_in_namespaces_share_a_domain_without_crossing(tmp_path: Path) -> None:
-    jobs = {ns: start_main_job(tmp_path / ns, "--namespace", ns, "--no-animation") for ns in NAMESPACES}
+    jobs = {ns: start_main_job(tmp_path / ns, "--namespace", ns, "--no-animation", "--domain", "env")
+            for ns in NAMESPACES}
     outputs = {}
     for ns, job in jobs.items():
         try:
@@ -46,5 +49,6 @@ def test_two_suites_in_namespaces_share_a_domain_without_crossing(tmp_path: Path
         assert deviation_from_library(joints, library, STEP_NS) <= 1e-9
         summary = json.loads((tmp_path / ns / "summary.json").read_text())
         assert summary["ok"] and summary["messages_lost"] == {}
+        assert summary["ros_domain"] == int(os.environ["ROS_DOMAIN_ID"])
         assert sorted(summary["counted_nodes"]) == ["uvms_guidance", "uvms_mission", "uvms_sim"]
         assert (tmp_path / ns / "review" / "report.html").is_file()

@@ -20,13 +20,15 @@ setup(
     zip_safe=False,
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
-    description="Composes the UVMS suite: the main job (run_suite), the table of its nodes, the container hosting "
+    description="Composes the UVMS suite: the main job (run_suite), the table of its nodes and their topics, "
+                "the SROS2 policy made from it, the container hosting "
                 "mission, guidance and sim in one process, the launch file and the ROS-free closed loop.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             'run_suite = uvms_bringup.run_suite:entry_point',
             'suite_container = uvms_bringup.suite_container:main',
+            'security_policy = uvms_bringup.security_policy:entry_point',
         ],
     },
 )

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 import numpy as np
 
 from uvms_core.messages import FLAG_HOLD, FLAG_STALE_INPUT
+from uvms_ros.domains import private_domain
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -95,11 +96,6 @@ def share(package: str, relative: str) -> str:
     return str(_install() / package / "share" / package / relative)
 
 
-def private_domain_id() -> int:
-    """A ROS domain id (10..99) of this process, so that concurrent runs on one host do not hear each other."""
-    return 10 + os.getpid() % 90
-
-
 @dataclass
 class Relay:
     """``reader`` (``mission``, ``guidance``, ``bridge`` or ``fake_controller``) reads ``topic`` from ``output``,
@@ -122,8 +118,9 @@ def stop_process(process: subprocess.Popen[str], timeout: float = 15.0) -> None:
 
 @contextmanager
 def listening_probe(name: str, subscribe: Callable[[Node], None], domain_id: int | None = None) -> Iterator[Node]:
-    """A node ``name`` of its own on ROS domain ``domain_id`` (default :func:`private_domain_id`) to listen to a
-    run: ``subscribe(node)`` makes its subscriptions, then it spins in a background thread.
+    """A node ``name`` of its own on ROS domain ``domain_id`` (default: one reserved for the block,
+    :func:`uvms_ros.domains.private_domain`) with localhost discovery, to listen to a run: ``subscribe(node)``
+    makes its subscriptions, then it spins in a background thread.
 
     Processes started inside the block inherit the domain (``ROS_DOMAIN_ID``). On exit the node, its
     context and the thread end, and ``ROS_DOMAIN_ID`` is as it was before.
@@ -131,27 +128,22 @@ def listening_probe(name: str, subscribe: Callable[[Node], None], domain_id: int
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
-    saved_domain = os.environ.get("ROS_DOMAIN_ID")
-    os.environ["ROS_DOMAIN_ID"] = str(private_domain_id() if domain_id is None else domain_id)
-    rclpy.init()
-    node = rclpy.create_node(name)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    try:
-        subscribe(node)
-        spinner.start()
-        yield node
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-        if spinner.ident is not None:
-            spinner.join(timeout=5)
-        if saved_domain is None:
-            os.environ.pop("ROS_DOMAIN_ID", None)
-        else:
-            os.environ["ROS_DOMAIN_ID"] = saved_domain
+    with private_domain(domain_id):
+        rclpy.init()
+        node = rclpy.create_node(name)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        try:
+            subscribe(node)
+            spinner.start()
+            yield node
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown()
+            if spinner.ident is not None:
+                spinner.join(timeout=5)
 
 
 def guidance_input_topic(sequenced: bool) -> str:
@@ -169,7 +161,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     """Run the chain for ``duration`` s of ticks (after the first q_a) and return what the probe recorded.
 
     ``stop_feedback_after`` (s after the first tick): cut every feedback stream of the fake controller.
-    Everything runs in ROS domain ``domain_id`` (default :func:`private_domain_id`); the caller's
+    Everything runs in ROS domain ``domain_id`` (default: one reserved for the run); the caller's
     ``ROS_DOMAIN_ID`` is restored afterwards. ``sequenced``: guidance reads q_a from the bridge's
     ``guidance_topic`` (released once the mission answered the tick), see ``bridge_node``.
     ``relay``: one input of one process goes through another process (e.g. a fault injector), see

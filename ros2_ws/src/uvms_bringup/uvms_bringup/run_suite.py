@@ -25,6 +25,12 @@ With ``--restart`` a mission or guidance that dies mid-run is started again
 each restart; the sim and the recorder are not restarted (the plant's state
 and the open bag die with them), so their death still ends the run.
 ``--restart`` with ``--compose`` is refused: the container is one process.
+
+The run's nodes talk on a ROS domain of the job's own with localhost
+discovery unless told otherwise (``--domain``, ``--discovery``;
+:mod:`uvms_bringup.isolation`); the summary names the domain. A job that
+finds publishers it did not start on its topics refuses to run
+(:data:`~uvms_bringup.isolation.EXIT_FOREIGN_PUBLISHERS`).
 """
 from __future__ import annotations
 
@@ -42,6 +48,15 @@ from typing import Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
 
+from uvms_bringup.isolation import (
+    DISCOVERY_CHOICES,
+    DOMAIN_CHOICES,
+    EXIT_FOREIGN_PUBLISHERS,
+    apply_isolation,
+    choose_domain,
+    domain_option,
+    foreign_publishers,
+)
 from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
 from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
 from uvms_core.scenario import ScenarioError, load_scenario
@@ -49,6 +64,7 @@ from uvms_core.scene_builder import build_scene
 from uvms_mission.bag import BagError, bag_info, decode_messages
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_ros import topics
+from uvms_ros.domains import DomainError, DomainReservation
 from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
 
@@ -145,10 +161,13 @@ class RunSummary:
     counted_nodes: list[str] = field(default_factory=list)          # nodes whose published counts are in the bag
     messages_lost: dict[str, int] = field(default_factory=dict)     # published − recorded, where positive
     restarts: list[str] = field(default_factory=list)               # nodes restarted mid-run (--restart)
+    ros_domain: int = -1                # ROS_DOMAIN_ID of the run's nodes (-1: none started)
+    discovery_range: str = ""           # their ROS_AUTOMATIC_DISCOVERY_RANGE
 
     def lines(self) -> list[str]:
         """The human-readable summary."""
-        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}"]
+        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}",
+               f"ROS domain: {self.ros_domain} ({self.discovery_range} discovery)"]
         out += [f"restart: {entry}" for entry in self.restarts]
         out += [f"ticks: {self.ticks}   max task error: {self.max_task_error:.3g}   "
                 f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}   "
@@ -258,6 +277,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--namespace", default="",
                         help="ROS namespace of every node of the run, e.g. rov1: topics /rov1/uvms/..., "
                              "/rov1/clock and /rov1/diagnostics, so that suites run side by side on one domain")
+    parser.add_argument("--domain", default="auto", type=domain_option, metavar=DOMAIN_CHOICES.replace(" ", ""),
+                        help="ROS domain of the run's nodes: auto (default: the lowest free one of 1..101, reserved "
+                             "for the job), env (ROS_DOMAIN_ID as set) or a number")
+    parser.add_argument("--discovery", choices=DISCOVERY_CHOICES, default="localhost",
+                        help="discovery range of the run's nodes: localhost (default: nothing announced on the "
+                             "network), subnet (nodes on other hosts, docs/deployment.md) or env "
+                             "(ROS_AUTOMATIC_DISCOVERY_RANGE as set)")
     parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
     parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
@@ -295,6 +321,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if bag_dir.exists() and any(bag_dir.iterdir()):
         parser.error(f"{bag_dir} already holds a bag; choose another --output")
+    isolation = _isolate(args.domain, args.discovery, namespace)
+    if isinstance(isolation, int):
+        return isolation
+    reservation, discovery_range = isolation  # the reservation holds the domain until the job ends
     run_dir.mkdir(parents=True, exist_ok=True)
     # The recorder starts first and stops last, so it sees the whole run.
     recording = {n: subprocess.Popen(c) for n, c in recorder.items()}
@@ -308,7 +338,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         _stop({n: p for n, p in supervised.items() if n not in recording})
         _stop(recording, timeout=RECORDER_STOP_WITHIN + 1.0)  # it first takes what is still on its way
-    summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started, restarts=restarts)
+    summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started, restarts=restarts,
+                         ros_domain=reservation.domain, discovery_range=discovery_range)
     try:
         summarise_bag(summary, bag_dir, namespace)
     except BagError as error:
@@ -333,6 +364,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         reviewed = _review(run_dir, scenario, not args.no_animation)
         summary.ok = summary.ok and reviewed
     return 0 if summary.ok else 1
+
+
+def _isolate(domain: str, discovery: str, namespace: str) -> tuple[DomainReservation, str] | int:
+    """The run's domain (reserved) and discovery range, put into the environment its nodes inherit, after
+    the pre-flight check; the exit code when the job cannot run (printed as one line)."""
+    try:
+        reservation = choose_domain(domain)
+    except DomainError as error:
+        print(f"run_suite: --domain {domain}: {error}", file=sys.stderr)
+        return 1
+    discovery_range = apply_isolation(reservation.domain, discovery)
+    print(f"run_suite: ROS domain {reservation.domain}, {discovery_range} discovery "
+          f"(attach tools with ROS_DOMAIN_ID={reservation.domain} ROS_AUTOMATIC_DISCOVERY_RANGE={discovery_range})",
+          flush=True)
+    strangers = foreign_publishers(namespace, reservation.domain, discovery_range)
+    if strangers:
+        print(f"run_suite: refused: ROS domain {reservation.domain} already has publishers on the suite's topics, "
+              f"which its nodes would hear: {'; '.join(strangers)} (stop them, or choose another --domain)",
+              file=sys.stderr)
+        return EXIT_FOREIGN_PUBLISHERS
+    return reservation, discovery_range
 
 
 def _review(run_dir: Path, scenario: Path, animation: bool) -> bool:

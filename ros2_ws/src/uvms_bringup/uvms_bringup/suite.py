@@ -22,6 +22,9 @@ from typing import Any
 
 from ament_index_python.packages import get_package_share_directory
 
+from uvms_mission.recorder_node import SUITE_TOPICS as RECORDED_TOPICS
+from uvms_ros import topics
+
 ParameterValue = bool | int | float | str
 
 
@@ -48,6 +51,36 @@ CONTAINER = "uvms_bringup/suite_container"  # mission, guidance and sim in one p
 # ticks the sim sends again. The sim's plant state (and the recorder's open file) die with them.
 RESTARTABLE = ("uvms_mission/mission_node", "uvms_guidance/guidance_node")
 RESTART_REFERENCE_TIMEOUT = 30.0  # s a tick may wait for its reference while a restarted node starts
+
+
+@dataclass(frozen=True)
+class NodeTopics:
+    """The ROS node ``node`` (its name in the graph) and the suite topics (as in :mod:`uvms_ros.topics`,
+    resolved in the run's namespace) it publishes and subscribes."""
+
+    node: str
+    publishes: tuple[str, ...]
+    subscribes: tuple[str, ...]
+
+
+# Mission and guidance run on sim time (their parameter files' use_sim_time), so they read /clock; the sim
+# owns /clock and reads none. Every node reports on /diagnostics.
+NODE_TOPICS: dict[str, NodeTopics] = {
+    RECORDER: NodeTopics("uvms_recorder", (), tuple(RECORDED_TOPICS)),
+    "uvms_mission/mission_node": NodeTopics(
+        "uvms_mission", (topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.TASK_REFERENCE, topics.DIAGNOSTICS),
+        (topics.JOINT_STATES, topics.ENVIRONMENT, topics.CLOCK)),
+    "uvms_guidance/guidance_node": NodeTopics(
+        "uvms_guidance", (topics.REFERENCE_JOINT_STATES, topics.GUIDANCE_STATUS, topics.DIAGNOSTICS),
+        (topics.ACTIVE_CHAIN, topics.TASK_REFERENCE, topics.JOINT_STATES, topics.CLOCK)),
+    SIM: NodeTopics("uvms_sim", (topics.CLOCK, topics.JOINT_STATES, topics.DIAGNOSTICS),
+                    (topics.REFERENCE_JOINT_STATES,)),
+}
+
+
+def published_topics(namespace: str) -> list[str]:
+    """The fully qualified topics the suite's nodes publish in ``namespace``, sorted."""
+    return sorted({topics.qualified(topic, namespace) for entry in NODE_TOPICS.values() for topic in entry.publishes})
 
 
 def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = None,
