@@ -7,8 +7,8 @@
 - A publisher the job did not start on ``/uvms/reference_joint_states`` of the
   domain it is told (``--domain N``) makes it refuse before any node starts:
   one line naming the topic and the stranger, exit code 5, no bag.
-- A volatile publisher that sends nothing on a recorded stream gets a
-  subscription of its own in the recorder; the suite's subscription stays,
+- A volatile or best-effort publisher that sends nothing on a recorded stream
+  gets a subscription of its own in the recorder; the suite's subscription stays,
   so the bag loses no suite message (on /uvms/guidance_status, which only
   the recorder reads).
 """
@@ -19,7 +19,6 @@ import json
 import os
 import shutil
 import subprocess
-import time
 from pathlib import Path
 from typing import Any
 
@@ -29,9 +28,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import GuidanceStatus
 
-from support.ros_env import INSTALL, REPO, require_built_workspace
+from support.ros_env import INSTALL, REPO, require_built_workspace, wait_until
 from support.suite_runs import TICKS as FULL_TICKS
-from support.suite_runs import start_main_job, wait_for_recorded
+from support.suite_runs import start_main_job
 from uvms_bringup.isolation import EXIT_FOREIGN_PUBLISHERS
 from uvms_ros import topics
 from uvms_ros.domains import AUTO_DOMAINS, reserve_domain
@@ -139,9 +138,12 @@ def test_a_silent_foreign_publisher_on_a_stream_costs_the_bag_no_suite_message(t
     job = start_main_job(tmp_path, "--domain", "env", "--no-review")
     stray = None
     try:
-        assert wait_for_recorded(tmp_path / "bag" / "metadata.yaml", 1000, time.monotonic() + 120), \
-            "the run recorded no 1000 messages before the deadline"
+        assert wait_until(lambda: (tmp_path / "bag" / "metadata.yaml").is_file(), 60), "the recorder never started"
         stray = Stray(int(os.environ["ROS_DOMAIN_ID"]), "/" + topics.GUIDANCE_STATUS, GuidanceStatus, qos)
+        assert wait_until(lambda: stray.publisher.get_subscription_count() > 0, 60), "no second subscription"
+        recorder = [(info.qos_profile.reliability.name, info.qos_profile.durability.name)
+                    for info in stray.node.get_subscriptions_info_by_topic("/" + topics.GUIDANCE_STATUS)
+                    if info.node_name == "uvms_recorder"]
         stdout, stderr = _finish(job)
     finally:
         if stray is not None:
@@ -149,4 +151,7 @@ def test_a_silent_foreign_publisher_on_a_stream_costs_the_bag_no_suite_message(t
         if job.poll() is None:
             job.kill()
     assert job.returncode == 0, stdout[-3000:] + stderr[-3000:]
+    second = ("RELIABLE" if policy == "volatile" else "BEST_EFFORT", "VOLATILE")
+    assert sorted(recorder) == sorted([("RELIABLE", "TRANSIENT_LOCAL"), second]), recorder  # the suite's kept
+    assert "with a second subscription" in stderr
     _check_own_messages_only(tmp_path, FULL_TICKS)

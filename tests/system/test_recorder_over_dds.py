@@ -158,25 +158,35 @@ def test_a_stream_written_before_the_recorder_matched_is_recorded_whole(tmp_path
 
 
 @pytest.mark.dds
-def test_a_volatile_publisher_on_a_suite_stream_is_recorded_after_a_warned_switch(tmp_path: Path) -> None:
-    """A volatile writer cannot serve the recorder's transient_local reader: the recorder
-    re-subscribes volatile, says so, and records that writer from then on."""
+def test_a_volatile_publisher_on_a_suite_stream_gets_a_second_subscription(tmp_path: Path) -> None:
+    """A volatile writer cannot serve the recorder's transient_local reader: the recorder says so and
+    records it with a second, volatile subscription of its own, the first one kept. A suite writer
+    (transient_local) on the topic, which both subscriptions receive, is recorded once per message."""
     require_built_workspace()
-    folder, count = tmp_path / "switch", 20
+    folder, count = tmp_path / "second", 20
     with rclpy_node("volatile_publisher") as node:
         recorder = start_recorder(folder, f"topics:=[{topics.JOINT_STATES}]")
         try:
-            publisher = node.create_publisher(JointState, topics.JOINT_STATES, topics.live_stream_qos())
-            assert wait_until(lambda: publisher.get_subscription_count() > 0, 30.0), "the recorder never matched"
-            time.sleep(0.5)
-            publish_joint_states(publisher, 0, count)
-            publisher.wait_for_all_acked(Duration(seconds=10.0))
+            suite = node.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
+            assert wait_until(lambda: suite.get_subscription_count() > 0, 30.0), "the recorder never matched"
+            publish_joint_states(suite, 0, count)
+            volatile = node.create_publisher(JointState, topics.JOINT_STATES, topics.live_stream_qos())
+            assert wait_until(lambda: volatile.get_subscription_count() > 0, 30.0), "no second subscription"
+            assert wait_until(lambda: suite.get_subscription_count() == 2, 10.0), "the first subscription went"
+            subscriptions = node.get_subscriptions_info_by_topic("/" + topics.JOINT_STATES)
+            publish_joint_states(volatile, count, count)
+            publish_joint_states(suite, 2 * count, count)
+            for publisher in (suite, volatile):
+                publisher.wait_for_all_acked(Duration(seconds=10.0))
         finally:
             output = stop(recorder)
     assert recorder.returncode == 0, output
-    assert ("does not match the offer of /volatile_publisher (reliable, volatile); "
-            "re-subscribing reliable, volatile") in output, output
-    assert recorded_numbers(folder, RECORDED_JOINT_STATES) == list(range(count))
+    assert sorted((s.qos_profile.reliability.name, s.qos_profile.durability.name) for s in subscriptions) == [
+        ("RELIABLE", "TRANSIENT_LOCAL"), ("RELIABLE", "VOLATILE")]
+    # The node's name may not be in the graph yet when the recorder sees the offer: not asserted.
+    assert ("(reliable, volatile); recording it with a second subscription (reliable, volatile) of its own, "
+            "the first kept as it is") in output, output
+    assert sorted(recorded_numbers(folder, RECORDED_JOINT_STATES)) == list(range(3 * count))
 
 
 @pytest.mark.dds

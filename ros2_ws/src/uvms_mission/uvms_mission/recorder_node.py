@@ -11,9 +11,14 @@ other topic (or one mapped with the ``topic_types`` parameter) is subscribed
 once the graph shows a publisher, with a QoS adapted to the publishers'
 offers as rosbag2 does. A publisher that appears later with an offer the
 subscription cannot match (a volatile or best-effort writer on a suite
-stream) makes the recorder re-subscribe with the adapted QoS and warn that
-messages written during the switch may be missing. Each channel records the
-QoS its publishers offer. At Ctrl-C (SIGINT or SIGTERM) the recorder first
+stream, a stranger's) gets a second subscription of its own, with a QoS
+adapted to the unmatched offers (volatile), and a warning naming it; the first
+subscription stays as it is, so none of the suite's messages is lost. The
+second subscription also receives copies of what the first records: they
+are dropped by their payload (:mod:`uvms_mission.copy_filter`), and its own
+messages are written once
+the first subscription had :data:`COPY_HOLD` s to receive them. Each
+channel records the QoS its publishers offer. At Ctrl-C (SIGINT or SIGTERM) the recorder first
 takes what is still on its way, until no message came for 0.5 s (at most
 10 s; a second Ctrl-C stops at once), then closes the bag cleanly; a killed
 recorder leaves every flushed chunk readable.
@@ -51,6 +56,7 @@ from uvms_mission.bag import (
     default_bag_name,
     message_definition,
 )
+from uvms_mission.copy_filter import CopyFilter
 from uvms_ros import topics
 from uvms_ros.node_support import StopRequest, run_node
 from uvms_ros.parameters import POSITIVE, declare
@@ -84,6 +90,7 @@ LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.
 # publishers' own history still holds the sample.
 RECORD_HISTORY = HistoryPolicy.KEEP_ALL
 GRAPH_POLL_PERIOD = 0.5  # s (wall time) between graph look-ups (waiting topics, offers, incompatible publishers)
+COPY_HOLD = 2.0  # s (wall time) a second subscription's message waits for the first's copy before it is written
 
 
 class RecorderConfigurationError(UvmsError, ValueError):
@@ -185,6 +192,8 @@ class RecorderNode(Node):
         self._last_message = time.monotonic()
         self._types: dict[str, str] = {}
         self._recorded: dict[str, tuple[Subscription, QoSProfile]] = {}
+        self._second: dict[str, tuple[Subscription, QoSProfile]] = {}  # for offers the first cannot match
+        self._copies: dict[str, CopyFilter[tuple[bytes, int]]] = {}
         self._offered: dict[str, list[QosProfileRecord]] = {}
         self._waiting = [topic for topic in resolved if topic not in subscribe_now]
         latched = {self._resolve(topic) for topic in LATCHED_TOPICS}
@@ -213,27 +222,39 @@ class RecorderNode(Node):
         self._types[topic] = type_name
 
     def _adapt(self, topic: str, publishers: list[TopicEndpointInfo]) -> None:
-        """Re-subscribe ``topic`` with :func:`adapted_qos` if a publisher's offer cannot serve the subscription.
-
-        The old subscription goes before the new one comes, so nothing is recorded
-        twice; what is written in between may be missing, and the warning says so.
-        """
-        subscription, requested = self._recorded[topic]
+        """Give the publishers of ``topic`` whose offer neither subscription serves a second subscription of
+        their own, in place of an earlier second one: :func:`adapted_qos` of every offer the first cannot
+        match, volatile (a writer's kept history would repeat samples the first recorded)."""
+        first = self._recorded[topic][1]
+        served_by = [first, *([self._second[topic][1]] if topic in self._second else [])]
         refused = [endpoint for endpoint in publishers
-                   if qos_check_compatible(endpoint.qos_profile, requested)[0] == QoSCompatibility.ERROR]
+                   if all(qos_check_compatible(endpoint.qos_profile, qos)[0] == QoSCompatibility.ERROR
+                          for qos in served_by)]
         if not refused:
             return
-        adapted = adapted_qos(publishers)
+        adapted = adapted_qos([endpoint for endpoint in publishers
+                               if qos_check_compatible(endpoint.qos_profile, first)[0] == QoSCompatibility.ERROR])
+        adapted.durability = DurabilityPolicy.VOLATILE
         offers = ", ".join(f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name} "
                            f"({describe_qos(endpoint.qos_profile)})" for endpoint in refused)
         self.get_logger().warning(
-            f"{topic}: the subscription ({describe_qos(requested)}) does not match the offer of {offers}; "
-            f"re-subscribing {describe_qos(adapted)}: messages written during the switch may be missing from the bag")
-        self.destroy_subscription(subscription)
-        self._subscribe(topic, self._types[topic], adapted)
+            f"{topic}: the subscription ({describe_qos(first)}) does not match the offer of {offers}; "
+            f"recording it with a second subscription ({describe_qos(adapted)}) of its own, the first kept as it is")
+        if topic in self._second:
+            self.destroy_subscription(self._second[topic][0])
+        self._copies.setdefault(topic, CopyFilter(COPY_HOLD))
+        subscription = self.create_subscription(
+            message_class(self._types[topic]), topic, lambda data: self._on_second(topic, data),
+            adapted, raw=True)
+        self._second[topic] = (subscription, adapted)
 
     def _poll_graph(self) -> None:
-        """Adapt subscriptions to new offers, note the offers on silent topics, subscribe to waiting topics."""
+        """Write the second subscriptions' own messages, adapt subscriptions to new offers, note the offers
+        on silent topics, subscribe to waiting topics."""
+        now = time.monotonic()
+        for topic, copies in self._copies.items():
+            for data, stamp in copies.expired(now):
+                self._write(topic, data, stamp)
         for topic in list(self._recorded):
             publishers = self.get_publishers_info_by_topic(topic)
             if not self._bag.has_topic(topic):
@@ -262,15 +283,30 @@ class RecorderNode(Node):
 
     def _on_message(self, topic: str, data: bytes) -> None:
         self._last_message = time.monotonic()
+        if topic in self._copies:
+            self._copies[topic].first(data, self._last_message)
+        self._write(topic, data, self.get_clock().now().nanoseconds)
+
+    def _on_second(self, topic: str, data: bytes) -> None:
+        self._last_message = time.monotonic()
+        self._copies[topic].second(data, (data, self.get_clock().now().nanoseconds), self._last_message)
+
+    def _write(self, topic: str, data: bytes, stamp: int) -> None:
         if not self._bag.has_topic(topic):
             self._bag.add_topic(topic, self._types[topic], self._offered_qos(topic))
-        self._bag.write(topic, data, self.get_clock().now().nanoseconds)
+        self._bag.write(topic, data, stamp)
 
     def destroy_node(self) -> None:
         """Close the bag (silent topics listed with their last seen offers), then destroy the node.
 
-        The graph is not asked here: after a forced stop the context is already shut down.
+        The graph is not asked here: after a forced stop the context is already shut down. The second
+        subscriptions' messages still waiting are written first (the recorder drained its readers before).
         """
+        for topic, copies in self._copies.items():
+            for data, stamp in copies.drain():
+                if not self._bag.has_topic(topic):
+                    self._bag.add_topic(topic, self._types[topic], self._offered.get(topic, []))
+                self._bag.write(topic, data, stamp)
         for topic, type_name in self._types.items():
             if not self._bag.has_topic(topic):
                 self._bag.add_topic(topic, type_name, self._offered.get(topic, []))
