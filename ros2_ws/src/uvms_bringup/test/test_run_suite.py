@@ -16,9 +16,10 @@ def test_summary_lines_hold_the_figures() -> None:
     summary = RunSummary("7.1.1", "run complete", True, ticks=3200, max_task_error=1e-5, max_closure_residual=2e-5,
                          operating_state_changes=["revision 1: uvms1: stationary"], wall_time=2.0,
                          total_wall_time=4.0, real_time_factor=16.0, bag="b.mcap", bag_complete=True,
-                         topic_counts={"/clock": 3201})
+                         topic_counts={"/clock": 3201}, ros_domain=7, discovery_range="LOCALHOST")
     text = "\n".join(summary.lines())
     assert "max task error: 1e-05" in text and "real-time factor 16.0" in text
+    assert "ROS domain: 7 (LOCALHOST discovery)" in text
     assert "revision 1: uvms1: stationary" in text and "complete" in text
 
 

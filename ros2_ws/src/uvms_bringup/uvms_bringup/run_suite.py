@@ -166,8 +166,8 @@ class RunSummary:
 
     def lines(self) -> list[str]:
         """The human-readable summary."""
-        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}",
-               f"ROS domain: {self.ros_domain} ({self.discovery_range} discovery)"]
+        out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}"]
+        out += [f"ROS domain: {self.ros_domain} ({self.discovery_range} discovery)"] if self.ros_domain >= 0 else []
         out += [f"restart: {entry}" for entry in self.restarts]
         out += [f"ticks: {self.ticks}   max task error: {self.max_task_error:.3g}   "
                 f"max closure residual: {self.max_closure_residual:.3g}   held ticks: {self.held_ticks}   "
