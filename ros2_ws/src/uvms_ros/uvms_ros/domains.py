@@ -10,8 +10,8 @@ domain of :data:`AUTO_DOMAINS`; a domain is free when
   kernel when the process ends, even on SIGKILL), and
 - no DDS participant on this computer uses it: Fast DDS binds the metatraffic
   unicast port ``7410 + 250·d + 2·p`` of participant ``p`` (RTPS port mapping:
-  PB 7400, DG 250, PG 2, d1 10); the first :data:`PROBED_PARTICIPANTS` of
-  those ports can be bound.
+  PB 7400, DG 250, PG 2, d1 10); none of the :data:`PROBED_PARTICIPANTS`
+  ports is held.
 
 :data:`AUTO_DOMAINS` stops at 101: on Linux the ports of higher domains reach
 the ephemeral range (32768 and up), as the ROS 2 documentation warns; 0 is
@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Iterator
 
 AUTO_DOMAINS = range(1, 102)
-PROBED_PARTICIPANTS = 16
+PROBED_PARTICIPANTS = 120  # participant indices p whose ports fit the domain's block of 250 (10 + 2·p < 250)
 LOCK_DIR_VARIABLE = "UVMS_DOMAIN_LOCK_DIR"  # folder of the lock files (default: the system's temporary folder)
 DISCOVERY_VARIABLE = "ROS_AUTOMATIC_DISCOVERY_RANGE"
 DISCOVERY_RANGES = {"localhost": "LOCALHOST", "subnet": "SUBNET"}  # --discovery value → ROS_AUTOMATIC_DISCOVERY_RANGE
@@ -71,8 +71,8 @@ def participant_port(domain: int, participant: int) -> int:
 
 
 def local_participants(domain: int) -> int:
-    """How many of the first :data:`PROBED_PARTICIPANTS` participant ports of ``domain`` a process on
-    this computer holds (DDS participants of that domain here)."""
+    """How many of the :data:`PROBED_PARTICIPANTS` participant ports of ``domain`` a process on this
+    computer holds (DDS participants of that domain here)."""
     held = 0
     for participant in range(PROBED_PARTICIPANTS):
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
@@ -86,7 +86,7 @@ def local_participants(domain: int) -> int:
 
 
 def domain_in_use(domain: int) -> bool:
-    """True when a DDS participant on this computer holds one of the first ports of ``domain``."""
+    """True when a DDS participant on this computer holds one of the participant ports of ``domain``."""
     return local_participants(domain) > 0
 
 
