@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from typing import Any
 
@@ -116,3 +117,25 @@ def foreign_publishers(namespace: str, domain: int, discovery_range: str) -> lis
             node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def isolate(domain: str, discovery: str, namespace: str) -> tuple[DomainReservation, str] | int:
+    """The main job's domain (``--domain domain``, reserved) and discovery range (``--discovery
+    discovery``), put into the environment its nodes inherit, after the pre-flight check of ``namespace``'s
+    topics; the exit code when the job cannot run (said in one line on stderr)."""
+    try:
+        reservation = choose_domain(domain)
+    except DomainError as error:
+        print(f"run_suite: --domain {domain}: {error}", file=sys.stderr)
+        return 1
+    discovery_range = apply_isolation(reservation.domain, discovery)
+    print(f"run_suite: ROS domain {reservation.domain}, {discovery_range} discovery "
+          f"(attach tools with ROS_DOMAIN_ID={reservation.domain} ROS_AUTOMATIC_DISCOVERY_RANGE={discovery_range})",
+          flush=True)
+    strangers = foreign_publishers(namespace, reservation.domain, discovery_range)
+    if strangers:
+        print(f"run_suite: refused: ROS domain {reservation.domain} already has publishers on the suite's topics, "
+              f"which its nodes would hear: {'; '.join(strangers)} (stop them, or choose another --domain)",
+              file=sys.stderr)
+        return EXIT_FOREIGN_PUBLISHERS
+    return reservation, discovery_range

@@ -48,15 +48,7 @@ from typing import Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
 
-from uvms_bringup.isolation import (
-    DISCOVERY_CHOICES,
-    DOMAIN_CHOICES,
-    EXIT_FOREIGN_PUBLISHERS,
-    apply_isolation,
-    choose_domain,
-    domain_option,
-    foreign_publishers,
-)
+from uvms_bringup.isolation import DISCOVERY_CHOICES, DOMAIN_CHOICES, domain_option, isolate
 from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
 from uvms_core.messages import FLAG_GUARD_CROSSING, FLAG_HOLD
 from uvms_core.scenario import ScenarioError, load_scenario
@@ -64,7 +56,6 @@ from uvms_core.scene_builder import build_scene
 from uvms_mission.bag import BagError, bag_info, decode_messages
 from uvms_mission.review import ReviewError, kpi_table, review
 from uvms_ros import topics
-from uvms_ros.domains import DomainError, DomainReservation
 from uvms_ros.node_support import EXIT_BAD_CONFIGURATION, CountingNode, StopRequest
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
 
@@ -321,7 +312,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if bag_dir.exists() and any(bag_dir.iterdir()):
         parser.error(f"{bag_dir} already holds a bag; choose another --output")
-    isolation = _isolate(args.domain, args.discovery, namespace)
+    isolation = isolate(args.domain, args.discovery, namespace)
     if isinstance(isolation, int):
         return isolation
     reservation, discovery_range = isolation  # the reservation holds the domain until the job ends
@@ -364,27 +355,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         reviewed = _review(run_dir, scenario, not args.no_animation)
         summary.ok = summary.ok and reviewed
     return 0 if summary.ok else 1
-
-
-def _isolate(domain: str, discovery: str, namespace: str) -> tuple[DomainReservation, str] | int:
-    """The run's domain (reserved) and discovery range, put into the environment its nodes inherit, after
-    the pre-flight check; the exit code when the job cannot run (printed as one line)."""
-    try:
-        reservation = choose_domain(domain)
-    except DomainError as error:
-        print(f"run_suite: --domain {domain}: {error}", file=sys.stderr)
-        return 1
-    discovery_range = apply_isolation(reservation.domain, discovery)
-    print(f"run_suite: ROS domain {reservation.domain}, {discovery_range} discovery "
-          f"(attach tools with ROS_DOMAIN_ID={reservation.domain} ROS_AUTOMATIC_DISCOVERY_RANGE={discovery_range})",
-          flush=True)
-    strangers = foreign_publishers(namespace, reservation.domain, discovery_range)
-    if strangers:
-        print(f"run_suite: refused: ROS domain {reservation.domain} already has publishers on the suite's topics, "
-              f"which its nodes would hear: {'; '.join(strangers)} (stop them, or choose another --domain)",
-              file=sys.stderr)
-        return EXIT_FOREIGN_PUBLISHERS
-    return reservation, discovery_range
 
 
 def _review(run_dir: Path, scenario: Path, animation: bool) -> bool:
