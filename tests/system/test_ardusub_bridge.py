@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from support.ros_env import INSTALL, require_built_workspace, start
-from uvms_bridge.realtime_run import private_domain_id, share
+from uvms_bridge.realtime_run import share
 
 pytestmark = pytest.mark.dds
 
@@ -33,9 +33,8 @@ def pitch_scenario(tmp_path: Path) -> Path:
     return path
 
 
-def test_position_target_fields_and_one_pitch_warning(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_position_target_fields_and_one_pitch_warning(tmp_path: Path) -> None:
     require_built_workspace()
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(private_domain_id()))
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from mavros_msgs.msg import PositionTarget

@@ -20,7 +20,7 @@ import pytest
 
 from support.ros_env import require_built_workspace, start
 from uvms_bridge.ardusub import IGNORE_PZ, RAW_TYPE_MASK
-from uvms_bridge.realtime_run import RunRecord, executable, private_domain_id, run_realtime, share
+from uvms_bridge.realtime_run import RunRecord, executable, run_realtime, share
 
 pytestmark = pytest.mark.dds
 
@@ -80,7 +80,7 @@ def test_separate_pose_and_twist_make_ardusub_switch(tmp_path: Path) -> None:
     assert report["switches"] > 0, "two targets per command, yet ArduSub never switched its submode"
 
 
-def test_the_fake_controller_reports_its_submode_on_diagnostics(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_fake_controller_reports_its_submode_on_diagnostics() -> None:
     """Targets of chosen type masks, straight to the fake controller: its /diagnostics key-values follow them."""
     require_built_workspace()
     import rclpy
@@ -89,7 +89,6 @@ def test_the_fake_controller_reports_its_submode_on_diagnostics(monkeypatch: pyt
 
     from uvms_ros import topics
 
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(private_domain_id()))
     process = start([executable("uvms_bridge", "fake_controller"), "--ros-args",
                      "-p", f"bridge_params_file:={share('uvms_bridge', 'config/bluerov2_5fn_arm.yaml')}"])
     rclpy.init()
