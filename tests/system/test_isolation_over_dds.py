@@ -6,7 +6,7 @@
   equal the bag's counts on every topic, one joint state per tick).
 - A publisher the job did not start on ``/uvms/reference_joint_states`` of the
   domain it is told (``--domain N``) makes it refuse before any node starts:
-  one line naming the topic and the stranger, exit code 5, no bag.
+  one line naming the topic and the stranger, exit code 6, no bag.
 - A volatile or best-effort publisher that sends nothing on a recorded stream
   gets a subscription of its own in the recorder; the suite's subscription stays,
   so the bag loses no suite message (on /uvms/guidance_status, which only
@@ -31,7 +31,7 @@ from uvms_msgs.msg import GuidanceStatus
 from support.ros_env import INSTALL, REPO, require_built_workspace, wait_until
 from support.suite_runs import TICKS as FULL_TICKS
 from support.suite_runs import start_main_job
-from uvms_bringup.isolation import EXIT_FOREIGN_PUBLISHERS
+from uvms_core.outcome import EXIT_FOREIGN_PUBLISHERS
 from uvms_ros import topics
 from uvms_ros.domains import AUTO_DOMAINS, reserve_domain
 

@@ -34,6 +34,7 @@ import time
 from typing import Any
 
 from uvms_bringup.suite import published_topics
+from uvms_core.outcome import EXIT_FOREIGN_PUBLISHERS
 from uvms_ros.domains import (
     DISCOVERY_RANGES,
     DomainError,
@@ -45,7 +46,6 @@ from uvms_ros.domains import (
 
 DOMAIN_CHOICES = "auto | env | 0..232"
 DISCOVERY_CHOICES = ("localhost", "subnet", "env")
-EXIT_FOREIGN_PUBLISHERS = 5  # run_suite's exit code when publishers it did not start are on its topics
 PROBE_WAIT = 1.0  # s of discovery before the graph is read
 PROBE_WAIT_SHARED = 3.0  # s of it when other participants on this computer use the domain
 PROBE_POLL = 0.1  # s between graph reads
