@@ -33,6 +33,12 @@ With ``--restart`` a mission or guidance that dies mid-run is started again
 each restart; the sim and the recorder are not restarted (the plant's state
 and the open bag die with them), so their death still ends the run.
 ``--restart`` with ``--compose`` is refused: the container is one process.
+
+The run's nodes talk on a ROS domain of the job's own with localhost
+discovery unless told otherwise (``--domain``, ``--discovery``;
+:mod:`uvms_bringup.isolation`); the summary names the domain. A job that
+finds publishers it did not start on its topics refuses to run
+(exit 6, :data:`~uvms_core.outcome.EXIT_FOREIGN_PUBLISHERS`).
 """
 from __future__ import annotations
 
@@ -47,6 +53,7 @@ from typing import Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
 
+from uvms_bringup.isolation import DISCOVERY_CHOICES, DOMAIN_CHOICES, domain_option, isolate
 from uvms_bringup.processes import spawn
 from uvms_bringup.run_summary import RunSummary, summarise_bag, write_summary
 from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
@@ -186,6 +193,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--namespace", default="",
                         help="ROS namespace of every node of the run, e.g. rov1: topics /rov1/uvms/..., "
                              "/rov1/clock and /rov1/diagnostics, so that suites run side by side on one domain")
+    parser.add_argument("--domain", default="auto", type=domain_option, metavar=DOMAIN_CHOICES.replace(" ", ""),
+                        help="ROS domain of the run's nodes: auto (default: the lowest free one of 1..101, reserved "
+                             "for the job), env (ROS_DOMAIN_ID as set) or a number")
+    parser.add_argument("--discovery", choices=DISCOVERY_CHOICES, default="localhost",
+                        help="discovery range of the run's nodes: localhost (default: nothing announced on the "
+                             "network), subnet (nodes on other hosts, docs/deployment.md) or env "
+                             "(ROS_AUTOMATIC_DISCOVERY_RANGE as set)")
     parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
     parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
@@ -228,6 +242,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if unwritable:
         print(f"run_suite: {unwritable}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    isolation = isolate(args.domain, args.discovery, namespace)
+    if isinstance(isolation, int):
+        return isolation
+    reservation, discovery_range = isolation  # the reservation holds the domain until the job ends
     # The recorder starts first and stops last, so it sees the whole run.
     recording = {n: spawn(c) for n, c in recorder.items()}
     processes = {n: spawn(c) for n, c in commands.items()}
@@ -241,7 +259,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         _stop({n: p for n, p in supervised.items() if n not in recording})
         _stop(recording, timeout=RECORDER_STOP_WITHIN + 1.0)  # it first takes what is still on its way
     summary = RunSummary(name, outcome, ok, total_wall_time=time.monotonic() - started, restarts=restarts,
-                         task_bound=bounds.task, closure_bound=bounds.closure)
+                         task_bound=bounds.task, closure_bound=bounds.closure,
+                         ros_domain=reservation.domain, discovery_range=discovery_range)
     try:
         summarise_bag(summary, bag_dir, namespace)
     except BagError as error:

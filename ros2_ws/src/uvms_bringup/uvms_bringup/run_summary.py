@@ -68,10 +68,13 @@ class RunSummary:
     counted_nodes: list[str] = field(default_factory=list)          # nodes whose published counts are in the bag
     messages_lost: dict[str, int] = field(default_factory=dict)     # published − recorded, where positive
     restarts: list[str] = field(default_factory=list)               # nodes restarted mid-run (--restart)
+    ros_domain: int = -1                # ROS_DOMAIN_ID of the run's nodes (-1: none started)
+    discovery_range: str = ""           # their ROS_AUTOMATIC_DISCOVERY_RANGE
 
     def lines(self) -> list[str]:
         """The human-readable summary."""
         out = [f"scenario: {self.scenario}", f"outcome: {self.outcome}"]
+        out += [f"ROS domain: {self.ros_domain} ({self.discovery_range} discovery)"] if self.ros_domain >= 0 else []
         out += [f"fault: {fault}" for fault in self.faults]
         out += [f"restart: {entry}" for entry in self.restarts]
         out += [f"ticks: {self.ticks}" + ("" if self.ticks_source == TICKS_FROM_SIM else f" ({self.ticks_source})")

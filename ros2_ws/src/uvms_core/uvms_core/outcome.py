@@ -30,6 +30,7 @@ EXIT_COMPLETE = 0               # ran to its end, no fault
 EXIT_FAILED = 1                 # did not run to its end (node died, timeout), or its bag is incomplete or lost messages
 EXIT_BAD_INPUT = 2              # bad scenario, refused option, output folder that cannot be written
 EXIT_COMPLETED_WITH_FAULTS = 5  # ran to its end with faults (not 3 or 4: the sim's own exit codes)
+EXIT_FOREIGN_PUBLISHERS = 6     # refused at start: publishers it did not start on its topics (main job)
 MAX_LISTED = 20                 # hold episodes and ERROR statuses listed in full; the rest are counted
 
 
