@@ -175,7 +175,7 @@ def test_a_disk_that_fills_mid_run_ends_the_run_with_one_line_and_a_recoverable_
 
 @pytest.mark.parametrize("extra, fault", [
     ("bounds: {task: 1.0e-9}\n", "max task error"),
-    ("clik_gains: {q_t1: 1.0e+300, q_t2: 100.0, q_t3: 10.0}\n", "ticks held"),
+    ("clik_gains: {q_t1: 1000.0, q_t2: 1000.0, q_t3: 10.0}\n", "ticks held"),  # K Δt = 10: Euler CLIK diverges
 ], ids=["task error beyond its bound", "held ticks"])
 def test_a_run_that_reaches_its_end_with_faults_says_so(tmp_path: Path, extra: str, fault: str) -> None:
     run = tmp_path / "run"

@@ -248,8 +248,11 @@ class DiagnosticsReporter:
             if admitted:
                 line = truncate(message, MAX_LOG_CHARS) + (f" [{held} more lines of this level not logged; "
                                                             f"{self.topic} has them]" if held else "")
-                log = self._node.get_logger()
-                (log.error if level == self.ERROR else log.warning)(line)
+                # One call site per severity: rclpy refuses a call site whose severity changes.
+                if level == self.ERROR:
+                    self._node.get_logger().error(line)
+                else:
+                    self._node.get_logger().warning(line)
         pairs = [KeyValue(key=truncate(key, MAX_STATUS_CHARS), value=truncate(value, MAX_STATUS_CHARS))
                  for key, value in (values or {}).items()]
         diagnostics = DiagnosticArray(status=[DiagnosticStatus(level=level, name=self._name, message=message,
