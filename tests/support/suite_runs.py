@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import time
 from pathlib import Path
@@ -20,6 +21,17 @@ RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 TICKS = 3200
 STEP_NS = 10_000_000
 JOINTS = ["q_v1", "q_v2", "q_v3", "q_m1", "q_m2", "q_m3"]
+
+
+def short_scenario(folder: Path, duration: float) -> Path:
+    """§7.1.1 shortened to ``duration`` s in ``folder`` (its chain library copied beside it, where the loader looks)."""
+    shutil.copytree(REPO / "ros2_ws" / "src" / "uvms_core" / "chains", folder / "chains", dirs_exist_ok=True)
+    (folder / "scenarios").mkdir(exist_ok=True)
+    text = SCENARIO.read_text()
+    assert "duration: 32.0" in text
+    path = folder / "scenarios" / "7.1.1-short.yaml"
+    path.write_text(text.replace("duration: 32.0", f"duration: {duration}"))
+    return path
 
 
 def run_main_job(output: Path, *options: str, timeout: float = 240) -> subprocess.CompletedProcess[str]:

@@ -68,7 +68,9 @@ def test_feedback_and_references_are_converted_field_by_field() -> None:
 
     from uvms_ros import topics
 
-    process = start([str(BRIDGE), "--ros-args", "--params-file", str(PARAMS)])
+    # The probe stands in for guidance: the bridge takes references from it alone (uvms_ros.authority).
+    process = start([str(BRIDGE), "--ros-args", "--params-file", str(PARAMS),
+                     "-p", "reference_joint_states_owner:=bridge_probe"])
     rclpy.init()
     node = rclpy.create_node("bridge_probe")
     got: dict[str, list] = {k: [] for k in ("actual", "pose", "twist", "trajectory", "forward", "diagnostics")}
@@ -123,8 +125,11 @@ def test_feedback_and_references_are_converted_field_by_field() -> None:
             name=["q_v1", "q_v2", "q_v3", "q_v4", "q_v5", "q_v6", "q_m1", "q_m2", "q_m3", "q_m4", "q_t1"],
             position=[1.0, 2.0, -3.0, math.pi / 6, 0.0, 0.0, 0.5, 0.25, 1.0, 0.2, 7.0],
             velocity=[1.0, 0.0, 0.5, 0.1, 0.0, 0.0, 0.1, 0.2, 0.3, 0.4, 0.0])
+        # Forwarded while the feedback is fresh and stamped with a tick the bridge published (its clock window).
+        reference.header.stamp = got["actual"][-1].header.stamp
         reference_pub.publish(reference)
-        assert spin_until(lambda: all(got[k] for k in ("pose", "twist", "trajectory", "forward")), 10.0, feed=False)
+        assert spin_until(lambda: all(got[k] for k in ("pose", "twist", "trajectory", "forward")), 10.0), \
+            [s.message for d in got["diagnostics"] for s in d.status]
         pose, twist = got["pose"][0], got["twist"][0]
         trajectory, forward = got["trajectory"][0], got["forward"][0]
         assert pose.header.frame_id == "world_ned" and pose.header.stamp.sec > 0

@@ -4,7 +4,9 @@ Each run starts the recorder, sim, mission and guidance executables (as
 ``run_suite`` does, on a 2-s copy of §7.1.1) and
 ``tests/support/fault_injector.py``; one node reads one of its inputs from
 the injector through a ROS remapping (``-r /uvms/joint_states:=/uvms/joint_states_faulty``),
-and the injector relays the real topic with one fault class. The bag of the
+and the injector relays the real topic with one fault class. It republishes
+under its own node name, so that reader is given it as the topic's owner
+(``-p <topic>_owner:=fault_injector``, :mod:`uvms_ros.authority`). The bag of the
 run (every suite topic as published) and each process's output are then
 checked:
 
@@ -29,7 +31,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -42,13 +43,16 @@ import numpy as np
 import pytest
 
 from support.ros_env import REPO, installed_node_command, require_built_workspace
+from support.suite_runs import short_scenario
 from uvms_core.guidance_core import FLAG_HOLD
 from uvms_mission.bag import bag_info, decode_messages
+from uvms_ros.authority import DEFAULT_OWNERS, owner_parameter
 from uvms_ros.node_support import STOP_LIMIT, CountingNode
 
 pytestmark = pytest.mark.dds
 
 INJECTOR = REPO / "tests" / "support" / "fault_injector.py"
+INJECTOR_NODE = "fault_injector"  # the injector's node name: the owner its readers are given
 DURATION = 2.0        # s of simulated time of the shortened §7.1.1 run
 STEP = 0.01
 TICKS = round(DURATION / STEP)
@@ -127,17 +131,6 @@ def _node_command(node: str, scenario: Path, *extra: str) -> list[str]:
     return [*installed_node_command(*NODES[node], f"scenario:={scenario}"), *extra]
 
 
-def _short_scenario(folder: Path) -> Path:
-    """§7.1.1 shortened to ``DURATION`` (its chain library copied beside it, where the loader looks)."""
-    shutil.copytree(REPO / "ros2_ws" / "src" / "uvms_core" / "chains", folder / "chains", dirs_exist_ok=True)
-    (folder / "scenarios").mkdir(exist_ok=True)
-    text = (REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml").read_text()
-    assert "duration: 32.0" in text
-    path = folder / "scenarios" / "7.1.1-short.yaml"
-    path.write_text(text.replace("duration: 32.0", f"duration: {DURATION}"))
-    return path
-
-
 def _stop(processes: list[subprocess.Popen], timeout: float = 10.0) -> None:
     """SIGINT all of ``processes`` at once (as Ctrl-C would), then kill what did not stop within ``timeout``."""
     for process in processes:
@@ -158,9 +151,12 @@ def run_suite_with(folder: Path, scenario: Path, injection: Injection | None) ->
     folder.mkdir(parents=True, exist_ok=True)
 
     def remap(node: str) -> list[str]:
-        if injection is not None and node in injection.readers:
-            return ["-r", f"{injection.topic}:={injection.faulty}"]
-        return []
+        """The reader takes the topic from the injector, which republishes an owned topic as its owner."""
+        if injection is None or node not in injection.readers:
+            return []
+        owned = injection.topic.lstrip("/") in DEFAULT_OWNERS
+        return ["-r", f"{injection.topic}:={injection.faulty}",
+                *(["-p", f"{owner_parameter(injection.topic)}:={INJECTOR_NODE}"] if owned else [])]
 
     # The sim starts once /uvms/joint_states has three subscriptions (mission, guidance, or the injector relaying
     # to them, and the recorder) and /clock as many; a relayed /clock has two (the injector, the recorder).
@@ -232,7 +228,7 @@ LOST: dict[str, int] = {}
 
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return _short_scenario(tmp_path_factory.mktemp("scenario"))
+    return short_scenario(tmp_path_factory.mktemp("scenario"), DURATION)
 
 
 @pytest.fixture(scope="module")

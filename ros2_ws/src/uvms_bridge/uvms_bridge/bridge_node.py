@@ -88,6 +88,7 @@ from uvms_bridge.controller_side import FeedbackStream, command_qos, feedback_qo
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
 from uvms_ros import topics
+from uvms_ros.authority import OwnedSubscription
 from uvms_ros.node_support import DiagnosticsReporter, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 
@@ -123,6 +124,11 @@ class BridgeNode(Node):
         command_rate = float(declare(self, "command_rate", 0.0, "Hz: command rounds per second at most; 0: one per "
                                      "reference", Bounds("0 (every reference) or a rate in Hz")))
         self._command_period = 1.0 / command_rate if command_rate > 0 else 0.0
+        window = float(declare(self, "reference_window", 0.5, "s of task time a reference's stamp may lag the newest "
+                               "q_a this bridge published; an older one, or one of a tick not published yet, is not "
+                               "forwarded", Bounds("a positive time in s", above_low=True)))
+        self._window_ns = round(window * NANOSECONDS_PER_SECOND)
+        self._newest_tick_ns = -1  # stamp of the newest q_a published (-1: none yet)
         self._last_command = -float("inf")
         built = load_and_build(scenario)
         spec = built.scenario.spec
@@ -147,10 +153,12 @@ class BridgeNode(Node):
         self._mission_silent = False
         self._pending_needs_ns = 0
         self._newest_sample_ns = -1
+        # Both only from their owners, the mission and the guidance this bridge runs with (uvms_ros.authority).
         # transient_local: a restarted bridge gets the mission's kept samples and resumes after the newest
-        self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
-        self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
-                                 topics.live_stream_qos())
+        OwnedSubscription(self, self._diagnostics, TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
+                          topics.stream_qos())
+        OwnedSubscription(self, self._diagnostics, JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
+                          topics.live_stream_qos())
         qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
         self._pose_pubs: dict[str, Any] = {}
         self._twist_pubs: dict[str, Any] = {}
@@ -269,6 +277,7 @@ class BridgeNode(Node):
         self._pending_since = now
         state.header.stamp.sec, state.header.stamp.nanosec = divmod(self._k * self._step_ns, NANOSECONDS_PER_SECOND)
         self._state_pub.publish(state)
+        self._newest_tick_ns = self._k * self._step_ns
         if self._guidance_pub is not None:
             self._pending, self._pending_needs_ns = state, (self._k + 1) * self._step_ns
             if self._k >= self._ticks or self._newest_sample_ns >= self._pending_needs_ns:
@@ -315,8 +324,26 @@ class BridgeNode(Node):
         self._pending = None
 
     # ------------------------------------------------------------------ references → commands
+    def _refusal(self, msg: JointState, now: float) -> str:
+        """Why ``msg`` must not reach the controllers now, or ``""``: the clock has not started, feedback is
+        stale, or its stamp is outside the clock window (the last ``reference_window`` s up to the newest q_a)."""
+        if not self._started:
+            return "reference refused: the bridge's clock has not started (waiting for fresh feedback)"
+        stale = [s.topic for s in self._streams if s.age(now) > s.timeout]
+        if stale:
+            return f"reference refused: feedback on {stale} is stale"
+        stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
+        if not self._newest_tick_ns - self._window_ns <= stamp_ns <= self._newest_tick_ns:
+            return (f"reference refused: stamped outside the bridge's clock window (the last "
+                    f"{self._window_ns / NANOSECONDS_PER_SECOND:g} s of task time up to its newest q_a)")
+        return ""
+
     def _on_reference(self, msg: JointState) -> None:
         now = time.monotonic()
+        refusal = self._refusal(msg, now)
+        if refusal:
+            self._report(refusal)
+            return
         if now - self._last_command < self._command_period:
             return  # command_rate: controllers get the newest reference at most that often
         self._last_command = now

@@ -103,12 +103,16 @@ def private_domain_id() -> int:
 @dataclass
 class Relay:
     """``reader`` (``mission``, ``guidance``, ``bridge`` or ``fake_controller``) reads ``topic`` from ``output``,
-    which the process ``command`` publishes from ``topic`` (a fault injector, say)."""
+    which the process ``command`` publishes from ``topic`` (a fault injector, say), as node ``node``.
+
+    A relayed suite topic that the reader takes only from its owner (:mod:`uvms_ros.authority`)
+    has the relay named as that owner (``-p <topic>_owner:=<node>``)."""
 
     reader: str
     topic: str
     output: str
     command: list[str]
+    node: str = "fault_injector"
 
 
 def stop_process(process: subprocess.Popen[str], timeout: float = 15.0) -> None:
@@ -216,8 +220,13 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     if relay is not None:
         if relay.reader not in commands:
             raise ValueError(f"relay reader {relay.reader!r} is not one of {sorted(commands)}")
+        from uvms_ros.authority import DEFAULT_OWNERS, owner_parameter
+
         if not relays_guidance_input:  # (guidance's usual input is already remapped to the relay's output)
             commands[relay.reader] += ["-r", f"{relay.topic}:={relay.output}"]
+        owned = topics.JOINT_STATES if relays_guidance_input else relay.topic.lstrip("/")
+        if owned in DEFAULT_OWNERS:
+            commands[relay.reader] += ["-p", f"{owner_parameter(owned)}:={relay.node}"]
         commands["relay"] = relay.command
     record = RunRecord()
     lock = threading.Lock()

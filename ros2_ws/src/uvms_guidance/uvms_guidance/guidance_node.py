@@ -23,7 +23,9 @@ runs as soon as its inputs are complete; in ``realtime`` mode a timer at
 ``stale_timeout`` s (checked :data:`STALENESS_CHECKS_PER_TICK` times per
 tick), or task-reference samples still missing ``stale_timeout`` s after the
 last solved tick, make guidance hold the last safe reference (FLAG_HOLD |
-FLAG_STALE_INPUT) with a diagnostic. A planned reference that reaches a value
+FLAG_STALE_INPUT) with a diagnostic. In lockstep, ``q_a(t_k)`` of a tick already answered (the sim
+sends a tick again when its reference did not come) gets the same ``q_r``
+again. A planned reference that reaches a value
 the scenario protects (``events[].protect``) goes out flagged
 FLAG_GUARD_CROSSING, with an ERROR on ``/diagnostics`` once per such episode.
 In lockstep, a tick waits for the first
@@ -49,6 +51,7 @@ from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanos
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_ros import topics
+from uvms_ros.authority import OwnedSubscription
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 
@@ -87,6 +90,7 @@ class GuidanceNode(CountingNode):
                                            f"no active chain received on {topics.ACTIVE_CHAIN}")
         self._step_ns = step_nanoseconds(spec.time.step)
         self._last_message = ""
+        self._answered: JointState | None = None  # the last q_r published (lockstep: sent again with its tick)
         self._crossed: tuple[str, ...] = ()  # guards whose protected value the last plan reached
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
@@ -97,10 +101,13 @@ class GuidanceNode(CountingNode):
                                [(self._reference_pub, 1 + recorders), (self._status_pub, recorders),
                                 (self.diagnostics.publisher, recorders)])
         self.diagnostics.gate = self._gate
-        self.create_subscription(ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos())
-        self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
-                                 topics.live_stream_qos())
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
+        # Each input only from its owner: never a stranger's chain, samples or joints (uvms_ros.authority).
+        for kind, topic, callback, qos in ((ActiveChain, topics.ACTIVE_CHAIN, self._on_chain, topics.latched_qos()),
+                                           (TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
+                                            topics.live_stream_qos()),
+                                           (JointState, topics.JOINT_STATES, self._on_joint_states,
+                                            topics.live_stream_qos())):
+            OwnedSubscription(self, self.diagnostics, kind, topic, callback, qos)
         if self._mode == "realtime":
             # Wall-time timers: a realtime run may have no /clock. The staleness watchdog looks
             # STALENESS_CHECKS_PER_TICK times per tick, so a hold goes out at most that fraction of a
@@ -122,6 +129,11 @@ class GuidanceNode(CountingNode):
         self._lockstep_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
+        if self._mode == "lockstep" and self._answered is not None and _stamp_ns(msg) == _stamp_ns(self._answered):
+            # The sim sent the tick again: the reference did not reach it (lost, or not taken while a foreign
+            # publisher was on the topic). The same q_r goes out again; the step is not integrated twice.
+            self._gate.publish(self._reference_pub, self._answered)
+            return
         self._schedule.offer_joint_states(_stamp_ns(msg), msg.name, msg.position, time.monotonic())
         self._lockstep_tick()
 
@@ -164,6 +176,7 @@ class GuidanceNode(CountingNode):
         reference = JointState(name=outcome.names, position=outcome.positions, velocity=outcome.velocities)
         reference.header.stamp.sec, reference.header.stamp.nanosec = stamp_sec, stamp_nanosec
         self._gate.publish(self._reference_pub, reference)
+        self._answered = reference
         status = GuidanceStatus(
             chain_revision=self._core.config.revision if self._core.config else 0,
             solve_time=outcome.solve_time, condition_number=outcome.condition_number, rank=outcome.rank,

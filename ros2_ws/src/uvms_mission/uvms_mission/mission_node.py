@@ -60,6 +60,7 @@ from uvms_mission.mission_core import MissionError, MissionSupervisor, state_cod
 from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import TrajectorySample
 from uvms_ros import topics
+from uvms_ros.authority import OwnedSubscription
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
 
@@ -101,7 +102,8 @@ class MissionNode(CountingNode):
         self._measured_crossed: tuple[str, ...] = ()  # guards whose protected value the measured joints crossed
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
+        OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
+                          topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
         self._publish_model(0)
         self.get_logger().info(f"scenario {spec.name!r}: primary {list(self._mission.primary)}, switching {switching}")

@@ -61,6 +61,7 @@ from uvms_core.lockstep import (
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scene_builder import load_and_build
 from uvms_ros import topics
+from uvms_ros.authority import OwnedSubscription
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, run_node
 from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
@@ -150,8 +151,8 @@ class SimNode(CountingNode):
         self._followers.ros_time_is_active = True
         self._follower_count = 0
         self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
-        self._reference_sub = self.create_subscription(
-            JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.live_stream_qos())
+        self._reference_sub = OwnedSubscription(self, self.diagnostics, JointState, topics.REFERENCE_JOINT_STATES,
+                                                self._on_reference, topics.live_stream_qos()).subscription
         self._created = time.monotonic()
         self._ready_since: float | None = None
         self._started: float | None = None

@@ -23,7 +23,8 @@ REVOLUTE_UNITS = ("rad", "deg")
 PRISMATIC_UNITS = ("m", "mm")
 # Parameters every node has, or that belong to the node executable rather than the mapping.
 NODE_PARAMETERS = {"scenario", "executor", "use_sim_time", "start_type_description_service",
-                   "expected_subscribers", "start_delay", "guidance_topic", "command_rate"}
+                   "expected_subscribers", "start_delay", "guidance_topic", "command_rate", "reference_window",
+                   "reference_joint_states_owner", "task_reference_owner"}
 IGNORED_PREFIXES = ("qos_overrides.",)
 
 
