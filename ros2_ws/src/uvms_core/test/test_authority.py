@@ -115,3 +115,12 @@ def test_owner_names_resolve_in_the_readers_namespace() -> None:
     for bad in ("", " ", "uvms_sim,,uvms_bridge"):
         with pytest.raises(ValueError, match="give one or more node names"):
             resolve_owners(bad, "/")
+
+
+def test_a_reader_created_again_after_a_stranger_left_takes_the_owners_kept_samples_at_once() -> None:
+    policy = authority(MISSION)
+    assert policy.verdict(2, 0.0) is Verdict.ACCEPT
+    policy.observe([MISSION, ROGUE], 1.0)
+    policy.observe([MISSION], 2.0)
+    policy.restart_sequence()  # the owner's latched sample, numbered 2 or 3, comes again to the new reader
+    assert policy.verdict(2, 2.0) is Verdict.ACCEPT

@@ -164,6 +164,12 @@ class TopicAuthority:
                       f"not the owner ({', '.join(sorted(self.owners))})")
             self._reports.append(ForeignPublisher(self.topic, p.node or UNKNOWN, p.gid, reason))
 
+    def restart_sequence(self) -> None:
+        """The reader was created again, after the second publisher left: the trusted writer's kept samples
+        come again, from any number, and none of the departed writer's can reach the new reader."""
+        self._last_sequence = 0
+        self._settled_at = -float("inf")
+
     def verdict(self, sequence: int, now: float) -> Verdict:
         """The verdict at ``now`` (s) on a message whose writer numbered it ``sequence`` (the graph as last
         observed)."""

@@ -37,7 +37,7 @@ from typing import Any, Callable
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 
 from uvms_core.authority import Publisher, TopicAuthority, Verdict, resolve_owners
 from uvms_ros import topics
@@ -114,7 +114,12 @@ class OwnedSubscription:
         self._diagnostics = diagnostics
         self._callback = callback
         owners = declare_owner(node, topic) if owners is None else owners
-        self.subscription = node.create_subscription(msg_type, topic, _with_message_info(self._on_message), qos)
+        self._subscribe = lambda: node.create_subscription(msg_type, topic, _with_message_info(self._on_message), qos)
+        # A transient_local reader is created again after a second publisher left, so that the owner's kept
+        # samples (a latched chain it switched to meanwhile) are delivered again.
+        self._kept = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        self._held_since_subscribed = False
+        self.subscription = self._subscribe()
         self.topic = self.subscription.topic_name
         self.authority = TopicAuthority(self.topic, owners)
         self._pending: deque[tuple[Any, int]] = deque()
@@ -133,8 +138,14 @@ class OwnedSubscription:
 
     def _look(self) -> None:
         """Read the topic's publishers from the graph, report the new second publishers, settle what waits."""
+        blocked = self.authority.blocked
         self.authority.observe(graph_publishers(self._node, self.topic), time.monotonic())
         self._report()
+        if blocked and not self.authority.blocked and self._kept and self._held_since_subscribed:
+            self._node.destroy_subscription(self.subscription)
+            self.subscription = self._subscribe()
+            self.authority.restart_sequence()
+            self._held_since_subscribed = False
         if self._pending and (self.authority.clear or self.authority.blocked):
             pending, self._pending = self._pending, deque()
             self._overflow_reported = False
@@ -166,6 +177,7 @@ class OwnedSubscription:
         if verdict is Verdict.PEND:
             self._keep(msg, sequence)
         else:
+            self._held_since_subscribed = True
             self._report()  # a sequence that went backwards is reported once
         self._watch()
 
