@@ -16,6 +16,9 @@ uvms_bridge:
     expected_subscribers: 1      # /uvms/joint_states subscriptions before t = 0: the mission (+1 per recorder)
     command_rate: 0.0            # Hz: at most this many command rounds per second (0: one per reference)
     start_delay: 0.5             # s between everything ready and t = 0
+    reference_window: 0.5        # s of task time a reference may lag the newest q_a (older: not forwarded)
+    reference_joint_states_owner: uvms_guidance  # the only node whose q_r is forwarded
+    task_reference_owner: uvms_mission           # the only node whose task samples move the clock
     suite:
       world: enu                 # the scenario's world axes (z up)
       body: flu                  # the scenario's vehicle body axes (x forward, z up)

@@ -9,6 +9,9 @@ uvms_bridge:
     executor: single_threaded
     expected_subscribers: 2      # /uvms/joint_states subscriptions (mission, guidance) before t = 0
     start_delay: 0.5             # s
+    reference_window: 0.5        # s of task time a reference may lag the newest q_a (older: not forwarded)
+    reference_joint_states_owner: uvms_guidance  # the only node whose q_r is forwarded
+    task_reference_owner: uvms_mission           # the only node whose task samples move the clock
     suite:
       world: enu                 # enu | ned: axes of the scenario's world frame
       body: flu                  # flu | frd: axes of the scenario's vehicle body frame

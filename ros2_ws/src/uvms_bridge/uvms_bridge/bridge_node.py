@@ -10,7 +10,12 @@ Suite side (topics and QoS of :mod:`uvms_ros.topics`):
 
 - subscribes ``/uvms/reference_joint_states`` (guidance's ``q_r``, scenario
   names) and publishes, per reference, the setpoints of every mapped chain
-  (:class:`~uvms_bridge.mapping.BridgeMapping`);
+  (:class:`~uvms_bridge.mapping.BridgeMapping`). A reference is forwarded
+  only from the owner (``reference_joint_states_owner``, default guidance;
+  :mod:`uvms_ros.authority`), once the clock has started, while every
+  feedback stream is fresh, and when it is stamped within the clock window:
+  at most ``reference_window`` s of task time behind the newest ``q_a``
+  published, not ahead of it (else a WARN, once per reason);
 - ``command_rate`` (Hz, 0 = every reference): at most that many command rounds
   per second, each from the newest reference (guidance at 500 Hz, MAVROS
   setpoints at 50-100 Hz);

@@ -8,4 +8,8 @@
     rate: 100.0           # Hz of the realtime timer
     stale_timeout: 0.1    # s of wall time after which realtime inputs are stale (hold + diagnostic)
     max_joint_rate: 10.0  # m/s or rad/s: a measured joint moving faster is a measurement fault (hold)
+    # The nodes it takes its inputs from alone (docs/nodes.md#command-authority):
+    active_chain_owner: uvms_mission
+    task_reference_owner: uvms_mission
+    joint_states_owner: uvms_sim,uvms_bridge
     executor: events      # events (rclpy EventsExecutor, faster) | single_threaded (rclpy's default executor)

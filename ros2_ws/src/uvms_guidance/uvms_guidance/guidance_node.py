@@ -23,9 +23,12 @@ runs as soon as its inputs are complete; in ``realtime`` mode a timer at
 ``stale_timeout`` s (checked :data:`STALENESS_CHECKS_PER_TICK` times per
 tick), or task-reference samples still missing ``stale_timeout`` s after the
 last solved tick, make guidance hold the last safe reference (FLAG_HOLD |
-FLAG_STALE_INPUT) with a diagnostic. In lockstep, ``q_a(t_k)`` of a tick already answered (the sim
-sends a tick again when its reference did not come) gets the same ``q_r``
-again. A planned reference that reaches a value
+FLAG_STALE_INPUT) with a diagnostic. In lockstep, ``q_a(t_k)`` of a tick
+already answered (the sim sends a tick again when its reference did not
+come) gets the same ``q_r`` again. Each input is taken from its owner alone
+(parameters ``active_chain_owner``, ``task_reference_owner``,
+``joint_states_owner``; :mod:`uvms_ros.authority`): while a second publisher
+is on one, nothing on it is taken. A planned reference that reaches a value
 the scenario protects (``events[].protect``) goes out flagged
 FLAG_GUARD_CROSSING, with an ERROR on ``/diagnostics`` once per such episode.
 In lockstep, a tick waits for the first

@@ -26,6 +26,8 @@ joins a run in progress (it was restarted, or started late): it cannot read
 its predecessor's model, so it starts from the scenario's initial states
 under revision k + 3 (above any of its predecessor's, published at once
 after the revision 1 of its start) with a WARN diagnostic.
+Joint states are taken from their owner alone (``joint_states_owner``,
+the sim or the bridge; :mod:`uvms_ros.authority`).
 ``recorders``: how many recording subscriptions, besides guidance, the
 mission's first messages (model, samples, diagnostics) wait for
 (:class:`~uvms_ros.node_support.StartGate`).

@@ -16,6 +16,7 @@
     start_timeout: 30.0       # s of wall time to wait for the peers before giving up (exit 4)
     reference_timeout: 5.0    # s of wall time a tick may wait for its reference before the run ends (exit 3)
     resend_period: 0.5        # s of wall time after which a waiting tick is sent again (a restarted node resumes); 0: never
+    reference_joint_states_owner: uvms_guidance  # the only node whose q_r it steps on (docs/nodes.md#command-authority)
     executor: events      # events (rclpy EventsExecutor, faster) | single_threaded (rclpy's default executor)
     plant: ""             # "" = the scenario's plant.model | kinematic | dynamic (docs/dynamic-plant.md)
     # Optional actuator models of the kinematic plant, per joint (parallel lists; omitted = ideal actuators):

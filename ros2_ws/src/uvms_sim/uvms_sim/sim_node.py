@@ -28,6 +28,10 @@ Modes (parameter ``mode``):
   it and the run resumes.
 - ``realtime``: one step per Δt of wall time, applying the latest reference.
 
+References are taken from guidance alone (``reference_joint_states_owner``;
+:mod:`uvms_ros.authority`): while a second publisher is on the topic the sim
+takes none and does not step.
+
 Diagnostics are stamped on the run's time base: in lockstep with the current
 tick time ``t_k`` (the peers, on ``use_sim_time``, stamp theirs with the
 ``/clock`` the sim sends), in realtime with the node clock.
