@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import pytest
 
-from uvms_core.authority import SETTLE, UNKNOWN, Publisher, TopicAuthority, Verdict, qualified_node, resolve_owners
+from uvms_core.authority import (
+    SETTLE,
+    SUCCESSION,
+    UNKNOWN,
+    Publisher,
+    TopicAuthority,
+    Verdict,
+    qualified_node,
+    resolve_owners,
+)
 
 TOPIC = "/uvms/active_chain"
 MISSION = Publisher("01aa", "/uvms_mission")
@@ -65,18 +74,40 @@ def test_a_foreign_publisher_holds_every_message_and_is_reported_once() -> None:
     assert policy.verdict(4, 3.0 + SETTLE) is Verdict.ACCEPT
 
 
-def test_a_second_node_of_the_owners_name_is_never_trusted_while_the_first_is_on_the_topic() -> None:
+def test_a_second_live_node_of_the_owners_name_is_foreign() -> None:
     policy = authority(MISSION)
+    assert policy.verdict(100, 0.0) is Verdict.ACCEPT
     policy.observe([MISSION, SECOND_MISSION], 1.0)
-    assert policy.blocked and policy.trusted == MISSION.gid
-    assert policy.verdict(1, 0.0) is Verdict.HOLD
+    assert policy.blocked and policy.trusted == MISSION.gid and policy.reports() == []
+    assert policy.verdict(1, 1.1) is Verdict.HOLD  # the newcomer's own numbering: no proof yet
+    assert policy.reports() == []
+    assert policy.verdict(101, 1.2) is Verdict.HOLD  # the first one goes on: two live writers
     (report,) = policy.reports()
-    assert report.gid == SECOND_MISSION.gid and "a second node named /uvms_mission" in report.reason
-    # The first leaves (stopped, or its lease ran out after a crash): the only owner writer left is trusted,
-    # its own numbering from 1.
-    policy.observe([SECOND_MISSION], 2.0)
+    assert report.gid == SECOND_MISSION.gid and not report.successor
+    assert "a second node named /uvms_mission" in report.reason
+    policy.observe([MISSION, SECOND_MISSION], 1.0 + SUCCESSION + 1.0)
+    assert policy.blocked and policy.trusted == MISSION.gid  # never taken as a successor
+    # The first leaves: the only owner writer left is trusted, with its own numbering from 1.
+    policy.observe([SECOND_MISSION], 5.0)
     assert policy.clear and policy.trusted == SECOND_MISSION.gid
-    assert policy.verdict(1, 2.0 + SETTLE) is Verdict.ACCEPT
+    assert policy.verdict(1, 5.0 + SETTLE) is Verdict.ACCEPT
+
+
+def test_a_restarted_owner_succeeds_its_silent_predecessor_still_in_the_graph() -> None:
+    """A node killed with SIGKILL stays in the graph until its DDS lease ends; its restart writes alone."""
+    policy = authority(MISSION)
+    assert policy.verdict(500, 0.0) is Verdict.ACCEPT
+    policy.observe([MISSION, SECOND_MISSION], 1.0)
+    assert [policy.verdict(n, 1.0 + n / 10) for n in (1, 2)] == [Verdict.HOLD] * 2
+    policy.observe([MISSION, SECOND_MISSION], 1.0 + SUCCESSION)
+    (report,) = policy.reports()
+    assert report.successor and report.gid == SECOND_MISSION.gid and "taken as the owner" in report.reason
+    assert policy.trusted == SECOND_MISSION.gid and policy.clear
+    policy.observe([MISSION, SECOND_MISSION], 4.0)  # the dead one lingers: ignored
+    assert policy.clear and policy.reports() == []
+    assert policy.verdict(3, 4.0) is Verdict.ACCEPT
+    policy.observe([SECOND_MISSION], 20.0)  # its lease ran out
+    assert policy.clear and policy.verdict(4, 20.0) is Verdict.ACCEPT
 
 
 def test_two_owner_nodes_at_once_trust_neither() -> None:
@@ -124,3 +155,13 @@ def test_a_reader_created_again_after_a_stranger_left_takes_the_owners_kept_samp
     policy.observe([MISSION], 2.0)
     policy.restart_sequence()  # the owner's latched sample, numbered 2 or 3, comes again to the new reader
     assert policy.verdict(2, 2.0) is Verdict.ACCEPT
+
+
+def test_without_succession_a_second_node_of_the_owners_name_is_foreign_at_once() -> None:
+    policy = TopicAuthority(TOPIC, {"/uvms_mission"}, succession=None)
+    policy.observe([MISSION], 0.0)
+    policy.observe([MISSION, SECOND_MISSION], 1.0)
+    (report,) = policy.reports()
+    assert report.gid == SECOND_MISSION.gid and not report.successor
+    policy.observe([MISSION, SECOND_MISSION], 10.0)
+    assert policy.blocked and policy.trusted == MISSION.gid

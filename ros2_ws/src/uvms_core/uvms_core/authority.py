@@ -27,10 +27,19 @@ e.g. the sim or the bridge for the joint states), and sees two things:
   from the stranger's. Nodes hold: they
   never adopt what they cannot attribute.
 
-Each second publisher is reported once (:class:`ForeignPublisher`), not once
-per message. Without DDS-Security anyone on the domain can create a node of
-the owner's name; this guards against mistakes and stray publishers, it is
-not authentication.
+A second writer of the owner's name while the trusted one is still in the
+graph is held for :data:`SUCCESSION` s: when nothing that arrives meanwhile
+continues the trusted writer's numbering, the trusted one is taken as dead (a
+killed node lingers in the graph until its DDS lease ends) and the new one as
+its successor (a restart); a message that continues it shows two live
+writers, and the new one is foreign. Each second publisher is reported once
+(:class:`ForeignPublisher`), not once per message. A reader of kept samples
+(a latched topic) has no succession (``succession=None``): a latched writer
+writes too seldom for its numbering to tell a dead writer from a live one.
+
+Without DDS-Security anyone on the domain can create a node of the owner's
+name; this guards against mistakes and stray publishers, it is not
+authentication.
 """
 
 from __future__ import annotations
@@ -43,6 +52,10 @@ UNKNOWN = "unknown"  # the publisher of a foreign-publisher report whose node is
 # s a publisher's node may stay unknown in the graph before it counts as foreign (a plain DDS writer has
 # no ROS node; a ROS node's name follows its endpoints within milliseconds to a second on a loaded host)
 UNKNOWN_GRACE = 3.0
+# s a second writer of the owner's name must write alone (nothing continues the trusted writer's numbering)
+# before it is taken as the owner's successor: the trusted one died (a node killed with SIGKILL stays in the
+# graph until its DDS lease ends, about 20 s) and was restarted
+SUCCESSION = 2.0
 # s after a second publisher left during which messages are still held: what it wrote before it left may
 # still be on its way to the reader (a fast writer leaves a queue behind)
 SETTLE = 0.25
@@ -72,6 +85,7 @@ class ForeignPublisher:
     publisher: str  # ``/namespace/name`` or :data:`UNKNOWN`
     gid: str        # hex; empty when the writer is not in the graph (seen by its sequence numbers only)
     reason: str
+    successor: bool = False  # not foreign: taken as the owner's successor (its predecessor fell silent)
 
 
 def qualified_node(namespace: str, name: str) -> str:
@@ -95,11 +109,16 @@ class TopicAuthority:
     """The owner policy of one topic for one reader (see the module docstring)."""
 
     def __init__(self, topic: str, owners: Iterable[str], unknown_grace: float = UNKNOWN_GRACE,
-                 settle: float = SETTLE) -> None:
+                 settle: float = SETTLE, succession: float | None = SUCCESSION) -> None:
         self.topic = topic
         self.owners = frozenset(owners)
         self.unknown_grace = unknown_grace
         self.settle = settle
+        self.succession = succession
+        self._successors: dict[str, tuple[float, str]] = {}  # GID -> (since (s), node): owner-named writers
+        # beside the trusted one, not reported yet
+        self._trusted_alive = False     # a message continued the trusted writer's numbering since they came
+        self._departed: set[str] = set()  # trusted writers presumed dead (their successor took over)
         self._settled_at = -float("inf")  # held until then (s): a second publisher left shortly before
         self._unknown_since: dict[str, float] = {}  # GID -> time (s) its node was first not known
         self.publisher_count = 0        # publishers in the last graph seen
@@ -138,6 +157,8 @@ class TopicAuthority:
         """Take the topic's publishers from the graph at time ``now`` (s, monotonic); second publishers go
         to :meth:`reports`. A publisher whose node stays unknown :attr:`unknown_grace` s is a second one."""
         self.publisher_count = len(publishers)
+        self._departed &= {p.gid for p in publishers}  # a departed writer still in the graph is ignored
+        publishers = [p for p in publishers if p.gid not in self._departed]
         self._gids = frozenset(p.gid for p in publishers)
         suspect = self._suspect
         if suspect is not None and (self._gids != suspect[1] or now - suspect[0] > self.unknown_grace):
@@ -149,13 +170,33 @@ class TopicAuthority:
             # The trusted writer left (or there is none yet): the owner's only writer, if one, is trusted.
             self.trusted = owned[0].gid if len(owned) == 1 else None
             self._last_sequence = 0
-        second = [p for p in publishers if (p.node is not None or p.gid in expired) and p.gid != self.trusted]
+        self._successors = {p.gid: self._successors.get(p.gid, (now, str(p.node))) for p in owned
+                            if self.succession is not None and self.trusted is not None and p.gid != self.trusted
+                            and p.gid not in self._reported}
+        if not self._successors:
+            self._trusted_alive = False
+        elif len(self._successors) == 1 and not self._trusted_alive and self.succession is not None:
+            ((gid, (since, node)),) = self._successors.items()
+            if now - since >= self.succession:
+                self._departed.add(str(self.trusted))
+                self._reports.append(ForeignPublisher(
+                    self.topic, node, gid, f"nothing continued its "
+                    f"predecessor's messages for {self.succession:g} s: taken as the owner", successor=True))
+                self._reported.add(gid)
+                self.trusted, self._last_sequence, self._successors = gid, 0, {}
+        second = [p for p in publishers if (p.node is not None or p.gid in expired)
+                  and p.gid != self.trusted and p.gid not in self._departed]
         if self._blocked and not second:
             self._settled_at = now + self.settle
         self._blocked = bool(second)
         self._unidentified = self.trusted is None or bool(self._unknown_since)
+        self._report_second(second)
+
+    def _report_second(self, second: Sequence[Publisher]) -> None:
+        """Report the second publishers not reported yet (a possible successor only once two writers showed)."""
         for p in second:
-            if p.gid in self._reported:
+            if p.gid in self._reported or (p.gid in self._successors and not self._trusted_alive
+                                           and len(self._successors) == 1):
                 continue
             self._reported.add(p.gid)
             reason = (f"its node is not known in the graph after {self.unknown_grace:g} s" if p.node is None else
@@ -175,6 +216,9 @@ class TopicAuthority:
         observed)."""
         if self._blocked or self._suspect is not None or now < self._settled_at:
             self.held += 1
+            if self._successors and not self._trusted_alive and sequence > self._last_sequence:
+                self._trusted_alive = True  # the trusted writer goes on: its namesake is a second live writer
+                self._report_second([Publisher(gid, node) for gid, (_, node) in self._successors.items()])
             return Verdict.HOLD
         if self._unidentified:
             return Verdict.PEND

@@ -39,7 +39,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
-from uvms_core.authority import Publisher, TopicAuthority, Verdict, resolve_owners
+from uvms_core.authority import SUCCESSION, Publisher, TopicAuthority, Verdict, resolve_owners
 from uvms_ros import topics
 from uvms_ros.node_support import DiagnosticsReporter
 from uvms_ros.parameters import NodeConfigurationError, declare
@@ -121,7 +121,8 @@ class OwnedSubscription:
         self._held_since_subscribed = False
         self.subscription = self._subscribe()
         self.topic = self.subscription.topic_name
-        self.authority = TopicAuthority(self.topic, owners)
+        # Succession (a restarted owner beside its dead predecessor) is judged on streams only.
+        self.authority = TopicAuthority(self.topic, owners, succession=None if self._kept else SUCCESSION)
         self._pending: deque[tuple[Any, int]] = deque()
         self._overflow_reported = False
         # Wall time: under use_sim_time a node timer would wait for /clock, which may wait for these messages.
@@ -158,6 +159,11 @@ class OwnedSubscription:
 
     def _report(self) -> None:
         for foreign in self.authority.reports():
+            if foreign.successor:
+                self._diagnostics.report(
+                    DiagnosticsReporter.WARN, f"successor on {foreign.topic}: {foreign.publisher} ({foreign.reason})",
+                    {"topic": foreign.topic, "publisher": foreign.publisher, "gid": foreign.gid})
+                continue
             self._diagnostics.report(
                 DiagnosticsReporter.ERROR, f"{FOREIGN_PUBLISHER} on {foreign.topic}: {foreign.publisher} "
                 f"({foreign.reason}); nothing on the topic is taken while it is there",
