@@ -38,6 +38,7 @@ from typing import Any, Callable
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.timer import Timer
 
 from uvms_core.authority import SUCCESSION, Publisher, TopicAuthority, Verdict, resolve_owners
 from uvms_ros import topics
@@ -125,17 +126,22 @@ class OwnedSubscription:
         self.authority = TopicAuthority(self.topic, owners, succession=None if self._kept else SUCCESSION)
         self._pending: deque[tuple[Any, int]] = deque()
         self._overflow_reported = False
-        # Wall time: under use_sim_time a node timer would wait for /clock, which may wait for these messages.
-        self._poll = node.create_timer(POLL_PERIOD, self._poll_graph, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._poll.cancel()  # runs only while messages wait or the topic is watched
+        self._poll: Timer | None = None  # exists only while messages wait or the topic is watched
 
     def _watch(self) -> None:
-        """Poll the graph while messages wait or the policy asks to (:attr:`TopicAuthority.watched`)."""
+        """Poll the graph while messages wait or the policy asks to (:attr:`TopicAuthority.watched`).
+
+        The timer is created and destroyed as needed, not cancelled: a cancelled timer still costs
+        rclpy's executors a wake-up now and then. Wall time: under use_sim_time a node timer would
+        wait for /clock, which may wait for these messages.
+        """
         if self._pending or self.authority.watched:
-            if self._poll.is_canceled():
-                self._poll.reset()
-        elif not self._poll.is_canceled():
-            self._poll.cancel()
+            if self._poll is None:
+                self._poll = self._node.create_timer(POLL_PERIOD, self._poll_graph,
+                                                     clock=Clock(clock_type=ClockType.STEADY_TIME))
+        elif self._poll is not None:
+            self._node.destroy_timer(self._poll)
+            self._poll = None
 
     def _look(self) -> None:
         """Read the topic's publishers from the graph, report the new second publishers, settle what waits."""
