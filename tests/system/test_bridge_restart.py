@@ -18,7 +18,10 @@ pytestmark = pytest.mark.dds
 RATE = 200.0        # Hz, the scenario's step is 5 ms
 STEP_NS = 5_000_000
 RESTART_AFTER = 1.5  # s after the first tick
-DURATION = 5.0       # s of ticks in all: 1.5 before the restart, 3.5 from the new bridge's first
+# s of ticks in all: 1.5 before the restart, 6.5 from the new bridge's first. The killed bridge stays in the
+# others' graph until its DDS lease ends: mission and guidance each take the new one as its successor 2 s
+# after they first see it write alone (uvms_ros.authority), so the run resumes some 4 s after the restart.
+DURATION = 8.0
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +39,11 @@ def test_the_restarted_bridge_goes_on_after_the_mission_s_last_answer(run: RunRe
     assert before and after, (len(before), len(after), run.outputs["bridge"][-2000:])
     # Task time goes on, tick after tick (not from 0): a gap of the ticks the outage took at most.
     assert after[0] > before[-1], (before[-1], after[:5])
-    assert all(b - a == STEP_NS for a, b in zip(after, after[1:])), "ticks after the restart are not consecutive"
+    # (A q_a the mission has not answered is sent again, same stamp: the new bridge's first, while the mission
+    # waits to take the restarted bridge as the successor of the killed one, still in its graph.)
+    ticks = sorted(set(after))
+    assert ticks == after[:1] + ticks[1:] and all(b - a == STEP_NS for a, b in zip(ticks, ticks[1:])), \
+        "ticks after the restart are not consecutive"
     assert "task time resumes at tick" in run.outputs["bridge"], run.outputs["bridge"][-2000:]
     # The mission answers the resumed ticks, so guidance solves them (a restart at t = 0 left it holding).
     solved = [s for s in run.statuses if s.stamp_ns > before[-1] and not s.flags & FLAG_HOLD]

@@ -41,7 +41,8 @@ Suite side (topics and QoS of :mod:`uvms_ros.topics`):
   it also publishes each ``q_a(t_k)`` there, but only once the mission's
   task-reference sample of ``t_{k+1}`` has arrived on ``/uvms/task_reference``;
   while the mission has not answered, the clock waits (the next tick is not
-  published), so a slow mission slows task time instead of starving guidance.
+  published; ``q_a(t_k)`` is sent again every :data:`MISSION_SILENCE` s), so a
+  slow mission slows task time instead of starving guidance.
   Without it, guidance's realtime timer often sees ``q_a(t_k)`` before the
   mission's answer to it and publishes a hold (FLAG_HOLD | FLAG_STALE_INPUT,
   "no task reference at t = ...") for that tick before solving it at its next
@@ -270,11 +271,17 @@ class BridgeNode(Node):
             # newest measurement when it does (or holds on stale input if the mission stays silent).
             state.header.stamp = self._pending.header.stamp
             self._pending = state
-            if now - self._pending_since > MISSION_SILENCE and not self._mission_silent:
-                self._mission_silent = True
-                self._diagnostics.report(DiagnosticsReporter.WARN, f"no task reference on {topics.TASK_REFERENCE} "
-                                         f"answers q_a(t = {stamp_seconds(state):.9g} s) for {MISSION_SILENCE} s: "
-                                         f"the clock waits (is uvms_mission running?)")
+            if now - self._pending_since > MISSION_SILENCE:
+                # Sent again every MISSION_SILENCE s: a mission that did not take it (restarted, or holding
+                # while a second publisher was on the topic) answers it then.
+                self._pending_since = now
+                self._state_pub.publish(state)
+                if not self._mission_silent:
+                    self._mission_silent = True
+                    self._diagnostics.report(DiagnosticsReporter.WARN, f"no task reference on "
+                                             f"{topics.TASK_REFERENCE} answers q_a(t = {stamp_seconds(state):.9g} s)"
+                                             f" for {MISSION_SILENCE} s: the clock waits, q_a sent again every "
+                                             f"{MISSION_SILENCE} s (is uvms_mission running?)")
             return
         if self._mission_silent:
             self._mission_silent = False

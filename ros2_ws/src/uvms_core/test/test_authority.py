@@ -79,9 +79,9 @@ def test_a_second_live_node_of_the_owners_name_is_foreign() -> None:
     assert policy.verdict(100, 0.0) is Verdict.ACCEPT
     policy.observe([MISSION, SECOND_MISSION], 1.0)
     assert policy.blocked and policy.trusted == MISSION.gid and policy.reports() == []
-    assert policy.verdict(1, 1.1) is Verdict.HOLD  # the newcomer's own numbering: no proof yet
+    assert policy.verdict(101, 1.1) is Verdict.HOLD  # the first one goes on ...
     assert policy.reports() == []
-    assert policy.verdict(101, 1.2) is Verdict.HOLD  # the first one goes on: two live writers
+    assert policy.verdict(1, 1.2) is Verdict.HOLD  # ... and the newcomer numbers its own: two live writers
     (report,) = policy.reports()
     assert report.gid == SECOND_MISSION.gid and not report.successor
     assert "a second node named /uvms_mission" in report.reason
@@ -98,7 +98,8 @@ def test_a_restarted_owner_succeeds_its_silent_predecessor_still_in_the_graph() 
     policy = authority(MISSION)
     assert policy.verdict(500, 0.0) is Verdict.ACCEPT
     policy.observe([MISSION, SECOND_MISSION], 1.0)
-    assert [policy.verdict(n, 1.0 + n / 10) for n in (1, 2)] == [Verdict.HOLD] * 2
+    # The new one's numbers only grow, past the dead one's too: one writer.
+    assert [policy.verdict(n, 1.0 + n / 1000) for n in (1, 2, 499, 500, 501)] == [Verdict.HOLD] * 5
     policy.observe([MISSION, SECOND_MISSION], 1.0 + SUCCESSION)
     (report,) = policy.reports()
     assert report.successor and report.gid == SECOND_MISSION.gid and "taken as the owner" in report.reason

@@ -28,11 +28,11 @@ e.g. the sim or the bridge for the joint states), and sees two things:
   never adopt what they cannot attribute.
 
 A second writer of the owner's name while the trusted one is still in the
-graph is held for :data:`SUCCESSION` s: when nothing that arrives meanwhile
-continues the trusted writer's numbering, the trusted one is taken as dead (a
-killed node lingers in the graph until its DDS lease ends) and the new one as
-its successor (a restart); a message that continues it shows two live
-writers, and the new one is foreign. Each second publisher is reported once
+graph is held for :data:`SUCCESSION` s: when the numbers of what arrives
+meanwhile only grow (one writer), the trusted one is taken as dead (a killed
+node lingers in the graph until its DDS lease ends) and the new one as its
+successor (a restart); numbers that go back show two live writers, and the
+new one is foreign. Each second publisher is reported once
 (:class:`ForeignPublisher`), not once per message. A reader of kept samples
 (a latched topic) has no succession (``succession=None``): a latched writer
 writes too seldom for its numbering to tell a dead writer from a live one.
@@ -117,7 +117,8 @@ class TopicAuthority:
         self.succession = succession
         self._successors: dict[str, tuple[float, str]] = {}  # GID -> (since (s), node): owner-named writers
         # beside the trusted one, not reported yet
-        self._trusted_alive = False     # a message continued the trusted writer's numbering since they came
+        self._trusted_alive = False     # two writers' numberings interleaved since a successor came
+        self._window_last = 0           # the highest sequence number held since a successor came
         self._departed: set[str] = set()  # trusted writers presumed dead (their successor took over)
         self._settled_at = -float("inf")  # held until then (s): a second publisher left shortly before
         self._unknown_since: dict[str, float] = {}  # GID -> time (s) its node was first not known
@@ -174,7 +175,7 @@ class TopicAuthority:
                             if self.succession is not None and self.trusted is not None and p.gid != self.trusted
                             and p.gid not in self._reported}
         if not self._successors:
-            self._trusted_alive = False
+            self._trusted_alive, self._window_last = False, 0
         elif len(self._successors) == 1 and not self._trusted_alive and self.succession is not None:
             ((gid, (since, node)),) = self._successors.items()
             if now - since >= self.succession:
@@ -216,9 +217,12 @@ class TopicAuthority:
         observed)."""
         if self._blocked or self._suspect is not None or now < self._settled_at:
             self.held += 1
-            if self._successors and not self._trusted_alive and sequence > self._last_sequence:
-                self._trusted_alive = True  # the trusted writer goes on: its namesake is a second live writer
-                self._report_second([Publisher(gid, node) for gid, (_, node) in self._successors.items()])
+            if self._successors and not self._trusted_alive:
+                if sequence > self._window_last:
+                    self._window_last = sequence
+                else:  # two numberings interleave: the trusted writer goes on beside its namesake
+                    self._trusted_alive = True
+                    self._report_second([Publisher(gid, node) for gid, (_, node) in self._successors.items()])
             return Verdict.HOLD
         if self._unidentified:
             return Verdict.PEND
