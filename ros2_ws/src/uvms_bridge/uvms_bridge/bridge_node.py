@@ -12,8 +12,8 @@ Suite side (topics and QoS of :mod:`uvms_ros.topics`):
   names) and publishes, per reference, the setpoints of every mapped chain
   (:class:`~uvms_bridge.mapping.BridgeMapping`). A reference is forwarded
   only from the owner (``reference_joint_states_owner``, default guidance;
-  :mod:`uvms_ros.authority`), once the clock has started, while every
-  feedback stream is fresh, and when it is stamped within the clock window:
+  :mod:`uvms_ros.authority`), once the clock has started (on fresh
+  feedback), and when it is stamped within the clock window:
   at most ``reference_window`` s of task time behind the newest ``q_a``
   published, not ahead of it (else a WARN, once per reason);
 - ``command_rate`` (Hz, 0 = every reference): at most that many command rounds
@@ -336,14 +336,12 @@ class BridgeNode(Node):
         self._pending = None
 
     # ------------------------------------------------------------------ references → commands
-    def _refusal(self, msg: JointState, now: float) -> str:
-        """Why ``msg`` must not reach the controllers now, or ``""``: the clock has not started, feedback is
-        stale, or its stamp is outside the clock window (the last ``reference_window`` s up to the newest q_a)."""
+    def _refusal(self, msg: JointState) -> str:
+        """Why ``msg`` must not reach the controllers, or ``""``: the clock has not started (it starts on fresh
+        feedback), or the stamp is outside the clock window (the last ``reference_window`` s up to the newest
+        q_a). While the clock pauses on stale feedback, guidance's hold of the newest tick is forwarded."""
         if not self._started:
             return "reference refused: the bridge's clock has not started (waiting for fresh feedback)"
-        stale = [s.topic for s in self._streams if s.age(now) > s.timeout]
-        if stale:
-            return f"reference refused: feedback on {stale} is stale"
         stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
         if not self._newest_tick_ns - self._window_ns <= stamp_ns <= self._newest_tick_ns:
             return (f"reference refused: stamped outside the bridge's clock window (the last "
@@ -352,7 +350,7 @@ class BridgeNode(Node):
 
     def _on_reference(self, msg: JointState) -> None:
         now = time.monotonic()
-        refusal = self._refusal(msg, now)
+        refusal = self._refusal(msg)
         if refusal:
             self._report(refusal)
             return
