@@ -69,7 +69,9 @@ def test_a_restarted_node_resumes_the_run_and_it_ends_as_the_library_run(tmp_pat
     stdout, stderr = _finish(_kill_mid_run(tmp_path, package, executable))
     assert f"restart: {package}/{executable} restarted" in stdout and "(killed by SIGKILL)" in stdout, stdout + stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
+    # The run ends as planned, but a node died in it: completed with faults, the restart listed.
+    assert not summary["ok"] and summary["outcome"] == "completed with faults", stdout + stderr
+    assert any(fault.startswith("restart: ") for fault in summary["faults"]), summary["faults"]
     assert summary["ticks"] == TICKS and summary["held_ticks"] == 0
     # The restarted node planned from the resent tick alone: the run is the library run, to 1e-9.
     recorded, expected = joint_states(tmp_path / "bag"), library_only()
@@ -111,7 +113,9 @@ def test_a_mission_restarted_after_a_model_change_holds_the_vehicle_where_it_is(
     scenario = SCENARIO_DIR / "7.1.2b-hybrid.yaml"
     stdout, stderr = _finish(_kill_mid_run(tmp_path, "uvms_mission", "mission_node", "--scenario", str(scenario)))
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
+    # The run ends as planned, but a node died in it: completed with faults, the restart listed.
+    assert not summary["ok"] and summary["outcome"] == "completed with faults", stdout + stderr
+    assert any(fault.startswith("restart: ") for fault in summary["faults"]), summary["faults"]
     assert summary["held_ticks"] == 0 and summary["messages_lost"] == {}
     library = run_mission(load_scenario(scenario))
     recorded = recorded_joints(tmp_path / "bag")
@@ -148,7 +152,9 @@ def test_a_mission_killed_in_a_non_initial_state_joins_in_the_initial_one_withou
     folder = tmp_path / "run"
     stdout, stderr = _finish(_kill_mid_run(folder, "uvms_mission", "mission_node", "--scenario", str(scenario)))
     summary = json.loads((folder / "summary.json").read_text())
-    assert summary["ok"] and summary["outcome"] == "run complete", stdout + stderr
+    # The run ends as planned, but a node died in it: completed with faults, the restart listed.
+    assert not summary["ok"] and summary["outcome"] == "completed with faults", stdout + stderr
+    assert any(fault.startswith("restart: ") for fault in summary["faults"]), summary["faults"]
     assert summary["held_ticks"] == 0 and summary["messages_lost"] == {}
     # The task stays tracked to millimetres through the two switches (0.6-1.6 mm in four runs: the
     # error depends on the tick the kill falls on).

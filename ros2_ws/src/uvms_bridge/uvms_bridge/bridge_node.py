@@ -10,7 +10,12 @@ Suite side (topics and QoS of :mod:`uvms_ros.topics`):
 
 - subscribes ``/uvms/reference_joint_states`` (guidance's ``q_r``, scenario
   names) and publishes, per reference, the setpoints of every mapped chain
-  (:class:`~uvms_bridge.mapping.BridgeMapping`);
+  (:class:`~uvms_bridge.mapping.BridgeMapping`). A reference is forwarded
+  only from the owner (``reference_joint_states_owner``, default guidance;
+  :mod:`uvms_ros.authority`), once the clock has started (on fresh
+  feedback), and when it is stamped within the clock window:
+  at most ``reference_window`` s of task time behind the newest ``q_a``
+  published, not ahead of it (else a WARN, once per reason);
 - ``command_rate`` (Hz, 0 = every reference): at most that many command rounds
   per second, each from the newest reference (guidance at 500 Hz, MAVROS
   setpoints at 50-100 Hz);
@@ -36,7 +41,8 @@ Suite side (topics and QoS of :mod:`uvms_ros.topics`):
   it also publishes each ``q_a(t_k)`` there, but only once the mission's
   task-reference sample of ``t_{k+1}`` has arrived on ``/uvms/task_reference``;
   while the mission has not answered, the clock waits (the next tick is not
-  published), so a slow mission slows task time instead of starving guidance.
+  published; ``q_a(t_k)`` is sent again every :data:`MISSION_SILENCE` s), so a
+  slow mission slows task time instead of starving guidance.
   Without it, guidance's realtime timer often sees ``q_a(t_k)`` before the
   mission's answer to it and publishes a hold (FLAG_HOLD | FLAG_STALE_INPUT,
   "no task reference at t = ...") for that tick before solving it at its next
@@ -98,6 +104,7 @@ from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanos
 from uvms_core.messages import JOINT_STATE_ARRAYS, oversized
 from uvms_core.scenario.limits import variable_bound
 from uvms_ros import topics
+from uvms_ros.authority import OwnedSubscription
 from uvms_ros.node_support import DiagnosticsReporter, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 
@@ -133,6 +140,11 @@ class BridgeNode(Node):
         command_rate = float(declare(self, "command_rate", 0.0, "Hz: command rounds per second at most; 0: one per "
                                      "reference", Bounds("0 (every reference) or a rate in Hz")))
         self._command_period = 1.0 / command_rate if command_rate > 0 else 0.0
+        window = float(declare(self, "reference_window", 0.5, "s of task time a reference's stamp may lag the newest "
+                               "q_a this bridge published; an older one, or one of a tick not published yet, is not "
+                               "forwarded", Bounds("a positive time in s", above_low=True)))
+        self._window_ns = round(window * NANOSECONDS_PER_SECOND)
+        self._newest_tick_ns = -1  # stamp of the newest q_a published (-1: none yet)
         self._last_command = -float("inf")
         built = load_and_build(scenario)
         spec = built.scenario.spec
@@ -158,10 +170,12 @@ class BridgeNode(Node):
         self._mission_silent = False
         self._pending_needs_ns = 0
         self._newest_sample_ns = -1
+        # Both only from their owners, the mission and the guidance this bridge runs with (uvms_ros.authority).
         # transient_local: a restarted bridge gets the mission's kept samples and resumes after the newest
-        self.create_subscription(TaskReference, topics.TASK_REFERENCE, self._on_task_reference, topics.stream_qos())
-        self.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
-                                 topics.live_stream_qos())
+        OwnedSubscription(self, self._diagnostics, TaskReference, topics.TASK_REFERENCE, self._on_task_reference,
+                          topics.stream_qos())
+        OwnedSubscription(self, self._diagnostics, JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
+                          topics.live_stream_qos())
         qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
         self._raw_pubs: dict[str, Any] = {}
         self._pose_pubs: dict[str, Any] = {}
@@ -274,11 +288,17 @@ class BridgeNode(Node):
             # newest measurement when it does (or holds on stale input if the mission stays silent).
             state.header.stamp = self._pending.header.stamp
             self._pending = state
-            if now - self._pending_since > MISSION_SILENCE and not self._mission_silent:
-                self._mission_silent = True
-                self._diagnostics.report(DiagnosticsReporter.WARN, f"no task reference on {topics.TASK_REFERENCE} "
-                                         f"answers q_a(t = {stamp_seconds(state):.9g} s) for {MISSION_SILENCE} s: "
-                                         f"the clock waits (is uvms_mission running?)")
+            if now - self._pending_since > MISSION_SILENCE:
+                # Sent again every MISSION_SILENCE s: a mission that did not take it (restarted, or holding
+                # while a second publisher was on the topic) answers it then.
+                self._pending_since = now
+                self._state_pub.publish(state)
+                if not self._mission_silent:
+                    self._mission_silent = True
+                    self._diagnostics.report(DiagnosticsReporter.WARN, f"no task reference on "
+                                             f"{topics.TASK_REFERENCE} answers q_a(t = {stamp_seconds(state):.9g} s)"
+                                             f" for {MISSION_SILENCE} s: the clock waits, q_a sent again every "
+                                             f"{MISSION_SILENCE} s (is uvms_mission running?)")
             return
         if self._mission_silent:
             self._mission_silent = False
@@ -286,6 +306,7 @@ class BridgeNode(Node):
         self._pending_since = now
         state.header.stamp.sec, state.header.stamp.nanosec = divmod(self._k * self._step_ns, NANOSECONDS_PER_SECOND)
         self._state_pub.publish(state)
+        self._newest_tick_ns = self._k * self._step_ns
         if self._guidance_pub is not None:
             self._pending, self._pending_needs_ns = state, (self._k + 1) * self._step_ns
             if self._k >= self._ticks or self._newest_sample_ns >= self._pending_needs_ns:
@@ -332,12 +353,28 @@ class BridgeNode(Node):
         self._pending = None
 
     # ------------------------------------------------------------------ references → commands
+    def _refusal(self, msg: JointState) -> str:
+        """Why ``msg`` must not reach the controllers, or ``""``: the clock has not started (it starts on fresh
+        feedback), or the stamp is outside the clock window (the last ``reference_window`` s up to the newest
+        q_a). While the clock pauses on stale feedback, guidance's hold of the newest tick is forwarded."""
+        if not self._started:
+            return "reference refused: the bridge's clock has not started (waiting for fresh feedback)"
+        stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
+        if not self._newest_tick_ns - self._window_ns <= stamp_ns <= self._newest_tick_ns:
+            return (f"reference refused: stamped outside the bridge's clock window (the last "
+                    f"{self._window_ns / NANOSECONDS_PER_SECOND:g} s of task time up to its newest q_a)")
+        return ""
+
     def _on_reference(self, msg: JointState) -> None:
         problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
         if problem:  # refused before any work
             self._report(f"reference refused: {problem}")
             return
         now = time.monotonic()
+        refusal = self._refusal(msg)
+        if refusal:
+            self._report(refusal)
+            return
         if now - self._last_command < self._command_period:
             return  # command_rate: controllers get the newest reference at most that often
         self._last_command = now

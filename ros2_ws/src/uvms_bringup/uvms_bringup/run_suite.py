@@ -301,12 +301,15 @@ def judge_run(summary: RunSummary, reached_end: bool) -> None:
     A run that did not reach its end keeps its outcome (exit 1). One that did
     fails (exit 1) when its bag is incomplete, lacks messages the nodes
     published or a node's published counts; otherwise it is judged by
-    :func:`uvms_core.outcome.run_faults` (``run complete``, exit 0, or
-    ``completed with faults``, exit 5). The faults are listed in every case.
+    :func:`uvms_core.outcome.run_faults` plus every restart of a node that died
+    (``run complete``, exit 0, or ``completed with faults``, exit 5). The faults
+    are listed in every case.
     """
     summary.faults = run_faults(summary.held_ticks, summary.guard_crossing_ticks, summary.max_task_error,
                                 summary.max_closure_residual, summary.task_bound, summary.closure_bound,
                                 summary.error_statuses)
+    # A node that died mid-run is a fault even when its restart (--restart) let the run end as planned.
+    summary.faults += [f"restart: {entry}" for entry in summary.restarts]
     uncounted = sorted(set(COUNTING_NODES) - set(summary.counted_nodes))
     summary.ok, summary.exit_code = False, EXIT_FAILED
     if not reached_end:

@@ -28,6 +28,8 @@ joins a run in progress (it was restarted, or started late): it cannot read
 its predecessor's model, so it starts from the scenario's initial states
 under revision k + 3 (above any of its predecessor's, published at once
 after the revision 1 of its start) with a WARN diagnostic.
+Joint states are taken from their owner alone (``joint_states_owner``,
+the sim or the bridge; :mod:`uvms_ros.authority`).
 ``recorders``: how many recording subscriptions, besides guidance, the
 mission's first messages (model, samples, diagnostics) wait for
 (:class:`~uvms_ros.node_support.StartGate`).
@@ -66,6 +68,7 @@ from uvms_mission.mission_core import MissionError, MissionSupervisor, state_cod
 from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import TrajectorySample
 from uvms_ros import topics
+from uvms_ros.authority import OwnedSubscription
 from uvms_ros.definitions import DefinitionWatch
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
@@ -117,7 +120,8 @@ class MissionNode(CountingNode):
         self._measured_crossed: tuple[str, ...] = ()  # guards whose protected value the measured joints crossed
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, topics.live_stream_qos())
+        OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
+                          topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
         DefinitionWatch(self, topics.ENVIRONMENT, ENVIRONMENT_FORM,
                         lambda text: self.diagnostics.report(DiagnosticsReporter.WARN, text))

@@ -30,6 +30,9 @@ Modes (parameter ``mode``):
 
 A reference whose arrays hold more entries than the scene has variables is
 refused before any work, with a WARN diagnostic.
+References are taken from guidance alone (``reference_joint_states_owner``;
+:mod:`uvms_ros.authority`): while a second publisher is on the topic the sim
+takes none and does not step.
 
 Diagnostics are stamped on the run's time base: in lockstep with the current
 tick time ``t_k`` (the peers, on ``use_sim_time``, stamp theirs with the
@@ -66,6 +69,7 @@ from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scenario.limits import variable_bound
 from uvms_core.scene_builder import load_and_build
 from uvms_ros import topics
+from uvms_ros.authority import OwnedSubscription
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, run_node
 from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
 from uvms_sim.dynamics.parameters import scenario_plant_parameters
@@ -156,8 +160,8 @@ class SimNode(CountingNode):
         self._followers.ros_time_is_active = True
         self._follower_count = 0
         self._state_pub = self.create_publisher(JointState, topics.JOINT_STATES, topics.stream_qos())
-        self._reference_sub = self.create_subscription(
-            JointState, topics.REFERENCE_JOINT_STATES, self._on_reference, topics.live_stream_qos())
+        self._reference_sub = OwnedSubscription(self, self.diagnostics, JointState, topics.REFERENCE_JOINT_STATES,
+                                                self._on_reference, topics.live_stream_qos()).subscription
         self._created = time.monotonic()
         self._ready_since: float | None = None
         self._started: float | None = None

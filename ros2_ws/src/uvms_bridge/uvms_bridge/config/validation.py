@@ -24,7 +24,8 @@ PRISMATIC_UNITS = ("m", "mm")
 SETPOINT_MODES = ("raw", "separate")  # one PositionTarget | PoseStamped + TwistStamped
 # Parameters every node has, or that belong to the node executable rather than the mapping.
 NODE_PARAMETERS = {"scenario", "executor", "use_sim_time", "start_type_description_service",
-                   "expected_subscribers", "start_delay", "guidance_topic", "command_rate"}
+                   "expected_subscribers", "start_delay", "guidance_topic", "command_rate", "reference_window",
+                   "reference_joint_states_owner", "task_reference_owner"}
 IGNORED_PREFIXES = ("qos_overrides.",)
 
 
