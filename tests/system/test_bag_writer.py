@@ -64,10 +64,12 @@ def test_schema_text_holds_the_definition_and_every_nested_one() -> None:
     require_built_workspace()
     definition = bag.message_definition("uvms_msgs/msg/ActiveChain")
     assert definition.startswith(msg_text("uvms_msgs", "ActiveChain"))
-    for package, name in (("std_msgs", "Header"), ("builtin_interfaces", "Time")):
+    nested_types = (("std_msgs", "Header"), ("builtin_interfaces", "Time"), ("geometry_msgs", "Pose"),
+                    ("geometry_msgs", "Point"), ("geometry_msgs", "Quaternion"))   # the mounts are Poses
+    for package, name in nested_types:
         block = f"{SEPARATOR}\nMSG: {package}/{name}\n{msg_text(package, name)}"
         assert definition.count(block) == 1, f"{package}/{name} missing or repeated"
-    assert definition.count(SEPARATOR) == 2
+    assert definition.count(SEPARATOR) == len(nested_types)
     nested = bag.message_definition("uvms_msgs/msg/OperatingState")
     assert f"MSG: uvms_msgs/SystemOperatingState\n{msg_text('uvms_msgs', 'SystemOperatingState')}" in nested
     assert nested.count("MSG: builtin_interfaces/Time\n") == 1  # reached through Header and `since`
