@@ -8,6 +8,7 @@ a message saying so, never skip silently.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -15,6 +16,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 import pytest
+import rclpy
 
 REPO = Path(__file__).resolve().parents[2]
 INSTALL = REPO / "ros2_ws" / "install"
@@ -72,3 +74,13 @@ def wait_until(predicate, timeout: float, poll: float = 0.05) -> bool:
             return True
         time.sleep(poll)
     return bool(predicate())
+
+
+def end_probe(probe: Any, process: subprocess.Popen[str], timeout: float = 15.0) -> str:
+    """Destroy the test's rclpy node ``probe`` and shut rclpy down, then stop ``process`` as Ctrl-C would
+    (SIGINT, if it still runs); its combined output."""
+    probe.destroy_node()
+    rclpy.try_shutdown()
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+    return process.communicate(timeout=timeout)[0]

@@ -7,13 +7,12 @@ not again for references that carry that pitch.
 
 from __future__ import annotations
 
-import signal
 import time
 from pathlib import Path
 
 import pytest
 
-from support.ros_env import INSTALL, require_built_workspace, start
+from support.ros_env import INSTALL, end_probe, require_built_workspace, start
 from uvms_bridge.realtime_run import share
 
 pytestmark = pytest.mark.dds
@@ -91,11 +90,7 @@ def test_position_target_fields_and_one_pitch_warning(tmp_path: Path) -> None:
         assert [target.velocity.x, target.velocity.y, target.velocity.z] == pytest.approx([0.1, 0.2, -0.3])
         assert (target.yaw, target.yaw_rate) == pytest.approx((0.5, 0.05), abs=1e-6)   # float32 fields
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-        output, _ = process.communicate(timeout=15)
+        output = end_probe(node, process)
     assert process.returncode == 0, output
     assert len(warnings()) == 1, warnings()
     assert "q_v5 planned by a linear_poly generator" in warnings()[0]

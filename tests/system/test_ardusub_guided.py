@@ -12,13 +12,12 @@ this test can fail. A third test sends the fake controller targets of chosen typ
 from __future__ import annotations
 
 import re
-import signal
 import time
 from pathlib import Path
 
 import pytest
 
-from support.ros_env import require_built_workspace, start
+from support.ros_env import end_probe, require_built_workspace, start
 from uvms_bridge.ardusub import IGNORE_PZ, RAW_TYPE_MASK
 from uvms_bridge.realtime_run import RunRecord, executable, run_realtime, share
 
@@ -116,11 +115,7 @@ def test_the_fake_controller_reports_its_submode_on_diagnostics() -> None:
         while time.monotonic() < deadline and not (reports and expected.items() <= reports[-1].items()):
             rclpy.spin_once(node, timeout_sec=0.05)
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-        output, _ = process.communicate(timeout=15)
+        output = end_probe(node, process)
     assert reports, f"no submode status on /diagnostics:\n{output[-3000:]}"
     assert expected.items() <= reports[-1].items(), reports[-1]
     assert process.returncode == 0, output

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-import signal
 import time
 from pathlib import Path
 
 import pytest
 
-from support.ros_env import INSTALL, require_built_workspace, start
+from support.ros_env import INSTALL, end_probe, require_built_workspace, start
 
 pytestmark = pytest.mark.dds
 
@@ -156,10 +155,6 @@ def test_feedback_and_references_are_converted_field_by_field() -> None:
                        "'world_ned' -> 'rov_frd'" in s.message for d in got["diagnostics"] for s in d.status)
         assert spin_until(refused, 10.0, feed=False)
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-        output, _ = process.communicate(timeout=15)
+        output = end_probe(node, process)
     assert process.returncode == 0, output
     assert "Traceback" not in output

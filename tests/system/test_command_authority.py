@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from support.ros_env import REPO, installed_node_command, require_built_workspace, start
+from support.ros_env import REPO, end_probe, installed_node_command, require_built_workspace, start
 from support.suite_runs import SCENARIO, TICKS, joint_states, library_only, start_main_job, wait_for_recorded
 from uvms_mission.bag import decode_messages
 from uvms_ros.authority import FOREIGN_PUBLISHER
@@ -224,9 +224,5 @@ def test_the_bridge_forwards_no_reference_before_fresh_feedback_or_from_a_strang
             rclpy.spin_once(probe, timeout_sec=0.05)
         assert commands == []
     finally:
-        probe.destroy_node()
-        rclpy.try_shutdown()
-        if bridge.poll() is None:
-            bridge.send_signal(signal.SIGINT)
-        output, _ = bridge.communicate(timeout=15)
+        output = end_probe(probe, bridge)
     assert bridge.returncode == 0 and "Traceback" not in output, output

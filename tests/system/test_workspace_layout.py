@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import os
-import signal
 import time
 
 import pytest
 import rclpy
 
-from support.ros_env import EXECUTABLES, INSTALL, PYTHON_PACKAGES, require_built_workspace, start
+from support.ros_env import EXECUTABLES, INSTALL, PYTHON_PACKAGES, end_probe, require_built_workspace, start
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -60,10 +59,6 @@ def test_executable_comes_up_and_stops_cleanly(package: str) -> None:
             seen = expected_name in probe.get_node_names()
         assert seen, f"{expected_name} never appeared in the ROS graph (exit code {process.poll()})"
     finally:
-        probe.destroy_node()
-        rclpy.try_shutdown()
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-        output, _ = process.communicate(timeout=15)
+        output = end_probe(probe, process)
     assert process.returncode == 0, f"{executable} exited with {process.returncode}:\n{output}"
     assert "Traceback" not in output, output
