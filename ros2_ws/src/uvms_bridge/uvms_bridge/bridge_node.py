@@ -77,16 +77,11 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Any, Callable, Sequence
+from typing import Callable, Sequence
 
-from builtin_interfaces.msg import Duration as DurationMsg
-from geometry_msgs.msg import PoseStamped, TwistStamped
-from mavros_msgs.msg import PositionTarget
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from uvms_msgs.msg import TaskReference
 
 from uvms_bridge.attitude import AttitudeWatch
@@ -98,7 +93,7 @@ from uvms_bridge.config import (
     parse_bridge_config,
     read_params_file,
 )
-from uvms_bridge.controller_side import FeedbackStream, command_qos, feedback_qos
+from uvms_bridge.controller_side import CommandPublishers, FeedbackStream, command_qos, feedback_qos
 from uvms_bridge.mapping import ArmMapping, BridgeMapping, FeedbackError, ReferenceMappingError, VehicleMapping
 from uvms_core.lockstep import NANOSECONDS_PER_SECOND, LockstepError, step_nanoseconds, tick_count
 from uvms_core.messages import JOINT_STATE_ARRAYS, oversized
@@ -177,30 +172,16 @@ class BridgeNode(Node):
         OwnedSubscription(self, self._diagnostics, JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
                           topics.live_stream_qos())
         qos_out, qos_in = command_qos(self._config.command_depth), feedback_qos(self._config.feedback_reliability)
-        self._raw_pubs: dict[str, Any] = {}
-        self._pose_pubs: dict[str, Any] = {}
-        self._twist_pubs: dict[str, Any] = {}
-        self._trajectory_pubs: dict[str, Any] = {}
-        self._forward_pubs: dict[str, Any] = {}
+        self._commands = CommandPublishers(self, self._mapping, qos_out)
         self._streams: list[FeedbackStream] = []
         for vehicle in self._mapping.vehicles:
             c = vehicle.config
-            if c.setpoint == "raw":
-                self._raw_pubs[c.chain] = self.create_publisher(PositionTarget, c.setpoint_topic, qos_out)
-            if c.pose_topic:
-                self._pose_pubs[c.chain] = self.create_publisher(PoseStamped, c.pose_topic, qos_out)
-            if c.twist_topic:
-                self._twist_pubs[c.chain] = self.create_publisher(TwistStamped, c.twist_topic, qos_out)
             stream = FeedbackStream(c.odometry_topic, c.feedback_timeout, list(c.initial), [0.0] * len(c.initial))
             self._streams.append(stream)
             self.create_subscription(Odometry, c.odometry_topic,
                                      self._odometry_callback(vehicle, stream), qos_in)
         for arm in self._mapping.arms:
             c = arm.config
-            if c.trajectory_topic:
-                self._trajectory_pubs[c.chain] = self.create_publisher(JointTrajectory, c.trajectory_topic, qos_out)
-            if c.forward_topic:
-                self._forward_pubs[c.chain] = self.create_publisher(Float64MultiArray, c.forward_topic, qos_out)
             stream = FeedbackStream(c.joint_states_topic, c.feedback_timeout, list(c.initial), [0.0] * len(c.initial))
             self._streams.append(stream)
             self.create_subscription(JointState, c.joint_states_topic,
@@ -385,38 +366,7 @@ class BridgeNode(Node):
             return
         for warning in self._attitude.check(msg.name, msg.position):
             self._diagnostics.report(DiagnosticsReporter.WARN, warning)
-        stamp = self.get_clock().now().to_msg()
-        for vehicle, raw in commands.raws:
-            target = PositionTarget(coordinate_frame=raw.coordinate_frame, type_mask=raw.type_mask,
-                                    yaw=raw.yaw, yaw_rate=raw.yaw_rate)
-            target.header.stamp, target.header.frame_id = stamp, raw.frame_id
-            target.position.x, target.position.y, target.position.z = raw.position
-            target.velocity.x, target.velocity.y, target.velocity.z = raw.velocity
-            self._raw_pubs[vehicle.config.chain].publish(target)
-        for vehicle, pose in commands.poses:
-            out = PoseStamped()
-            out.header.stamp, out.header.frame_id = stamp, pose.frame_id
-            out.pose.position.x, out.pose.position.y, out.pose.position.z = pose.position
-            o = out.pose.orientation
-            o.x, o.y, o.z, o.w = pose.orientation
-            self._pose_pubs[vehicle.config.chain].publish(out)
-        for vehicle, twist in commands.twists:
-            out = TwistStamped()
-            out.header.stamp, out.header.frame_id = stamp, twist.frame_id
-            out.twist.linear.x, out.twist.linear.y, out.twist.linear.z = twist.linear
-            out.twist.angular.x, out.twist.angular.y, out.twist.angular.z = twist.angular
-            self._twist_pubs[vehicle.config.chain].publish(out)
-        for arm, command in commands.arms:
-            chain = arm.config.chain
-            if chain in self._trajectory_pubs:
-                seconds = arm.config.time_from_start
-                point = JointTrajectoryPoint(positions=command.positions,
-                                             velocities=command.velocities if arm.config.trajectory_velocities else [],
-                                             time_from_start=DurationMsg(sec=int(seconds),
-                                                                         nanosec=round((seconds % 1.0) * 1e9)))
-                self._trajectory_pubs[chain].publish(JointTrajectory(joint_names=command.joint_names, points=[point]))
-            if chain in self._forward_pubs:
-                self._forward_pubs[chain].publish(Float64MultiArray(data=command.positions))
+        self._commands.publish(commands, self.get_clock().now().to_msg())
         self._last_problem = ""
 
     def _report(self, message: str) -> None:
