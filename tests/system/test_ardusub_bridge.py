@@ -42,14 +42,18 @@ def test_position_target_fields_and_one_pitch_warning(tmp_path: Path) -> None:
 
     from uvms_ros import topics
 
+    # The probe stands in for guidance: the bridge takes references from it alone (uvms_ros.authority).
     process = start([str(BRIDGE), "--ros-args", "--params-file", share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"),
-                     "-p", f"scenario:={pitch_scenario(tmp_path)}"])
+                     "-p", f"scenario:={pitch_scenario(tmp_path)}",
+                     "-p", "reference_joint_states_owner:=raw_bridge_probe"])
     rclpy.init()
     node = rclpy.create_node("raw_bridge_probe")
     targets: list[PositionTarget] = []
     diagnostics: list[DiagnosticArray] = []
     node.create_subscription(PositionTarget, "/mavros/setpoint_raw/local", targets.append, 10)
     node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diagnostics.append, topics.stream_qos())
+    actual: list[JointState] = []   # the bridge's q_a: its ticks, whose stamps the references carry
+    node.create_subscription(JointState, topics.JOINT_STATES, actual.append, topics.live_stream_qos())
     odometry_pub = node.create_publisher(Odometry, "/mavros/local_position/odom", 10)
     joints_pub = node.create_publisher(JointState, "/joint_states", 10)
     reference_pub = node.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
@@ -68,11 +72,12 @@ def test_position_target_fields_and_one_pitch_warning(tmp_path: Path) -> None:
         while time.monotonic() < deadline and process.poll() is None:
             odometry_pub.publish(odometry)
             joints_pub.publish(joints)
-            if sent < references and reference_pub.get_subscription_count():
+            if sent < references and reference_pub.get_subscription_count() and actual:
                 pitch = 0.1 + 0.001 * sent          # planned pitch, well beyond the tolerance
-                reference_pub.publish(JointState(
-                    name=NAMES, position=[1.0, 2.0, -3.0, 0.5, pitch, 0.0, 0.0, 0.6, 1.4, 0.0],
-                    velocity=[0.1, 0.2, -0.3, 0.05, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0]))
+                reference = JointState(name=NAMES, position=[1.0, 2.0, -3.0, 0.5, pitch, 0.0, 0.0, 0.6, 1.4, 0.0],
+                                       velocity=[0.1, 0.2, -0.3, 0.05, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
+                reference.header.stamp = actual[-1].header.stamp   # within the bridge's clock window
+                reference_pub.publish(reference)
                 sent += 1
             rclpy.spin_once(node, timeout_sec=0.05)
             if predicate() and sent >= references:

@@ -161,7 +161,8 @@ def test_fast_future_joint_states_from_a_stranger_are_ignored_and_the_run_goes_o
     assert "rogue: published 1500" in run.stranger, run.stranger
     for node in ("uvms_mission", "uvms_guidance"):
         assert [r["publisher"] for r in run.foreign(node, "/uvms/joint_states")] == ["/rogue"], run.diagnostics
-    assert "run complete" in run.output, run.output[-3000:]
+    # The run reaches its end with the library run's joints; the strangers' ERRORs make it one with faults.
+    assert "outcome: completed with faults" in run.output, run.output[-3000:]
     _assert_library_run(run)
 
 
