@@ -45,7 +45,9 @@ def test_position_target_fields_and_one_pitch_warning(tmp_path: Path) -> None:
     # The probe stands in for guidance: the bridge takes references from it alone (uvms_ros.authority).
     process = start([str(BRIDGE), "--ros-args", "--params-file", share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"),
                      "-p", f"scenario:={pitch_scenario(tmp_path)}",
-                     "-p", "reference_joint_states_owner:=raw_bridge_probe"])
+                     "-p", "reference_joint_states_owner:=raw_bridge_probe",
+                     # feedback from this probe's loop, not at ArduSub's 50 Hz: fresh for 1 s, so the clock runs
+                     "-p", "vehicles.v1.feedback_timeout:=1.0", "-p", "arms.m1.feedback_timeout:=1.0"])
     rclpy.init()
     node = rclpy.create_node("raw_bridge_probe")
     targets: list[PositionTarget] = []
@@ -54,6 +56,8 @@ def test_position_target_fields_and_one_pitch_warning(tmp_path: Path) -> None:
     node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diagnostics.append, topics.stream_qos())
     actual: list[JointState] = []   # the bridge's q_a: its ticks, whose stamps the references carry
     node.create_subscription(JointState, topics.JOINT_STATES, actual.append, topics.live_stream_qos())
+    # The example parameters sequence guidance's q_a: the clock starts once guidance's input is subscribed too.
+    node.create_subscription(JointState, "/uvms/joint_states_sequenced", lambda _m: None, topics.live_stream_qos())
     odometry_pub = node.create_publisher(Odometry, "/mavros/local_position/odom", 10)
     joints_pub = node.create_publisher(JointState, "/joint_states", 10)
     reference_pub = node.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
@@ -86,7 +90,9 @@ def test_position_target_fields_and_one_pitch_warning(tmp_path: Path) -> None:
 
     try:
         assert spin_until(lambda: warnings(), 40.0), f"no pitch warning on /diagnostics (exit {process.poll()})"
-        assert spin_until(lambda: len(targets) >= 10, 20.0, references=10), f"{len(targets)} PositionTargets"
+        assert spin_until(lambda: len(targets) >= 10, 20.0, references=10), \
+            (f"{len(targets)} PositionTargets, {len(actual)} ticks of the bridge",
+             [s.message for d in diagnostics for s in d.status][-5:])
         target = targets[0]
         assert (target.header.frame_id, target.coordinate_frame, target.type_mask) == ("map", 1, 448)
         assert target.coordinate_frame == PositionTarget.FRAME_LOCAL_NED
