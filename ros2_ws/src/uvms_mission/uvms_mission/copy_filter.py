@@ -15,7 +15,7 @@ first received within the hold is taken for its copy.
 
 from __future__ import annotations
 
-from typing import Generic, Hashable, TypeVar
+from typing import Any, Generic, Hashable, TypeVar
 
 Item = TypeVar("Item")
 
@@ -30,22 +30,12 @@ class CopyFilter(Generic[Item]):
 
     def first(self, key: Hashable, now: float) -> None:
         """The first subscription received sample ``key`` at ``now`` (it records it itself)."""
-        waiting = self._second.get(key)
-        if waiting:
-            waiting.pop(0)
-            if not waiting:
-                del self._second[key]
-        else:
+        if not _take_one(self._second, key):
             self._first.setdefault(key, []).append(now)
 
     def second(self, key: Hashable, item: Item, now: float) -> None:
         """The second subscription received sample ``key`` (``item``) at ``now``."""
-        seen = self._first.get(key)
-        if seen:
-            seen.pop(0)
-            if not seen:
-                del self._first[key]
-        else:
+        if not _take_one(self._first, key):
             self._second.setdefault(key, []).append((now, item))
 
     def expired(self, now: float) -> list[Item]:
@@ -70,3 +60,14 @@ class CopyFilter(Generic[Item]):
         self._second.clear()
         self._first.clear()
         return [item for _arrival, item in waiting]
+
+
+def _take_one(waiting: dict[Hashable, list[Any]], key: Hashable) -> bool:
+    """Take the oldest entry of ``key`` out of ``waiting`` (the other subscription's copy); False when none waits."""
+    entries = waiting.get(key)
+    if not entries:
+        return False
+    entries.pop(0)
+    if not entries:
+        del waiting[key]
+    return True
