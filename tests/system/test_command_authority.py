@@ -121,7 +121,9 @@ def _suite_joints(bag: Path) -> dict[int, np.ndarray]:
 
 
 def _rogue(*options: str) -> list[str]:
-    return [sys.executable, str(ROGUE), "--after", str(AFTER), *options]
+    """The stranger's command: it is started once the bag holds AFTER ticks and publishes on the first q_a it
+    sees (waiting for AFTER more could outlast a fast run, and it would wait for ever)."""
+    return [sys.executable, str(ROGUE), "--after", "1", *options]
 
 
 def _assert_library_run(run: ProbedRun) -> None:
