@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from uvms_core.guidance_core import GuidanceInputError, runtime_chains
+from uvms_core.chain_config import GuidanceInputError, runtime_chains
 from uvms_core.poses import PointData, PoseData, PoseError, QuaternionData, matrix_from_pose, pose_from_matrix
 from uvms_core.reconfiguration import RuntimeChain, mount_poses
 

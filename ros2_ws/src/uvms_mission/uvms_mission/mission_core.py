@@ -33,8 +33,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from uvms_core.chain_config import WeightBlend
 from uvms_core.errors import UvmsError
-from uvms_core.guidance_core import WeightBlend
 from uvms_core.kinematics.scene import ROOT
 from uvms_core.lockstep import new_sample_stamps, seconds, stage_stamps, tick_count
 from uvms_core.messages import STATE_CODES
