@@ -3,7 +3,8 @@
 - Two main jobs started at once with the default options (``--domain auto``,
   localhost discovery) take two domains and never hear each other: each bag
   holds exactly what its own nodes published (the nodes' published counts
-  equal the bag's counts on every topic, one joint state per tick).
+  equal the bag's counts on every topic, the joint states stamped
+  t_0 .. t_N and nothing else).
 - A publisher the job did not start on ``/uvms/reference_joint_states`` of the
   domain it is told (``--domain N``) makes it refuse before any node starts:
   one line naming the topic and the stranger, exit code 6, no bag.
@@ -32,6 +33,7 @@ from support.ros_env import INSTALL, REPO, require_built_workspace, wait_until
 from support.suite_runs import TICKS as FULL_TICKS
 from support.suite_runs import start_main_job
 from uvms_core.outcome import EXIT_FOREIGN_PUBLISHERS
+from uvms_mission.bag import decode_messages
 from uvms_ros import topics
 from uvms_ros.domains import AUTO_DOMAINS, reserve_domain
 
@@ -40,6 +42,7 @@ pytestmark = pytest.mark.dds
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 DURATION = 2.0  # s of the shortened §7.1.1: 200 ticks
 TICKS = 200
+STEP_NS = 10_000_000  # §7.1.1's step, 0.01 s
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +95,16 @@ def _check_own_messages_only(folder: Path, ticks: int = TICKS) -> dict:
     assert summary["messages_lost"] == {}
     published, recorded = summary["published_counts"], summary["topic_counts"]
     assert published and {topic: recorded.get(topic) for topic in published} == published
-    assert recorded["/uvms/joint_states"] == ticks + 1  # t_0 .. t_N once each: nobody else's
+    # t_0 .. t_N and nothing else: a tick the sim sent again (no reference within its resend period, on a
+    # loaded machine) is the same q_a once more, so the stamps, not the count, are the ticks.
+    sent: dict[int, list[tuple[float, ...]]] = {}
+    for message, decoded in decode_messages(folder / "bag"):
+        if message.topic == "/uvms/joint_states":
+            sent.setdefault(decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec, []).append(
+                tuple(decoded.position))
+    assert sorted(sent) == [k * STEP_NS for k in range(ticks + 1)]
+    assert all(len(set(copies)) == 1 for copies in sent.values()), "a stamp recorded with two joint vectors"
+    assert sum(map(len, sent.values())) == recorded["/uvms/joint_states"]
     return summary
 
 
