@@ -15,11 +15,20 @@ keeps spinning until it has been idle for a while. :class:`DiagnosticsReporter`
 logs a problem and publishes it on ``/diagnostics``, its text bounded
 (:mod:`uvms_ros.log_limits`); :class:`StartGate` holds a node's first
 stream messages until their subscribers are matched.
+
+Once the nodes are built, :func:`freeze_startup_heap` moves everything the
+start-up made into Python's permanent generation: a node's heap after
+start-up (numpy, Pinocchio, networkx, rclpy, the scene) is some 60 000
+objects, which a full cyclic collection scans in about 90 ms on the 2-core
+development machine; a realtime tick then waited behind it, and half of a
+200-Hz guidance process's CPU went to the collector. Frozen, a collection
+scans only what was made after start-up (a few µs per tick's garbage).
 """
 
 from __future__ import annotations
 
 import faulthandler
+import gc
 import os
 import signal
 import time
@@ -119,6 +128,14 @@ class StopRequest:
                 or time.monotonic() - self.requested > self.limit)
 
 
+def freeze_startup_heap() -> None:
+    """Collect the start-up garbage, then exempt every object alive from later cyclic collections
+    (``gc.freeze``): the collector's pauses then scale with what the run allocates, not with the
+    libraries and the scene a process loaded."""
+    gc.collect()
+    gc.freeze()
+
+
 def run_node(
     make_node: Callable[[], Node],
     logger_name: str,
@@ -170,6 +187,7 @@ def run_nodes(
             raise NodeConfigurationError(f"nodes of one process share one executor, got {names}")
         if connect is not None:
             connect(nodes)
+        freeze_startup_heap()
     except (*configuration_errors, NodeConfigurationError, ParameterException) as error:
         for node in nodes:
             node.destroy_node()
