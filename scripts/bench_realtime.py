@@ -6,8 +6,10 @@ Per rate R and run: the BlueROV2 + 5-function-arm scenario with its step set to 
 (odometry 50 Hz + 20 ms, joint states 100 Hz + 5 ms, noise), recorded by a probe
 (:func:`uvms_bridge.realtime_run.run_realtime`). Figures, each the median over ``--repeat`` runs:
 
-- guidance tick period p50/p99 (ms): intervals between successive ``/uvms/reference_joint_states``
-  arrivals at the probe in the steady window (0.5 s after the first tick until the feedback is cut);
+- guidance tick period p50/p99 (ms): intervals between the publications (DDS source timestamps) of
+  successive ``/uvms/reference_joint_states`` that reach the probe in the steady window (0.5 s after
+  the first tick until the feedback is cut): the publisher's period, not the probe's, whose thread
+  takes samples late when several streams arrive at once;
 - bridge tick period p50/p99 (ms): the same for ``/uvms/joint_states`` (the clock of the run);
 - achieved rate (guidance outputs per second), held share of ticks, real-time factor (task time / wall);
 - commands to the fake controller at most ``--command-rate`` Hz (100, the bridge's ``command_rate``);
@@ -17,7 +19,8 @@ Per rate R and run: the BlueROV2 + 5-function-arm scenario with its step set to 
 The floor, measured in the same run (one floor run before each suite run): a bare rclpy timer at the
 same rate in its own process (``EventsExecutor``, the suite's DDS profile), publishing a 12-joint
 JointState each period, recorded by the same kind of probe (a node on a SingleThreadedExecutor in
-this process, the suite's live-stream QoS) over a steady window of the same length. Its period
+this process, the suite's live-stream QoS, periods from source timestamps) over a steady window of the
+same length. Its period
 p50/p99 and achieved rate are printed next to guidance's, with the differences (suite − floor).
 
 Run in ``./uvms shell`` (or after ``source scripts/env.sh``)::
@@ -48,9 +51,11 @@ from uvms_bridge.realtime_run import (
     FLAG_STALE_INPUT,
     listening_probe,
     run_realtime,
+    sent_seconds,
     share,
     stop_process,
 )
+from uvms_ros.node_support import freeze_startup_heap
 
 SCENARIO = Path(share("uvms_bridge", "scenarios/bluerov2_5fn_arm.yaml"))
 PARAMS = share("uvms_bridge", "config/bluerov2_5fn_arm.yaml")
@@ -136,10 +141,14 @@ def floor_run(rate: float, steady: float, startup_timeout: float = 30.0) -> dict
     from uvms_ros import topics
 
     arrivals: list[float] = []
+    sent: list[float] = []
+
+    def on_message(_msg: JointState, info: dict) -> None:
+        arrivals.append(time.monotonic())
+        sent.append(sent_seconds(info))
 
     def subscribe(probe) -> None:
-        probe.create_subscription(JointState, FLOOR_TOPIC, lambda _msg: arrivals.append(time.monotonic()),
-                                  topics.live_stream_qos())
+        probe.create_subscription(JointState, FLOOR_TOPIC, on_message, topics.live_stream_qos())
 
     with listening_probe("bench_floor_probe", subscribe):
         process = subprocess.Popen([sys.executable, __file__, "--floor-publisher", str(rate)],
@@ -156,7 +165,7 @@ def floor_run(rate: float, steady: float, startup_timeout: float = 30.0) -> dict
         finally:
             process.send_signal(signal.SIGINT)
             stop_process(process)
-    window = np.array([a for a in arrivals if start <= a <= end])
+    window = np.array([t for a, t in zip(arrivals, sent) if start <= a <= end])
     periods = np.diff(window) * 1e3
     return {"floor_p50": float(np.percentile(periods, 50)), "floor_p99": float(np.percentile(periods, 99)),
             "floor_rate": len(window) / (end - start)}
@@ -182,6 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.floor_publisher is not None:
         return floor_publisher(args.floor_publisher)
+    freeze_startup_heap()  # the probes' thread runs in this process: no full-heap collection pauses it
     print(f"realtime chain: mission + guidance (realtime) + bridge + fake controller; median of {args.repeat} "
           f"run(s), {args.steady:g} s steady each, {'un' if args.unsequenced else ''}sequenced guidance input, "
           f"command_rate {args.command_rate:g} Hz")

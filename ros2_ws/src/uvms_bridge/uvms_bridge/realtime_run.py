@@ -42,7 +42,8 @@ SEQUENCED_TOPIC = "/uvms/joint_states_sequenced"
 @dataclass
 class Status:
     """One GuidanceStatus as received: arrival (monotonic s), stamp (ns), flags, task error, message,
-    closure residual (m or rad)."""
+    closure residual (m or rad), and when its writer published it (``sent``, s of the system clock: the
+    DDS source timestamp)."""
 
     arrival: float
     stamp_ns: int
@@ -50,17 +51,20 @@ class Status:
     task_error: float
     message: str
     closure_residual: float = 0.0
+    sent: float = 0.0
 
 
 @dataclass
 class ReceivedJointState:
-    """One JointState as received: arrival (monotonic s), stamp (ns), names, positions, velocities."""
+    """One JointState as received: arrival (monotonic s), stamp (ns), names, positions, velocities, and
+    when its writer published it (``sent``, s of the system clock: the DDS source timestamp)."""
 
     arrival: float
     stamp_ns: int
     names: list[str]
     positions: list[float]
     velocities: list[float]
+    sent: float = 0.0
 
 
 @dataclass
@@ -92,9 +96,10 @@ class RunRecord:
         return next((s for s in self.statuses if s.arrival > t and s.flags & flags == flags), None)
 
     def periods(self, samples: Sequence[Status | ReceivedJointState], start: float, end: float) -> np.ndarray:
-        """Arrival intervals (s) of the samples arriving in [start, end]."""
-        t = np.array([s.arrival for s in samples if start <= s.arrival <= end])
-        return np.diff(t)
+        """Publication intervals (s) of the samples arriving in [start, end]: the differences of their
+        source timestamps, so the publisher's period, not the probe's (whose own thread may take a
+        sample late when several streams arrive at once)."""
+        return np.diff(np.array([s.sent for s in samples if start <= s.arrival <= end]))
 
 
 def _install() -> Path:
@@ -164,6 +169,12 @@ def listening_probe(name: str, subscribe: Callable[[Node], None], domain_id: int
             rclpy.try_shutdown()
             if spinner.ident is not None:
                 spinner.join(timeout=5)
+
+
+def sent_seconds(info: dict) -> float:
+    """When a received sample's writer published it (s of the system clock), from the ``MessageInfo`` a
+    two-argument subscription callback gets (its DDS source timestamp, ns)."""
+    return info["source_timestamp"] * 1e-9
 
 
 def guidance_input_topic(sequenced: bool) -> str:
@@ -243,10 +254,10 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     def stamp(msg) -> int:
         return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
-    def on_status(msg: GuidanceStatus) -> None:
+    def on_status(msg: GuidanceStatus, info: dict) -> None:
         with lock:
             record.statuses.append(Status(time.monotonic(), stamp(msg), msg.flags, msg.task_error, msg.message,
-                                          msg.closure_residual))
+                                          msg.closure_residual, sent_seconds(info)))
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -257,10 +268,10 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                                                      {kv.key: kv.value for kv in status.values}))
 
     def joint_recorder(target: list[ReceivedJointState]):
-        def on_joint_state(msg: JointState) -> None:
+        def on_joint_state(msg: JointState, info: dict) -> None:
             with lock:
                 target.append(ReceivedJointState(time.monotonic(), stamp(msg), list(msg.name), list(msg.position),
-                                     list(msg.velocity)))
+                                                 list(msg.velocity), sent_seconds(info)))
         return on_joint_state
 
     def subscribe(probe: Node) -> None:
