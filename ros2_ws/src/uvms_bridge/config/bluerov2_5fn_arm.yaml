@@ -9,7 +9,7 @@ uvms_bridge:
     # chains are what this file maps; its step is the tick of /uvms/joint_states.
     scenario: package://uvms_bridge/scenarios/bluerov2_5fn_arm.yaml
     use_sim_time: false          # real time: the bridge is the clock of the run
-    executor: single_threaded
+    executor: events
     # Guidance reads q_a from here, released once the mission answered the tick: start guidance with
     # -r /uvms/joint_states:=/uvms/joint_states_sequenced ("" = guidance reads /uvms/joint_states).
     guidance_topic: /uvms/joint_states_sequenced

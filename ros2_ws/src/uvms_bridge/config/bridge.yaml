@@ -6,7 +6,7 @@ uvms_bridge:
   ros__parameters:
     scenario: package://uvms_core/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: false
-    executor: single_threaded
+    executor: events
     expected_subscribers: 2      # /uvms/joint_states subscriptions (mission, guidance) before t = 0
     start_delay: 0.5             # s
     reference_window: 0.5        # s of task time a reference may lag the newest q_a (older: not forwarded)

@@ -4,8 +4,8 @@
     scenario: package://uvms_core/scenarios/7.1.1.yaml   # path, or package://<pkg>/<path>
     use_sim_time: true
     recorders: 0          # recording subscriptions the streams wait for before their first message (run_suite: 1)
-    mode: lockstep        # lockstep: a tick as soon as q_a(t_k) and step k's q_d are in | realtime: timer
-    rate: 100.0           # Hz of the realtime timer
+    mode: lockstep        # lockstep: every step as soon as q_a(t_k) and step k's q_d are in | realtime: the newest
+    rate: 100.0           # Hz of the realtime watchdog timer (holds a step whose inputs are late)
     stale_timeout: 0.1    # s of wall time after which realtime inputs are stale (hold + diagnostic)
     max_joint_rate: 10.0  # m/s or rad/s: a measured joint moving faster is a measurement fault (hold)
     # The nodes it takes its inputs from alone (docs/nodes.md#command-authority):

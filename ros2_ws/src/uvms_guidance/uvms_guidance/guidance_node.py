@@ -19,9 +19,12 @@ it takes ``q_a(t_k)`` from ``/uvms/joint_states`` and the q_d samples of step
 k from ``/uvms/task_reference`` (uvms_msgs/TaskReference, each naming its
 chain revision), integrates the step and publishes
 ``q_r(t_{k+1})`` on ``/uvms/reference_joint_states`` (every chain variable,
-stamped ``t_k``) and ``/uvms/guidance_status``. In ``lockstep`` mode a tick
-runs as soon as its inputs are complete; in ``realtime`` mode a timer at
-``rate`` Hz (wall time) runs it, and joint states older than
+stamped ``t_k``) and ``/uvms/guidance_status``. A tick runs as soon as its
+inputs are complete: in ``lockstep`` mode every step, in ``realtime`` mode
+the newest one (the clock of a realtime run is whoever sends ``q_a``, the
+bridge: a second free-running timer of the same rate would beat against it,
+answering two ticks in one period and none in the next). In realtime a
+wall-time timer at ``rate`` Hz watches the inputs: joint states older than
 ``stale_timeout`` s (checked :data:`STALENESS_CHECKS_PER_TICK` times per
 tick), or task-reference samples still missing ``stale_timeout`` s after the
 last solved tick, make guidance hold the last safe reference (FLAG_HOLD |
@@ -85,7 +88,8 @@ class GuidanceNode(CountingNode):
             raise NodeConfigurationError(f"mode must be 'lockstep' or 'realtime', got {self._mode!r}")
         self._stale_timeout = float(declare(self, "stale_timeout", 0.1, "s of wall time after which realtime inputs "
                                             "are stale: guidance holds with a diagnostic (realtime)", POSITIVE))
-        rate = float(declare(self, "rate", 100.0, "Hz of the realtime tick timer (realtime)",
+        rate = float(declare(self, "rate", 100.0, "Hz of the realtime watchdog timer: it holds a step whose "
+                             "inputs are late (each step runs as soon as its inputs are in)",
                              Bounds("positive (Hz)", above_low=True)))
         max_rate = float(declare(self, "max_joint_rate", guidance_core.DEFAULT_MAX_RATE, "m/s or rad/s: a measured "
                                  "joint moving faster is a measurement fault (hold)",
@@ -134,7 +138,7 @@ class GuidanceNode(CountingNode):
             self._report(f"{topics.ACTIVE_CHAIN} revision {msg.revision} refused: {problem}")
             return
         self._act(self._schedule.offer_chain(msg))
-        self._lockstep_tick()
+        self._input_tick()
 
     def _on_task_reference(self, msg: TaskReference) -> None:
         problem = oversized(msg, TASK_REFERENCE_ARRAYS, self._variable_bound)
@@ -143,7 +147,7 @@ class GuidanceNode(CountingNode):
                                                msg.velocity))
         if refused:
             self._report(refused)
-        self._lockstep_tick()
+        self._input_tick()
 
     def _on_joint_states(self, msg: JointState) -> None:
         problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
@@ -156,16 +160,21 @@ class GuidanceNode(CountingNode):
             self._gate.publish(self._reference_pub, self._answered)
             return
         self._schedule.offer_joint_states(_stamp_ns(msg), msg.name, msg.position, time.monotonic())
-        self._lockstep_tick()
+        self._input_tick()
 
     # ------------------------------------------------------------------ ticks
-    def _lockstep_tick(self) -> None:
-        """In lockstep, step k as soon as its inputs are complete (:meth:`GuidanceScheduler.lockstep_tick`)."""
+    def _input_tick(self) -> None:
+        """On every input, step k as soon as its inputs are complete: in lockstep every step
+        (:meth:`GuidanceScheduler.lockstep_tick`), in realtime the newest one
+        (:meth:`GuidanceScheduler.realtime_tick`), so that a realtime tick follows the clock of the run
+        (the q_a it is sent) instead of beating against a second timer of the same rate."""
         if self._mode == "lockstep":
             self._act(self._schedule.lockstep_tick(time.monotonic()))
+        else:
+            self._realtime_tick()
 
     def _realtime_tick(self) -> None:
-        """Timer tick: solve the newest step, or hold when its inputs are stale or missing."""
+        """Input or timer tick: solve the newest step, or hold when its inputs are stale or missing."""
         self._act(self._schedule.realtime_tick(time.monotonic()))
 
     def _staleness_watchdog(self) -> None:
