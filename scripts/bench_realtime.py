@@ -139,6 +139,7 @@ def floor_run(rate: float, steady: float, startup_timeout: float = 30.0) -> dict
     from sensor_msgs.msg import JointState
 
     from uvms_ros import topics
+    from uvms_ros.authority import with_message_info
 
     arrivals: list[float] = []
     sent: list[float] = []
@@ -148,7 +149,7 @@ def floor_run(rate: float, steady: float, startup_timeout: float = 30.0) -> dict
         sent.append(sent_seconds(info))
 
     def subscribe(probe) -> None:
-        probe.create_subscription(JointState, FLOOR_TOPIC, on_message, topics.live_stream_qos())
+        probe.create_subscription(JointState, FLOOR_TOPIC, with_message_info(on_message), topics.live_stream_qos())
 
     with listening_probe("bench_floor_probe", subscribe):
         process = subprocess.Popen([sys.executable, __file__, "--floor-publisher", str(rate)],

@@ -25,7 +25,7 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -145,30 +145,39 @@ def stop_process(process: subprocess.Popen[str], timeout: float = 15.0) -> None:
 def listening_probe(name: str, subscribe: Callable[[Node], None], domain_id: int | None = None) -> Iterator[Node]:
     """A node ``name`` of its own on ROS domain ``domain_id`` (default: one reserved for the block,
     :func:`uvms_ros.domains.private_domain`) with localhost discovery, to listen to a run: ``subscribe(node)``
-    makes its subscriptions, then it spins in a background thread.
+    makes its subscriptions, then it spins in a background thread (rclpy's ``EventsExecutor``, whose
+    callback costs a fraction of the ``SingleThreadedExecutor``'s: a probe of five 500-Hz streams would
+    otherwise take half a core of the machine it measures).
 
     Processes started inside the block inherit the domain (``ROS_DOMAIN_ID``). On exit the node, its
     context and the thread end, and ``ROS_DOMAIN_ID`` is as it was before.
     """
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
 
     with private_domain(domain_id):
         rclpy.init()
         node = rclpy.create_node(name)
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor()
         executor.add_node(node)
-        spinner = threading.Thread(target=executor.spin, daemon=True)
+        stopping = threading.Event()
+
+        def spin() -> None:  # spin_once in a loop: EventsExecutor.spin() does not return on shutdown
+            while not stopping.is_set():
+                executor.spin_once(timeout_sec=0.05)
+
+        spinner = threading.Thread(target=spin, daemon=True)
         try:
             subscribe(node)
             spinner.start()
             yield node
         finally:
+            stopping.set()
+            if spinner.ident is not None:
+                spinner.join(timeout=5)
             executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown()
-            if spinner.ident is not None:
-                spinner.join(timeout=5)
 
 
 def sent_seconds(info: dict) -> float:
@@ -209,6 +218,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     from uvms_msgs.msg import GuidanceStatus
 
     from uvms_ros import topics
+    from uvms_ros.authority import with_message_info
 
     def args(params: dict[str, object]) -> list[str]:
         out: list[str] = []
@@ -249,41 +259,24 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
             commands[relay.reader] += ["-p", f"{owner_parameter(owned)}:={relay.node}"]
         commands["relay"] = relay.command
     record = RunRecord()
-    lock = threading.Lock()
+    # The probe keeps each sample serialised, with its arrival (monotonic s) and its source timestamp, and
+    # decodes after the run (:func:`_decode`): converting five streams to Python as they come took the
+    # probe's process some 40 % of a core at 200 Hz, on the cores the measured chain runs on.
+    streams = {topics.GUIDANCE_STATUS: GuidanceStatus, topics.DIAGNOSTICS: DiagnosticArray,
+               topics.JOINT_STATES: JointState, topics.REFERENCE_JOINT_STATES: JointState}
+    if sequenced:
+        streams[SEQUENCED_TOPIC] = JointState
+    received: dict[str, list[tuple[float, float, bytes]]] = {topic: [] for topic in streams}
 
-    def stamp(msg) -> int:
-        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-    def on_status(msg: GuidanceStatus, info: dict) -> None:
-        with lock:
-            record.statuses.append(Status(time.monotonic(), stamp(msg), msg.flags, msg.task_error, msg.message,
-                                          msg.closure_residual, sent_seconds(info)))
-
-    def on_diagnostics(msg: DiagnosticArray) -> None:
-        for status in msg.status:
-            level = status.level if isinstance(status.level, int) else int.from_bytes(status.level, "little")
-            if level >= 2:  # DiagnosticStatus.ERROR
-                with lock:
-                    record.errors.append(ErrorStatus(status.name.split(":")[0], status.message,
-                                                     {kv.key: kv.value for kv in status.values}))
-
-    def joint_recorder(target: list[ReceivedJointState]):
-        def on_joint_state(msg: JointState, info: dict) -> None:
-            with lock:
-                target.append(ReceivedJointState(time.monotonic(), stamp(msg), list(msg.name), list(msg.position),
-                                                 list(msg.velocity), sent_seconds(info)))
-        return on_joint_state
+    def keeper(samples: list[tuple[float, float, bytes]]) -> Callable[[bytes, dict], None]:
+        def keep(data: bytes, info: dict) -> None:
+            samples.append((time.monotonic(), sent_seconds(info), data))
+        return keep
 
     def subscribe(probe: Node) -> None:
-        probe.create_subscription(GuidanceStatus, topics.GUIDANCE_STATUS, on_status, topics.live_stream_qos())
-        probe.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diagnostics, topics.live_stream_qos())
-        probe.create_subscription(JointState, topics.JOINT_STATES, joint_recorder(record.actual),
-                                  topics.live_stream_qos())
-        probe.create_subscription(JointState, topics.REFERENCE_JOINT_STATES, joint_recorder(record.references),
-                                  topics.live_stream_qos())
-        if sequenced:
-            probe.create_subscription(JointState, SEQUENCED_TOPIC, joint_recorder(record.guidance_input),
-                                      topics.live_stream_qos())
+        for topic, kind in streams.items():
+            probe.create_subscription(kind, topic, with_message_info(keeper(received[topic])), topics.live_stream_qos(),
+                                      raw=True)
 
     with listening_probe("realtime_probe", subscribe, domain_id) as probe:
         stop_pub = probe.create_publisher(String, "/fake_controller/stop", 10)
@@ -312,8 +305,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                 startup_timeout."""
                 deadline = time.monotonic() + startup_timeout
                 while time.monotonic() < deadline and not any(p.poll() is not None for p in processes.values()):
-                    with lock:
-                        arrivals = [a.arrival for a in record.actual if a.arrival > start_time]
+                    arrivals = [arrival for arrival, _, _ in received[topics.JOINT_STATES] if arrival > start_time]
                     if arrivals:
                         return arrivals[0]  # samples are appended as they arrive
                     time.sleep(0.02)
@@ -344,4 +336,34 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                 stop_process(process)
                 record.outputs[name] = output_of(name)
                 record.return_codes[name] = process.returncode
+    _decode(received, streams, record)
     return record
+
+
+def _decode(received: dict[str, list[tuple[float, float, bytes]]], streams: dict[str, Any],
+            record: RunRecord) -> None:
+    """Fill ``record`` from the probe's serialised samples (arrival, sent, bytes) of each topic."""
+    from rclpy.serialization import deserialize_message
+
+    from uvms_ros import topics
+
+    def stamp(msg: Any) -> int:
+        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+    def messages(topic: str) -> Iterator[tuple[float, float, Any]]:
+        for arrival, sent, data in received.get(topic, []):
+            yield arrival, sent, deserialize_message(data, streams[topic])
+
+    for arrival, sent, msg in messages(topics.GUIDANCE_STATUS):
+        record.statuses.append(Status(arrival, stamp(msg), msg.flags, msg.task_error, msg.message,
+                                      msg.closure_residual, sent))
+    for topic, target in ((topics.JOINT_STATES, record.actual), (topics.REFERENCE_JOINT_STATES, record.references),
+                          (SEQUENCED_TOPIC, record.guidance_input)):
+        target.extend(ReceivedJointState(arrival, stamp(msg), list(msg.name), list(msg.position),
+                                         list(msg.velocity), sent) for arrival, sent, msg in messages(topic))
+    for _arrival, _sent, msg in messages(topics.DIAGNOSTICS):
+        for status in msg.status:
+            level = status.level if isinstance(status.level, int) else int.from_bytes(status.level, "little")
+            if level >= 2:  # DiagnosticStatus.ERROR
+                record.errors.append(ErrorStatus(status.name.split(":")[0], status.message,
+                                                 {kv.key: kv.value for kv in status.values}))

@@ -86,7 +86,7 @@ def graph_publishers(node: Node, topic: str) -> list[Publisher]:
     return found
 
 
-def _with_message_info(callback: Callable[[Any, Any], None]) -> Callable[..., None]:
+def with_message_info(callback: Callable[[Any, Any], None]) -> Callable[..., None]:
     """``callback(msg, info)`` as a subscription callback for either of rclpy's executors.
 
     rclpy gives a callback ``MessageInfo`` when its signature takes two
@@ -115,7 +115,7 @@ class OwnedSubscription:
         self._diagnostics = diagnostics
         self._callback = callback
         owners = declare_owner(node, topic) if owners is None else owners
-        self._subscribe = lambda: node.create_subscription(msg_type, topic, _with_message_info(self._on_message), qos)
+        self._subscribe = lambda: node.create_subscription(msg_type, topic, with_message_info(self._on_message), qos)
         # A transient_local reader is created again after a second publisher left, so that the owner's kept
         # samples (a latched chain it switched to meanwhile) are delivered again.
         self._kept = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
