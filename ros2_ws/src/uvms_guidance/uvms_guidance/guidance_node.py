@@ -23,12 +23,14 @@ stamped ``t_k``) and ``/uvms/guidance_status``. A tick runs as soon as its
 inputs are complete: in ``lockstep`` mode every step, in ``realtime`` mode
 the newest one (the clock of a realtime run is whoever sends ``q_a``, the
 bridge: a second free-running timer of the same rate would beat against it,
-answering two ticks in one period and none in the next). In realtime a
-wall-time timer at ``rate`` Hz watches the inputs: joint states older than
-``stale_timeout`` s (checked :data:`STALENESS_CHECKS_PER_TICK` times per
-tick), or task-reference samples still missing ``stale_timeout`` s after the
-last solved tick, make guidance hold the last safe reference (FLAG_HOLD |
-FLAG_STALE_INPUT) with a diagnostic. In lockstep, ``q_a(t_k)`` of a tick
+answering two ticks in one period and none in the next). In realtime,
+joint states older than ``stale_timeout`` s, or task-reference samples still
+missing ``stale_timeout`` s after the last solved tick, make guidance hold
+the last safe reference (FLAG_HOLD | FLAG_STALE_INPUT) with a diagnostic: a
+wall-time timer at ``rate`` Hz looks at every tick, and a staleness watchdog
+(a timer of period ``stale_timeout`` restarted by every q_a, so it fires only
+once the joint states are stale) sends the first hold ``stale_timeout`` s
+after the last q_a. In lockstep, ``q_a(t_k)`` of a tick
 already answered (the sim sends a tick again when its reference did not
 come) gets the same ``q_r`` again. Each input is taken from its owner alone
 (parameters ``active_chain_owner``, ``task_reference_owner``,
@@ -49,6 +51,7 @@ from __future__ import annotations
 import time
 
 from rclpy.clock import Clock, ClockType
+from rclpy.timer import Timer
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, GuidanceStatus, TaskReference
 
@@ -65,8 +68,6 @@ from uvms_ros.authority import OwnedSubscription
 from uvms_ros.definitions import DefinitionWatch
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import FINITE, NON_NEGATIVE, POSITIVE, SCENARIO, Bounds, NodeConfigurationError, declare
-
-STALENESS_CHECKS_PER_TICK = 4  # realtime: staleness looks per guidance tick
 
 
 def _stamp_ns(msg: JointState) -> int:
@@ -105,6 +106,7 @@ class GuidanceNode(CountingNode):
         self._last_message = ""
         self._answered: JointState | None = None  # the last q_r published (lockstep: sent again with its tick)
         self._crossed: tuple[str, ...] = ()  # guards whose protected value the last plan reached
+        self._watchdog: Timer | None = None  # realtime: fires stale_timeout s after the last q_a
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE_JOINT_STATES, topics.stream_qos())
         self._status_pub = self.create_publisher(GuidanceStatus, topics.GUIDANCE_STATUS, topics.stream_qos())
         recorders = int(declare(self, "recorders", 0, "recording subscriptions, besides the sim, the streams and "
@@ -124,12 +126,12 @@ class GuidanceNode(CountingNode):
         DefinitionWatch(self, topics.ACTIVE_CHAIN, "added_chain_mounts as geometry_msgs/Pose[] (one per added chain)",
                         lambda text: self.diagnostics.report(DiagnosticsReporter.WARN, text))
         if self._mode == "realtime":
-            # Wall-time timers: a realtime run may have no /clock. The staleness watchdog looks
-            # STALENESS_CHECKS_PER_TICK times per tick, so a hold goes out at most that fraction of a
-            # tick after the joint states turn stale, not up to a whole tick later.
+            # Wall-time timers: a realtime run may have no /clock. The watchdog is restarted by every q_a,
+            # so it costs no callback while joint states keep coming and the first hold goes out
+            # stale_timeout s after the last one, not up to a tick later.
             wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / rate, self._realtime_tick, clock=wall)
-            self.create_timer(1.0 / (rate * STALENESS_CHECKS_PER_TICK), self._staleness_watchdog, clock=wall)
+            self._watchdog = self.create_timer(self._stale_timeout, self._staleness_watchdog, clock=wall)
 
     # ------------------------------------------------------------------ inputs
     def _on_chain(self, msg: ActiveChain) -> None:
@@ -160,6 +162,8 @@ class GuidanceNode(CountingNode):
             self._gate.publish(self._reference_pub, self._answered)
             return
         self._schedule.offer_joint_states(_stamp_ns(msg), msg.name, msg.position, time.monotonic())
+        if self._watchdog is not None:
+            self._watchdog.reset()
         self._input_tick()
 
     # ------------------------------------------------------------------ ticks
