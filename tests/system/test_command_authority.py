@@ -32,7 +32,14 @@ import numpy as np
 import pytest
 
 from support.ros_env import REPO, end_probe, installed_node_command, require_built_workspace, start
-from support.suite_runs import SCENARIO, TICKS, joint_states, library_only, start_main_job, wait_for_recorded
+from support.suite_runs import (
+    TICKS,
+    joint_states,
+    library_only,
+    short_scenario,
+    start_main_job,
+    wait_for_recorded,
+)
 from uvms_mission.bag import decode_messages
 from uvms_ros.authority import FOREIGN_PUBLISHER
 
@@ -87,19 +94,26 @@ def _stop_once_reported(rogue: subprocess.Popen[str], timeout: float = 60.0) -> 
         rogue.send_signal(signal.SIGINT)
 
 
-def _probe(folder: Path, stranger: list[str], stays: bool = False) -> ProbedRun:
-    """The main job with ``stranger`` started once the bag holds ``AFTER`` ticks; one that ``stays`` is
-    stopped (SIGINT) once a reader reported it."""
-    job = start_main_job(folder, "--no-review", "--domain", "env")  # the stranger runs on the session's domain
+def _probe(folder: Path, stranger: list[str], stays: bool = False, scenario: Path | None = None) -> ProbedRun:
+    """The main job with ``stranger``, a node that ``stays`` (started once the bag holds ``AFTER`` ticks, and
+    stopped with SIGINT once a reader reported it) or a rogue publisher (started before the run: it waits for
+    ``AFTER`` joint states itself, so the run cannot end before it discovered the sim); ``scenario``
+    instead of §7.1.1."""
+    rogue = None if stays else subprocess.Popen(stranger, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    options = ["--scenario", str(scenario)] if scenario is not None else []
+    job = start_main_job(folder, "--no-review", "--domain", "env", *options)  # the stranger: the session's domain
     try:
-        assert wait_for_recorded(folder / "bag" / "metadata.yaml", AFTER, time.monotonic() + 120), \
-            "the run did not get going"
-        rogue = subprocess.Popen(stranger, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        if stays:
+        if rogue is None:
+            assert wait_for_recorded(folder / "bag" / "metadata.yaml", AFTER, time.monotonic() + 120), \
+                "the run did not get going"
+            rogue = subprocess.Popen(stranger, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             _stop_once_reported(rogue)
-        rogue_output, _ = rogue.communicate(timeout=120)
+        rogue_output, _ = rogue.communicate(timeout=180)   # a rogue gives up after 120 s without the run
         stdout, stderr = job.communicate(timeout=240)
     finally:
+        if rogue is not None and rogue.poll() is None:
+            rogue.kill()
+            rogue.communicate(timeout=30)
         if job.poll() is None:
             job.send_signal(signal.SIGINT)
             job.communicate(timeout=30)
@@ -121,9 +135,8 @@ def _suite_joints(bag: Path) -> dict[int, np.ndarray]:
 
 
 def _rogue(*options: str) -> list[str]:
-    """The stranger's command: it is started once the bag holds AFTER ticks and publishes on the first q_a it
-    sees (waiting for AFTER more could outlast a fast run, and it would wait for ever)."""
-    return [sys.executable, str(ROGUE), "--after", "1", *options]
+    """The stranger's command: started before the run, it publishes once it has seen AFTER joint states."""
+    return [sys.executable, str(ROGUE), "--after", str(AFTER), *options]
 
 
 def _assert_library_run(run: ProbedRun) -> None:
@@ -150,8 +163,11 @@ def test_a_foreign_active_chain_and_its_samples_are_never_adopted(tmp_path: Path
 
 
 def test_a_second_mission_node_is_reported_and_never_adopted(tmp_path: Path) -> None:
-    second = installed_node_command("uvms_mission", "mission_node", "mission.yaml", f"scenario:={SCENARIO}")
-    run = _probe(tmp_path, second, stays=True)
+    # §7.1.1 run for 64 s (the same task, held after 32 s): the second mission, started a third into the run,
+    # takes seconds of wall time to build its scene and be matched, and the run must still be going then.
+    scenario = short_scenario(tmp_path / "scenario", 64.0)
+    second = installed_node_command("uvms_mission", "mission_node", "mission.yaml", f"scenario:={scenario}")
+    run = _probe(tmp_path / "run", second, stays=True, scenario=scenario)
     reports = run.foreign("uvms_guidance", "/uvms/task_reference") + run.foreign("uvms_guidance", "/uvms/active_chain")
     assert reports and all(r["publisher"] == "/uvms_mission" for r in reports), run.diagnostics
     assert run.revisions == {1}  # its revision (above 3, as it joined) never reached guidance's plan
