@@ -39,11 +39,8 @@ from uvms_mission.review.data import (  # noqa: E402
 )
 from uvms_mission.review.kinematics import (  # noqa: E402
     Kinematics,
-    chain_roles,
     reference_series,
     run_kinematics,
-    scene_geometry,
-    virtual_variables,
 )
 from uvms_mission.review.kpis import (  # noqa: E402
     Kpi,
@@ -69,7 +66,6 @@ __all__ = [
     "Switch",
     "TaskErrors",
     "animate",
-    "chain_roles",
     "compare",
     "compute_kpis",
     "default_output",
@@ -91,12 +87,10 @@ __all__ = [
     "review",
     "run_kinematics",
     "run_name",
-    "scene_geometry",
     "si_scale",
     "task_errors",
     "variable_groups",
     "vehicle_motion",
     "velocity_jump",
-    "virtual_variables",
     "write_html",
 ]

@@ -22,16 +22,14 @@ run through the scene's position kinematics (:func:`run_kinematics`):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from uvms_core.scene_builder import BuiltScene
+from uvms_core.scene_geometry import chain_roles, virtual_variables
 from uvms_mission.review.data import STAMP_TOLERANCE, JointSeries, Run
 from uvms_ros.topics import REFERENCE_JOINT_STATES, TASK_REFERENCE
-
-VEHICLE_TAIL = 1.0            # m: hull drawn this far behind the vehicle reference point
-VEHICLE_HALF_WIDTH = 0.6      # m: hull half width beyond the outermost arm mount
 
 
 @dataclass
@@ -57,16 +55,6 @@ class Kinematics:
     def actual(self, name: str) -> np.ndarray:
         """(T,) actual value of a scenario variable (m or rad)."""
         return self.positions[:, self.variables.index(name)]
-
-
-def chain_roles(built: BuiltScene) -> dict[str, str]:
-    """Role (vehicle, arm, task, grasp, obstacle, error) of every sub-chain."""
-    return {name: built.scene.chain(name).role.value for name in built.scene.chain_names}
-
-
-def virtual_variables(built: BuiltScene) -> set[str]:
-    """Scenario variables of the virtual chains (task, grasp, obstacle, ...): not hardware joints."""
-    return {v for c in built.scenario.chains if c.virtual for v in c.spec.variables}
 
 
 def scene_columns(built: BuiltScene, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
@@ -188,39 +176,3 @@ def run_kinematics(run: Run) -> Kinematics | None:
     measured = [v for name in measured_chains for v in built.variables[scene.chain_slice(name)]]
     return Kinematics(joints.stamps, positions, closure, ee_position, ee_orientation, closing, roles, vehicles,
                       measured, built.variables)
-
-
-def scene_geometry(built: BuiltScene, q: np.ndarray) -> dict[str, Any]:
-    """Points to draw the scene at scene positions ``q``: arms, vehicles, object, grasps (world frame)."""
-    scene = built.scene
-    scene.set_positions(q)
-    roles = chain_roles(built)
-    arms, vehicles, grasps = [], [], []
-    obj = None
-    for chain in built.scenario.chains:
-        name, role = chain.name, roles[chain.name]
-        if role == "arm":
-            dof = scene.chain(name).dof
-            points = [scene.base_pose(name)[:3, 3]] + [scene.link_pose(f"{name}:{k}")[:3, 3] for k in range(1, dof + 1)]
-            arms.append(np.array(points))
-        elif role == "vehicle":
-            vehicles.append(_hull(scene.link_pose(name), _mounts(built, name)))
-        elif role == "task":
-            obj = scene.link_pose(f"{name}:{scene.chain(name).dof}")[:3, 3]
-        elif role == "grasp":
-            grasps.append(scene.link_pose(f"{name}:{scene.chain(name).dof}")[:3, 3])
-    return {"arms": arms, "vehicles": vehicles, "object": obj, "grasps": grasps}
-
-
-def _mounts(built: BuiltScene, vehicle: str) -> np.ndarray:
-    mounts = [(c.spec.mount.x, c.spec.mount.y) for c in built.scenario.chains if c.spec.base == vehicle]
-    return np.array(mounts or [(1.0, 0.0)])
-
-
-def _hull(pose: np.ndarray, mounts: np.ndarray) -> np.ndarray:
-    """Closed outline of a vehicle (body-frame box from behind its reference point to its arm mounts)."""
-    front = max(float(np.max(mounts[:, 0])), 0.5)
-    half = float(np.max(np.abs(mounts[:, 1]))) + VEHICLE_HALF_WIDTH
-    corners = np.array([[-VEHICLE_TAIL, -half, 0, 1], [front, -half, 0, 1], [front, half, 0, 1],
-                        [-VEHICLE_TAIL, half, 0, 1], [-VEHICLE_TAIL, -half, 0, 1]])
-    return (pose @ corners.T).T[:, :3]

@@ -16,8 +16,9 @@ import numpy as np
 
 from uvms_core.kinematics.screws import wrap_angle
 from uvms_core.messages import FLAG_HOLD
+from uvms_core.scene_geometry import virtual_variables
 from uvms_mission.review.data import STAMP_TOLERANCE, JointSeries, Run
-from uvms_mission.review.kinematics import Kinematics, matched_rows, virtual_variables
+from uvms_mission.review.kinematics import Kinematics, matched_rows
 from uvms_ros.topics import (
     DIAGNOSTICS,
     GUIDANCE_STATUS,

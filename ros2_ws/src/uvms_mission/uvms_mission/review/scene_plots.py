@@ -12,9 +12,10 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from uvms_core.scene_builder import BuiltScene
+from uvms_core.scene_geometry import SceneGeometry, scenario_obstacles, scene_geometry, task_chain
 from uvms_mission.review.data import Run
 from uvms_mission.review.figures import FIGURE_DPI, ROW_LEGEND_WIDTH, save_figure, set_margins
-from uvms_mission.review.kinematics import Kinematics, matched_rows, scene_columns, scene_geometry, set_row
+from uvms_mission.review.kinematics import Kinematics, matched_rows, scene_columns, set_row
 from uvms_ros.topics import TASK_REFERENCE
 
 SCENE_SNAPSHOTS = 6
@@ -25,18 +26,13 @@ ANIMATION_DPI = 80
 ANIMATION_WIDTH = 8.0         # inches (640 pixels at ANIMATION_DPI)
 
 
-def _task_chain(built: BuiltScene) -> str | None:
-    """The scene's task chain (the imposed pose of the end effector or object), if any."""
-    return next((c.name for c in built.scenario.chains if built.scene.chain(c.name).role.value == "task"), None)
-
-
 def desired_task_path(run: Run, kinematics: Kinematics, rows: Sequence[int]) -> np.ndarray | None:
     """(len(rows), 3) position of the task frame (end of the task chain) with the task chain at q_d (m).
 
     NaN where the task reference lacks the instant; None without a task chain or task reference.
     """
     built, desired = run.built, run.series.get(TASK_REFERENCE)
-    name = _task_chain(built) if built is not None else None
+    name = task_chain(built) if built is not None else None
     if name is None or desired is None:
         return None
     scene_cols, series_cols = scene_columns(built, desired.names)
@@ -76,11 +72,11 @@ def plot_trajectories(run: Run, kinematics: Kinematics | None, path: Path) -> Pa
         ax.plot(*poses[rows[-1], :3, 3, None][:dims], "o", color=colour, ms=6)
     arms = [c.name for c in built.scenario.chains if built.scene.chain(c.name).role.value == "arm"]
     for k, arm in enumerate(arms):
-        ends = np.array([g["arms"][k][-1] for g in geometry])
+        ends = np.array([g.arms[k].points[-1] for g in geometry])
         ax.plot(*ends.T[:dims], lw=1.4, color=next(colours, None), label=f"end effector of {arm}")
     wanted = desired_task_path(run, kinematics, rows)
     if wanted is not None:
-        task = _task_chain(built)
+        task = task_chain(built)
         label = "task frame, desired q_d" if task in kinematics.closing else "object, desired q_d (imposed)"
         ax.plot(*wanted.T[:dims], ":", color="k", lw=1.5, label=label)
     _draw_obstacles(ax, built, dims)
@@ -105,7 +101,7 @@ def _subsample(count: int, wanted: int) -> list[int]:
     return sorted(set(np.linspace(0, count - 1, wanted).round().astype(int).tolist()))
 
 
-def _draw_scene(ax: Axes, geometry: dict[str, Any], dims: int, alpha: float, colour: Any = None,
+def _draw_scene(ax: Axes, geometry: SceneGeometry, dims: int, alpha: float, colour: Any = None,
                 label: str | None = None, width: float = 1.5) -> list[Any]:
     """Draw one configuration with lines ``width`` points wide; returns the artists (for animation).
 
@@ -114,14 +110,15 @@ def _draw_scene(ax: Axes, geometry: dict[str, Any], dims: int, alpha: float, col
     """
     artists = []
     vehicle, arm_colour, grasp_colour = ("tab:blue", "tab:orange", "tab:green") if colour is None else (colour,) * 3
-    for hull in geometry["vehicles"]:
-        artists += ax.plot(*hull.T[:dims], color=vehicle, lw=width, alpha=alpha)
-    for arm in geometry["arms"]:
-        artists += ax.plot(*arm.T[:dims], "-o", color=arm_colour, lw=width + 0.5, ms=2 + width, alpha=alpha)
-    if geometry["object"] is not None:
-        artists += ax.plot(*geometry["object"][:dims, None], "s", color=grasp_colour, ms=4 + width, alpha=alpha)
-        for grasp in geometry["grasps"]:
-            segment = np.array([geometry["object"], grasp])
+    for vehicle_box in geometry.vehicles:
+        artists += ax.plot(*vehicle_box.outline().T[:dims], color=vehicle, lw=width, alpha=alpha)
+    for arm in geometry.arms:
+        artists += ax.plot(*arm.points.T[:dims], "-o", color=arm_colour, lw=width + 0.5, ms=2 + width, alpha=alpha)
+    task = geometry.task_position
+    if task is not None:
+        artists += ax.plot(*task[:dims, None], "s", color=grasp_colour, ms=4 + width, alpha=alpha)
+        for grasp in geometry.grasps:
+            segment = np.array([task, grasp])
             artists += ax.plot(*segment.T[:dims], color=grasp_colour, lw=width, alpha=alpha)
     if label and artists:
         artists[0].set_label(label)
@@ -129,22 +126,23 @@ def _draw_scene(ax: Axes, geometry: dict[str, Any], dims: int, alpha: float, col
 
 
 def _draw_obstacles(ax: Axes, built: BuiltScene, dims: int) -> None:
-    for obstacle in built.scenario.spec.obstacles:
-        centre = np.array(list(obstacle.position) + [0.0] * (3 - len(obstacle.position)))
+    for obstacle in scenario_obstacles(built):
+        centre = obstacle.centre
         angle = np.linspace(0, 2 * np.pi, 60)
         ring = centre + obstacle.safe_distance * np.stack([np.cos(angle), np.sin(angle), 0 * angle], axis=1)
         ax.plot(*centre[:dims, None], "x", color="tab:red")
         ax.plot(*ring.T[:dims], ":", color="tab:red", lw=1)
 
 
-def _scene_bounds(run: Run, geometry: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+def _scene_bounds(run: Run, geometry: list[SceneGeometry]) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) corners (m) of a box holding every configuration of ``geometry`` and every obstacle."""
     assert run.built is not None
-    parts = [np.concatenate(g["arms"] + g["vehicles"] + [np.reshape(g["grasps"], (-1, 3))] +
-                            [np.reshape(g["object"] if g["object"] is not None else [], (-1, 3))]) for g in geometry]
-    for obstacle in run.built.scenario.spec.obstacles:
-        centre = np.array(list(obstacle.position) + [0.0] * (3 - len(obstacle.position)))
-        parts.append(np.array([centre - obstacle.safe_distance, centre + obstacle.safe_distance]))
+    parts = [np.concatenate([a.points for a in g.arms] + [v.outline() for v in g.vehicles] +
+                            [np.reshape(g.grasps, (-1, 3))] +
+                            [np.reshape(g.task_position if g.task_position is not None else [], (-1, 3))])
+             for g in geometry]
+    for obstacle in scenario_obstacles(run.built):
+        parts.append(np.array([obstacle.centre - obstacle.safe_distance, obstacle.centre + obstacle.safe_distance]))
     points = np.concatenate(parts)
     return points.min(axis=0) - 0.5, points.max(axis=0) + 0.5
 

@@ -18,9 +18,10 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from uvms_core.messages import FLAG_HOLD
+from uvms_core.scene_geometry import chain_roles, virtual_variables
 from uvms_mission.review.data import Run
 from uvms_mission.review.figures import LEGEND_LOCATION, ROW_LEGEND_WIDTH, save_figure, set_margins
-from uvms_mission.review.kinematics import chain_roles, reference_series, virtual_variables
+from uvms_mission.review.kinematics import reference_series
 from uvms_mission.review.kpis import TaskErrors, finite_max
 
 LOG_SCALE_SPAN = 100.0        # a status series spanning more than this ratio (two decades) is plotted on a log scale
