@@ -89,11 +89,11 @@ def test_launch_file_starts_the_main_jobs_nodes_with_its_parameters(launch_stand
 def test_suite_nodes_record_first_and_wait_for_the_recorder() -> None:
     nodes = suite_nodes("s.yaml", "runs/x/bag", "events", "abrupt")
     assert [n.name for n in nodes] == ["uvms_mission/recorder_node", "uvms_mission/mission_node",
-                                       "uvms_guidance/guidance_node", SIM]
-    recorder, mission, guidance, sim = (n.overrides for n in nodes)
+                                       "uvms_guidance/guidance_node", "uvms_mission/scene_view_node", SIM]
+    recorder, mission, guidance, view, sim = (n.overrides for n in nodes)
     assert recorder == {"output": "runs/x/bag", "use_sim_time": True}
     assert mission == {"scenario": "s.yaml", "executor": "events", "recorders": 1, "switching": "abrupt"}
-    assert guidance == {"scenario": "s.yaml", "executor": "events", "recorders": 1}
-    assert sim == {"scenario": "s.yaml", "executor": "events", "expected_subscribers": 3}
+    assert guidance == view == {"scenario": "s.yaml", "executor": "events", "recorders": 1}
+    assert sim == {"scenario": "s.yaml", "executor": "events", "expected_subscribers": 4}
     assert "executor" not in suite_nodes("s.yaml", "b")[1].overrides
-    assert suite_nodes("s.yaml", "b", plant="dynamic")[3].overrides["plant"] == "dynamic"
+    assert suite_nodes("s.yaml", "b", plant="dynamic")[-1].overrides["plant"] == "dynamic"

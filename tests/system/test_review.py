@@ -286,8 +286,11 @@ def test_foxglove_layout_shows_existing_fields_of_suite_topics() -> None:
     assert set(shown) == set(panels)
     types = {topic: type_name for topic, (type_name, _qos) in TOPICS.items()}
     types["/diagnostics"] = "diagnostic_msgs/msg/DiagnosticArray"
+    types["/uvms/scene_markers"] = "visualization_msgs/msg/MarkerArray"
     paths = [p["value"] for c in panels.values() for p in c.get("paths", [])]
     paths += [c[key] for c in panels.values() for key in ("topicPath", "topicToRender") if key in c]
+    paths += [topic for c in panels.values() for topic in c.get("topics", {})]
+    assert "/uvms/scene_markers" in panels["3D!scene"]["topics"]
     for value in paths:
         topic, _, field_path = value.partition(".")
         assert topic in types, value
@@ -406,6 +409,8 @@ def test_the_runs_foxglove_layout_follows_the_runs_namespace(runs: dict[str, Pat
     panels = run_layout(run)["configById"].values()
     values = [p["value"] for c in panels for p in c.get("paths", [])]
     values += [c[key] for c in panels for key in ("topicPath", "topicToRender") if key in c]
+    values += [topic for c in panels for topic in c.get("topics", {})]
+    assert "/rov1/uvms/scene_markers" in values
     assert values and all(v.startswith(("/rov1/uvms/", "/rov1/diagnostics")) for v in values), values
 
 

@@ -20,6 +20,7 @@ import pytest
 import yaml
 
 from support.suite_runs import (
+    JOINTS,
     TICKS,
     joint_states,
     library_only,
@@ -28,7 +29,7 @@ from support.suite_runs import (
     start_main_job,
     wait_for_recorded,
 )
-from uvms_mission.bag import bag_info
+from uvms_mission.bag import bag_info, decode_messages
 
 L_V3, LINKS = 2.65, (2.0, 2.0, 2.15)
 
@@ -109,6 +110,62 @@ def test_end_effector_error_from_recorded_joints_is_below_a_millimetre(runs: lis
     assert max(errors) <= 1e-3, max(errors)
 
 
+def _scene_markers(bag: Path) -> dict[int, dict[tuple[str, int], np.ndarray]]:
+    """Recorded ``/uvms/scene_markers`` by stamp (ns): (namespace, id) → the marker's position and points (m)."""
+    out: dict[int, dict[tuple[str, int], np.ndarray]] = {}
+    for message, decoded in decode_messages(bag):
+        if message.topic == "/uvms/scene_markers":
+            (stamp,) = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in decoded.markers}
+            assert {m.header.frame_id for m in decoded.markers} == {"world"}
+            out[stamp] = {(m.ns, m.id): np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]] +
+                                                 [[p.x, p.y, p.z] for p in m.points]) for m in decoded.markers}
+    return out
+
+
+def test_recorded_markers_put_the_end_effector_where_the_thesis_task_says(runs: list[Path]) -> None:
+    markers = _scene_markers(runs[0] / "bag")
+    assert sorted(markers) == [k * 100_000_000 for k in range(321)]   # 10 Hz of sim time, t = 0 .. 32 s
+    recorded = joint_states(runs[0] / "bag")
+    p0 = _end_effector(recorded[0])
+    from uvms_mission.trajectories import LinearPoly
+    path = LinearPoly([0.0, 8.0, 16.0, 24.0, 32.0], [p0[0] + d for d in (0.0, 2.2, 0.0, 2.2, 0.0)])
+    errors = [np.hypot(*(frame[("end_effectors", 0)][0, :2] - [path.at(stamp / 1e9).position, p0[1]]))
+              for stamp, frame in markers.items()]
+    assert max(errors) <= 1e-3, max(errors)
+    vehicle = markers[0][("vehicles", 0)][0]
+    np.testing.assert_allclose(vehicle, [(2.65 - 1.0) / 2, 0.0, 0.0], atol=1e-9)   # box centre, vehicle at rest
+    # The target is the latest q_d sample stamped before the frame: at most two steps (20 ms) behind its
+    # stamp, at a task speed of at most 1.875 * 2.2 m / 8 s = 0.52 m/s.
+    assert max(abs(markers[s][("task_target", 0)][0, 0] - path.at(s / 1e9).position) for s in markers if s) < 0.011
+
+
+def test_the_recorded_robot_description_moves_like_the_recorded_markers(runs: list[Path]) -> None:
+    import pinocchio
+
+    (description,) = [d.data for m, d in decode_messages(runs[0] / "bag") if m.topic == "/robot_description"]
+    model = pinocchio.buildModelFromXML(description)
+    data = model.createData()
+    recorded, markers = joint_states(runs[0] / "bag"), _scene_markers(runs[0] / "bag")
+    for stamp in list(markers)[::40]:
+        values = dict(zip(JOINTS, recorded[stamp]))
+        q = pinocchio.neutral(model)
+        for joint_id in range(1, model.njoints):
+            value, start = values[model.names[joint_id]], model.joints[joint_id].idx_q
+            q[start:start + model.joints[joint_id].nq] = ([np.cos(value), np.sin(value)]
+                                                          if model.joints[joint_id].nq == 2 else [value])
+        pinocchio.framesForwardKinematics(model, data, q)
+        np.testing.assert_allclose(data.oMf[model.getFrameId("m1_link_3")].translation,
+                                   markers[stamp][("end_effectors", 0)][0], atol=1e-9)
+
+
+def test_two_runs_record_the_same_scene_markers(runs: list[Path], composed: Path) -> None:
+    first, second, together = (_scene_markers(r / "bag") for r in (*runs, composed))
+    assert sorted(first) == sorted(second) == sorted(together)
+    for other in (second, together):
+        assert all(first[s].keys() == other[s].keys() and all(np.array_equal(first[s][k], other[s][k])
+                                                               for k in first[s]) for s in first)
+
+
 def test_two_runs_record_identicaljoint_states(runs: list[Path]) -> None:
     first, second = (joint_states(r / "bag") for r in runs)
     assert sorted(first) == sorted(second)
@@ -123,13 +180,14 @@ def test_bag_holds_every_topic_with_schema_qos_and_one_message_per_tick(runs: li
     topics = {t.name: t for t in info.topics}
     expected = {"/clock": TICKS + 1, "/uvms/joint_states": TICKS + 1, "/uvms/task_reference": TICKS + 1,
                 "/uvms/reference_joint_states": TICKS, "/uvms/guidance_status": TICKS,
-                "/uvms/active_chain": 1, "/uvms/operating_state": 1}
+                "/uvms/active_chain": 1, "/uvms/operating_state": 1, "/uvms/scene_markers": 321,
+                "/robot_description": 1}
     for name, count in expected.items():
         assert topics[name].message_count == count, (name, topics[name].message_count)
         assert topics[name].type_name, name
         profiles = yaml.safe_load(topics[name].offered_qos_profiles)
         assert profiles and profiles[0]["reliability"] == "reliable", name
-    for name in ("/uvms/active_chain", "/uvms/operating_state"):
+    for name in ("/uvms/active_chain", "/uvms/operating_state", "/robot_description"):
         assert yaml.safe_load(topics[name].offered_qos_profiles)[0]["durability"] == "transient_local"
 
 

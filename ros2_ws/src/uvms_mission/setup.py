@@ -21,12 +21,13 @@ setup(
     maintainer="UVMS motion planning maintainers",
     maintainer_email="uvms@example.org",
     description=("Task trajectories and operating-state machine of UVMS interventions, "
-                 "the mission node, the recorder and the run review."),
+                 "the mission node, the scene view, the recorder and the run review."),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             'mission_node = uvms_mission.mission_node:main',
             'recorder_node = uvms_mission.recorder_node:main',
+            'scene_view_node = uvms_mission.scene_view_node:main',
             'review = uvms_mission.review_cli:main',
         ],
     },

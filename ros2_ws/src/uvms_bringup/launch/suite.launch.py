@@ -27,7 +27,7 @@ ARGUMENTS = {
 
 
 def generate_launch_description() -> LaunchDescription:
-    """The four nodes of :func:`suite_nodes`, their arguments substituted at launch time."""
+    """The nodes of :func:`suite_nodes`, their arguments substituted at launch time."""
     arguments = {name: LaunchConfiguration(name) for name in ARGUMENTS}
     actions = [DeclareLaunchArgument(name, default_value=default, description=text)
                for name, (default, text) in ARGUMENTS.items()]

@@ -46,7 +46,7 @@ def test_every_published_suite_topic_has_one_publishing_node_and_readers() -> No
     for topic in published_topics("rov1"):
         writers = [p.get("node") for p in profiles if topic in _topics(p, "publish")]
         readers = [p.get("node") for p in profiles if topic in _topics(p, "subscribe")]
-        assert len(writers) == (3 if topic == "/rov1/diagnostics" else 1), (topic, writers)
+        assert len(writers) == (4 if topic == "/rov1/diagnostics" else 1), (topic, writers)
         assert "uvms_recorder" in readers, topic
 
 

@@ -17,8 +17,8 @@ file system is refused on one line, exit 2). The summary
 residual (from ``/uvms/guidance_status``) against the scenario's
 ``bounds``, the held ticks, every ERROR status and active-chain revision,
 the operating-state changes, wall time and real-time factor, and the bag's
-count check: mission, guidance and sim report on ``/diagnostics`` how many
-messages they published per topic when they stop
+count check: mission, guidance, sim and the scene view report on
+``/diagnostics`` how many messages they published per topic when they stop
 (:class:`~uvms_ros.node_support.CountingNode`); a completed run whose bag
 holds fewer on any topic, or lacks a node's report, is not ok. A run that
 reached its end is ``run complete`` (exit 0) or ``completed with faults``
@@ -26,7 +26,8 @@ reached its end is ``run complete`` (exit 0) or ``completed with faults``
 
 With ``--compose`` mission, guidance and sim run in one process
 (``uvms_bringup suite_container``, same nodes and parameters) whose exit ends the
-run; the recorder stays a process of its own. The topics and the recorded
+run; the recorder and the scene view (observers: nothing of the tick waits
+for them; ``--no-view`` runs without the view) stay processes of their own. The topics and the recorded
 numbers are the same; a lockstep tick no longer wakes three processes in turn.
 With ``--restart`` a mission or guidance that dies mid-run is started again
 (the sim sends the waiting tick again until it answers) and the summary lists
@@ -56,7 +57,16 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 from uvms_bringup.isolation import DISCOVERY_CHOICES, DOMAIN_CHOICES, domain_option, isolate
 from uvms_bringup.processes import spawn
 from uvms_bringup.run_summary import RunSummary, summarise_bag, write_summary
-from uvms_bringup.suite import CONTAINER, RECORDER, RESTARTABLE, SIM, SuiteNode, node_arguments, suite_nodes
+from uvms_bringup.suite import (
+    CONTAINER,
+    RECORDER,
+    RESTARTABLE,
+    SCENE_VIEW,
+    SIM,
+    SuiteNode,
+    node_arguments,
+    suite_nodes,
+)
 from uvms_core.outcome import EXIT_BAD_INPUT, EXIT_FAILED, judged, run_faults
 from uvms_core.scenario import ScenarioError, ScenarioSpec, load_scenario
 from uvms_core.scene_builder import build_scene
@@ -84,6 +94,7 @@ def container_command(scenario: str, executor: str | None, switching: str | None
 
 
 COUNTING_NODES = ("uvms_mission", "uvms_guidance", "uvms_sim")  # their published counts close a clean run
+VIEW_NODE = "uvms_scene_view"  # counted too when the run has the scene view
 DEFAULT_SCENARIO = Path("ros2_ws") / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
 RECORDER_STOP_WITHIN = StopRequest(quiet=0.5).stop_within  # s the recorder may take at Ctrl-C (drain, close)
 MAX_RESTARTS = 3   # restarts of one node in a run (--restart)
@@ -200,6 +211,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="discovery range of the run's nodes: localhost (default: nothing announced on the "
                              "network), subnet (nodes on other hosts, docs/deployment.md) or env "
                              "(ROS_AUTOMATIC_DISCOVERY_RANGE as set)")
+    parser.add_argument("--no-view", action="store_true",
+                        help="run without the scene view (no /uvms/scene_markers and /robot_description)")
     parser.add_argument("--no-review", action="store_true", help="skip the review (plots, KPIs, report) of the run")
     parser.add_argument("--no-animation", action="store_true", help="review without the animation (faster)")
     args = parser.parse_args(argv)
@@ -222,11 +235,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         bag_dir = run_dir / "bag"
         commands = {node.name: [*node_command(node), *topics.namespace_arguments(namespace)]
                     for node in suite_nodes(str(scenario), str(bag_dir), args.executor, args.switching, args.plant,
-                                            restarts=args.restart)}
+                                            restarts=args.restart, view=not args.no_view)}
         recorder = {RECORDER: commands.pop(RECORDER)}
+        view = {SCENE_VIEW: commands.pop(SCENE_VIEW)} if SCENE_VIEW in commands else {}
         if args.compose:
             commands = {CONTAINER: [*container_command(str(scenario), args.executor, args.switching, args.plant),
                                     *(["--ros-args", *topics.namespace_arguments(namespace)] if namespace else [])]}
+        commands = {**view, **commands}  # the scene view is an observer: its own process in every layout
         ends_run = CONTAINER if args.compose else SIM
         restart = {name: command for name, command in commands.items() if args.restart and name in RESTARTABLE}
     except PackageNotFoundError as error:
@@ -265,7 +280,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         summarise_bag(summary, bag_dir, namespace)
     except BagError as error:
         ok, summary.outcome = False, f"{outcome}; bag {bag_dir} unreadable: {error}"
-    judge_run(summary, ok)
+    judge_run(summary, ok, COUNTING_NODES + ((VIEW_NODE,) if view else ()))
     written = write_summary(run_dir, summary)
     print("\n".join(summary.lines()))
     print(f"run folder: {run_dir}")
@@ -295,12 +310,12 @@ def check_output_folder(run_dir: Path) -> str | None:
     return None
 
 
-def judge_run(summary: RunSummary, reached_end: bool) -> None:
+def judge_run(summary: RunSummary, reached_end: bool, counting: Sequence[str] = COUNTING_NODES) -> None:
     """Set the outcome, ``ok``, faults and exit code of a filled ``summary``.
 
     A run that did not reach its end keeps its outcome (exit 1). One that did
     fails (exit 1) when its bag is incomplete, lacks messages the nodes
-    published or a node's published counts; otherwise it is judged by
+    published or the published counts of a node of ``counting``; otherwise it is judged by
     :func:`uvms_core.outcome.run_faults` plus every restart of a node that died
     (``run complete``, exit 0, or ``completed with faults``, exit 5). The faults
     are listed in every case.
@@ -310,7 +325,7 @@ def judge_run(summary: RunSummary, reached_end: bool) -> None:
                                 summary.error_statuses)
     # A node that died mid-run is a fault even when its restart (--restart) let the run end as planned.
     summary.faults += [f"restart: {entry}" for entry in summary.restarts]
-    uncounted = sorted(set(COUNTING_NODES) - set(summary.counted_nodes))
+    uncounted = sorted(set(counting) - set(summary.counted_nodes))
     summary.ok, summary.exit_code = False, EXIT_FAILED
     if not reached_end:
         return

@@ -8,10 +8,14 @@ then the overrides of the run:
 
 - the recorder starts first, records into ``<run>/bag`` and stamps with
   simulated time;
-- mission and guidance hold their first stream messages until one recorder is
-  matched (``recorders: 1``), so the bag holds every tick;
-- the sim starts the lockstep once its three subscribers (mission, guidance,
-  recorder) are matched, and its exit ends the run.
+- mission, guidance and the scene view hold their first stream messages until
+  one recorder is matched (``recorders: 1``), so the bag holds every tick;
+- the sim starts the lockstep once its four subscribers (mission, guidance,
+  scene view, recorder) are matched, and its exit ends the run.
+
+The recorder and the scene view are observers (:data:`OBSERVERS`): nothing
+of the tick waits for them, and they run in processes of their own in every
+layout (``--compose`` hosts the others).
 """
 
 from __future__ import annotations
@@ -46,6 +50,8 @@ class SuiteNode:
 
 RECORDER = "uvms_mission/recorder_node"
 SIM = "uvms_sim/sim_node"
+SCENE_VIEW = "uvms_mission/scene_view_node"
+OBSERVERS = (RECORDER, SCENE_VIEW)  # they read the run; no node of the tick waits for them
 CONTAINER = "uvms_bringup/suite_container"  # mission, guidance and sim in one process
 # Nodes a run may restart when they die mid-run: they resume from the latched active chain and the
 # ticks the sim sends again. The sim's plant state (and the recorder's open file) die with them.
@@ -75,6 +81,10 @@ NODE_TOPICS: dict[str, NodeTopics] = {
         (topics.ACTIVE_CHAIN, topics.TASK_REFERENCE, topics.JOINT_STATES, topics.CLOCK)),
     SIM: NodeTopics("uvms_sim", (topics.CLOCK, topics.JOINT_STATES, topics.DIAGNOSTICS),
                     (topics.REFERENCE_JOINT_STATES,)),
+    SCENE_VIEW: NodeTopics(
+        "uvms_scene_view", (topics.SCENE_MARKERS, topics.ROBOT_DESCRIPTION, topics.DIAGNOSTICS),
+        (topics.JOINT_STATES, topics.REFERENCE_JOINT_STATES, topics.TASK_REFERENCE, topics.ENVIRONMENT,
+         topics.CLOCK)),
 }
 
 
@@ -84,7 +94,7 @@ def published_topics(namespace: str) -> list[str]:
 
 
 def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = None,
-                plant: Any = None, restarts: bool = False) -> list[SuiteNode]:
+                plant: Any = None, restarts: bool = False, view: bool = True) -> list[SuiteNode]:
     """The nodes of a lockstep run of ``scenario`` recorded to the bag folder ``bag``, recorder first.
 
     ``executor`` (``events`` / ``single_threaded``), ``switching`` (``smooth``
@@ -92,7 +102,8 @@ def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = 
     empty: the scenario's) override the parameter files when given. The
     values are strings, or launch substitutions resolved at launch time.
     With ``restarts`` (nodes of :data:`RESTARTABLE` are restarted when they
-    die) the sim waits up to :data:`RESTART_REFERENCE_TIMEOUT` s for a reference.
+    die) the sim waits up to :data:`RESTART_REFERENCE_TIMEOUT` s for a reference. Without ``view`` the
+    run has no scene view, and the sim waits for one subscriber less.
     """
     common: dict[str, Any] = {"scenario": scenario}
     if executor is not None:
@@ -100,12 +111,16 @@ def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = 
     mission: dict[str, Any] = {**common, "recorders": 1}
     if switching is not None:
         mission["switching"] = switching
+    observers = [SuiteNode("uvms_mission", "scene_view_node", "scene_view.yaml", {**common, "recorders": 1})]
+    observers = observers if view else []
     return [
         SuiteNode("uvms_mission", "recorder_node", "recorder.yaml", {"output": bag, "use_sim_time": True}),
         SuiteNode("uvms_mission", "mission_node", "mission.yaml", mission),
         SuiteNode("uvms_guidance", "guidance_node", "guidance.yaml", {**common, "recorders": 1}),
+        *observers,
         SuiteNode("uvms_sim", "sim_node", "sim.yaml",
-                  {**common, "expected_subscribers": 3, **({"plant": plant} if plant is not None else {}),
+                  {**common, "expected_subscribers": 3 + len(observers),
+                   **({"plant": plant} if plant is not None else {}),
                    **({"reference_timeout": RESTART_REFERENCE_TIMEOUT} if restarts else {})}),
     ]
 

@@ -35,7 +35,7 @@ from rclpy.node import Node
 from rclpy.time_source import CLOCK_TOPIC
 from rclpy.utilities import remove_ros_args
 
-from uvms_bringup.suite import RECORDER, node_arguments, suite_nodes
+from uvms_bringup.suite import OBSERVERS, node_arguments, suite_nodes
 from uvms_core.lockstep import LockstepError
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_guidance.guidance_node import GuidanceNode
@@ -55,7 +55,7 @@ NODE_CLASSES: dict[str, Callable[..., Node]] = {
 def node_makers(scenario: str, executor: str | None = None, switching: str | None = None,
                 plant: str | None = None) -> list[Callable[[], Node]]:
     """One constructor per lockstep node of the suite table, each with its own ROS arguments."""
-    nodes = [node for node in suite_nodes(scenario, "", executor, switching, plant) if node.name != RECORDER]
+    nodes = [node for node in suite_nodes(scenario, "", executor, switching, plant) if node.name not in OBSERVERS]
     missing = [node.name for node in nodes if node.name not in NODE_CLASSES]
     if missing:
         raise NodeConfigurationError(f"the suite table names nodes this container cannot host: {missing}")

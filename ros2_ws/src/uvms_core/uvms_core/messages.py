@@ -1,5 +1,6 @@
 """The constants of the suite's messages, mirrored once for code that does not import ROS, and the
-length check every node applies to a message's arrays before any other work.
+length check every node applies to a message's arrays before any other work, and the check of an
+obstacle update.
 
 ``GuidanceStatus.FLAG_*`` and ``SystemOperatingState`` state codes, as the
 ``.msg`` files of ``uvms_msgs`` define them (``ros2_ws/src/uvms_mission/test/test_guidance_core.py``
@@ -9,7 +10,8 @@ message classes).
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+import math
+from typing import Any, Collection, Sequence
 
 FLAG_DAMPED = 1            # damped least squares was used (near-singular N_s)
 FLAG_RANK_DEFICIENT = 2    # N_s lost rank
@@ -53,3 +55,24 @@ def oversized_active_chain(msg: Any, variables: int) -> str:
     """:func:`oversized` of a ``uvms_msgs/ActiveChain`` in a scene of at most ``variables`` variables."""
     return (oversized(msg, ACTIVE_CHAIN_ARRAYS, variables)
             or oversized(msg, ("circuit_matrix",), variables * variables, "the square of the scene's variables"))
+
+
+ENVIRONMENT_ARRAYS = ("obstacle_names", "obstacle_positions")
+"""The per-obstacle arrays of ``uvms_msgs/Environment``."""
+
+
+def environment_problem(msg: Any, known: Collection[str]) -> tuple[str, dict[str, list[float]]]:
+    """Why a ``uvms_msgs/Environment`` is refused in a scene of the obstacles ``known`` (``""`` when it is
+    not), and its obstacle positions by name (m; empty when refused).
+
+    One with more obstacles than the scene's is refused before its points are read."""
+    problem = oversized(msg, ENVIRONMENT_ARRAYS, len(known), "the scenario's obstacles")
+    if problem:
+        return problem, {}
+    names = list(msg.obstacle_names)
+    points = [[p.x, p.y, p.z] for p in msg.obstacle_positions]
+    problem = (f"{len(points)} positions for {len(names)} obstacles (one each)" if len(points) != len(names) else
+               f"unknown obstacles {sorted(set(names) - set(known))} (scenario: {sorted(known)})"
+               if not set(names) <= set(known) else
+               "positions are not finite" if not all(math.isfinite(c) for p in points for c in p) else "")
+    return (problem, {}) if problem else ("", dict(zip(names, points)))

@@ -13,6 +13,8 @@
       - uvms/operating_state
       - uvms/guidance_status
       - uvms/environment
+      - uvms/scene_markers
+      - robot_description
     # Bag folder (rosbag2 layout: metadata.yaml + <folder>_0.mcap); empty: runs/<UTC timestamp>.
     output: ""
     # Bytes of messages per MCAP chunk; a killed recorder loses at most the open chunk.

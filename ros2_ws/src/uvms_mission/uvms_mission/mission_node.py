@@ -44,10 +44,6 @@ position and velocity.
 
 from __future__ import annotations
 
-import math
-
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Pose, Quaternion
 from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
@@ -59,8 +55,7 @@ from uvms_core.lockstep import (
     step_nanoseconds,
     tick_count,
 )
-from uvms_core.messages import JOINT_STATE_ARRAYS, oversized
-from uvms_core.poses import PoseData
+from uvms_core.messages import JOINT_STATE_ARRAYS, environment_problem, oversized
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scenario.limits import variable_bound
 from uvms_core.scene_builder import load_and_build
@@ -69,22 +64,12 @@ from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import TrajectorySample
 from uvms_ros import topics
 from uvms_ros.authority import OwnedSubscription
+from uvms_ros.conversions import pose_message, stamp_nanoseconds, time_message
 from uvms_ros.definitions import DefinitionWatch
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
 
 ENVIRONMENT_FORM = "obstacle_positions as geometry_msgs/Point[] (one point per name, m)"
-
-
-def pose_message(pose: PoseData) -> Pose:
-    """The ``geometry_msgs/Pose`` of a :class:`~uvms_core.poses.PoseData`."""
-    p, q = pose.position, pose.orientation
-    return Pose(position=Point(x=p.x, y=p.y, z=p.z), orientation=Quaternion(x=q.x, y=q.y, z=q.z, w=q.w))
-
-
-def _time(stamp_ns: int) -> Time:
-    sec, nanosec = divmod(stamp_ns, NANOSECONDS_PER_SECOND)
-    return Time(sec=sec, nanosec=nanosec)
 
 
 class MissionNode(CountingNode):
@@ -134,7 +119,7 @@ class MissionNode(CountingNode):
         fields = {name: getattr(data, name) for name in data.__dataclass_fields__}
         fields["added_chain_mounts"] = [pose_message(pose) for pose in data.added_chain_mounts]
         chain = ActiveChain(**fields)
-        chain.header.stamp = _time(stamp_ns)
+        chain.header.stamp = time_message(stamp_ns)
         self._gate.publish(self._chain_pub, chain)
         state = OperatingState(chain_revision=data.revision)
         state.header.stamp = chain.header.stamp
@@ -148,7 +133,7 @@ class MissionNode(CountingNode):
                                          if current.conditions else ""),
                 locked_joints=[f.lock for f in faults
                                if f.system == system and f.at <= stamp_ns / NANOSECONDS_PER_SECOND],
-                since=_time(stamp_of(current.since)))
+                since=time_message(stamp_of(current.since)))
             for system, current in self._mission.update.states.items()
         ]
         self._gate.publish(self._state_pub, state)
@@ -156,28 +141,18 @@ class MissionNode(CountingNode):
     def _on_environment(self, msg: Environment) -> None:
         """Obstacle positions to apply at the next tick; a malformed message is refused whole (WARN),
         one with more obstacles than the scenario's before anything is built from it."""
-        known = self._mission.machine.obstacle_positions
-        problem = (oversized(msg, ("obstacle_names", "obstacle_positions"), len(known), "the scenario's obstacles"))
+        problem, positions = environment_problem(msg, self._mission.machine.obstacle_positions)
         if problem:
             self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.ENVIRONMENT} refused: {problem}")
             return
-        names = list(msg.obstacle_names)
-        points = [[p.x, p.y, p.z] for p in msg.obstacle_positions]
-        problem = (f"{len(points)} positions for {len(names)} obstacles (one each)" if len(points) != len(names) else
-                   f"unknown obstacles {sorted(set(names) - set(known))} (scenario: {sorted(known)})"
-                   if not set(names) <= set(known) else
-                   "positions are not finite" if not all(math.isfinite(c) for p in points for c in p) else "")
-        if problem:
-            self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.ENVIRONMENT} refused: {problem}")
-            return
-        self._moved_obstacles.update(zip(names, points))
+        self._moved_obstacles.update(positions)
 
     def _on_joint_states(self, msg: JointState) -> None:
         problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
         if problem:
             self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.JOINT_STATES} refused: {problem}")
             return
-        stamp_ns = msg.header.stamp.sec * NANOSECONDS_PER_SECOND + msg.header.stamp.nanosec
+        stamp_ns = stamp_nanoseconds(msg.header.stamp)
         tick = self._schedule.on_joint_states(stamp_ns, bool(self._stopped))
         k = tick.k
         if tick.action == "between":
@@ -236,7 +211,7 @@ class MissionNode(CountingNode):
         for sample in self._mission.samples(stamps):
             reference = TaskReference(chain_revision=sample.revision, name=sample.names, position=sample.positions,
                                       velocity=sample.velocities)
-            reference.header.stamp = _time(sample.stamp_ns)
+            reference.header.stamp = time_message(sample.stamp_ns)
             self._gate.publish(self._reference_pub, reference)
 
     def _join(self, k: int, msg: JointState) -> None:

@@ -75,6 +75,8 @@ SUITE_TOPICS = [
     topics.OPERATING_STATE,
     topics.GUIDANCE_STATUS,
     topics.ENVIRONMENT,
+    topics.SCENE_MARKERS,
+    topics.ROBOT_DESCRIPTION,
 ]
 # Types the suite fixes; the other suite topics are typed from the graph.
 SUITE_TOPIC_TYPES = {
@@ -87,8 +89,10 @@ SUITE_TOPIC_TYPES = {
     topics.OPERATING_STATE: "uvms_msgs/msg/OperatingState",
     topics.GUIDANCE_STATUS: "uvms_msgs/msg/GuidanceStatus",
     topics.ENVIRONMENT: "uvms_msgs/msg/Environment",
+    topics.SCENE_MARKERS: "visualization_msgs/msg/MarkerArray",
+    topics.ROBOT_DESCRIPTION: "std_msgs/msg/String",
 }
-LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.ENVIRONMENT})
+LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.ENVIRONMENT, topics.ROBOT_DESCRIPTION})
 # The recorder's subscriptions keep every sample until its callback has taken it
 # (KEEP_ALL), so a recorder that falls behind under load loses nothing while the
 # publishers' own history still holds the sample.

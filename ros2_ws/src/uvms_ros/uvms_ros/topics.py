@@ -35,6 +35,9 @@ ACTIVE_CHAIN = "uvms/active_chain"
 OPERATING_STATE = "uvms/operating_state"
 GUIDANCE_STATUS = "uvms/guidance_status"
 ENVIRONMENT = "uvms/environment"
+SCENE_MARKERS = "uvms/scene_markers"
+# The URDF under the topic name robot_state_publisher and RViz use, in the node's namespace.
+ROBOT_DESCRIPTION = "robot_description"
 # ROS's own conventions are absolute: rclpy's sim time reads /clock, diagnostic tools /diagnostics.
 # A namespaced suite remaps both into its namespace (:func:`namespace_arguments`).
 CLOCK = "/clock"

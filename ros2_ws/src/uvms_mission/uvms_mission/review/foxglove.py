@@ -5,7 +5,7 @@ Foxglove picks array entries by index, and the shipped layout
 scenario's order. The review rewrites it for the bag it reads:
 
 - every topic in the run's namespace (``/rov1/uvms/joint_states`` for a run
-  in ``/rov1``);
+  in ``/rov1``), those the 3D panel shows too;
 - the task panel on the task chain's variables at their index in the first
   recorded ``task_reference`` (the initial partition: after a
   repartitioning the primaries, and so the indices, may change);
@@ -69,6 +69,8 @@ def run_layout(run: Run, template: dict[str, Any] | None = None) -> dict[str, An
         for key in ("topicPath", "topicToRender"):
             if key in panel:
                 panel[key] = run.topic(panel[key])
+        if "topics" in panel:   # the 3D panel's topics and their display settings
+            panel["topics"] = {run.topic(topic): settings for topic, settings in panel["topics"].items()}
     desired = run.series.get(TASK_REFERENCE)
     task = _task_variables(run)
     if TASK_PANEL in panels and desired is not None and task:
