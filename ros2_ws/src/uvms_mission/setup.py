@@ -28,6 +28,7 @@ setup(
             'mission_node = uvms_mission.mission_node:main',
             'recorder_node = uvms_mission.recorder_node:main',
             'scene_view_node = uvms_mission.scene_view_node:main',
+            'live_server_node = uvms_mission.live_server_node:main',
             'review = uvms_mission.review_cli:main',
         ],
     },
