@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from uvms_core.scenario import ScenarioError, load_scenario, parse_scenario, resolve_scenario_file
@@ -133,3 +134,46 @@ task:
 """
     with pytest.raises(ScenarioError, match="segment 1 must start where segment 0 ends"):
         parse_scenario(text, str(SCENARIOS / "variant.yaml"), LIBRARY)
+
+
+def _path(task: Task, variable: str, start: float, end: float, step: float = 0.001) -> np.ndarray:
+    times = np.arange(start, end, step)
+    return np.array([[task.reference(t)[variable].position, task.reference(t)[variable].velocity] for t in times])
+
+
+@pytest.mark.parametrize("switching", ["smooth", "abrupt"])
+def test_an_operator_hold_stops_every_primary_smoothly_where_its_motion_takes_it(spec, switching: str) -> None:
+    task = _task(spec, switching)
+    before = task.reference(4.0)
+    assert before["q_t1"].velocity > 0.4                         # half way out, at speed
+    assert task.hold(4.0) and not task.hold(4.5)                 # a second hold changes nothing
+    assert task.held_since == 4.0
+    path = _path(task, "q_t1", 4.0, 6.0)
+    assert path[0] == pytest.approx([before["q_t1"].position, before["q_t1"].velocity])   # no jump at the hold
+    assert np.max(np.abs(np.diff(path[:, 1]))) <= task.stop_acceleration * 0.001 + 1e-9  # bounded deceleration
+    stopped = int(task.longest_stop / 0.001) + 1
+    assert np.all(path[stopped:, 1] == 0.0) and np.ptp(path[stopped:, 0]) == 0.0      # at rest, held
+    assert 0.0 < path[-1, 0] - before["q_t1"].position < before["q_t1"].velocity * task.longest_stop
+
+
+def test_resume_goes_on_with_the_task_where_the_hold_stopped_it(spec) -> None:
+    task = _task(spec)
+    original = _task(spec)
+    task.hold(4.0)
+    assert task.resume(9.0) and not task.resume(9.5)             # resuming twice changes nothing
+    at_resume = task.reference(9.0)["q_t1"]
+    assert at_resume.velocity == pytest.approx(0.0, abs=1e-12)    # from rest, where the hold left it
+    for t in (9.6, 10.0, 12.0):                                   # after the handoff: the task 5 s later
+        assert task.reference(t)["q_t1"].position == pytest.approx(original.reference(t - 5.0)["q_t1"].position)
+    path = _path(task, "q_t1", 8.9, 9.7)
+    assert np.max(np.abs(np.diff(path[:, 0]))) < 0.002            # continuous through the resume
+
+
+def test_a_variable_that_becomes_primary_while_held_is_held_and_resumes_later(spec) -> None:
+    task = _task(spec)
+    task.hold(4.0)
+    task.set_primary([*task.primary, "q_m2"], 5.0, {"q_m2": TrajectorySample(0.5, 0.2)})
+    held = _path(task, "q_m2", 5.3, 6.0)
+    assert np.all(held[:, 1] == 0.0) and np.ptp(held[:, 0]) == 0.0
+    assert task.generator("q_v3") is not None and task.resume(6.0)
+    assert task.reference(6.0)["q_m2"].position == pytest.approx(held[-1, 0])

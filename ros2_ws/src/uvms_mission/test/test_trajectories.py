@@ -10,6 +10,7 @@ import pytest
 
 from uvms_mission.trajectories import (
     Const,
+    Delayed,
     Handoff,
     LinearPoly,
     SequenceGenerator,
@@ -608,3 +609,15 @@ def test_bad_input_raises_a_trajectory_error_naming_the_argument(build, message)
 
 def test_trajectory_error_is_a_value_error():
     assert issubclass(TrajectoryError, ValueError)
+
+
+def test_a_delayed_generator_is_the_generator_later_by_its_delay() -> None:
+    inner = LinearPoly([1.0, 3.0], [0.5, 2.5])
+    later = Delayed(inner, 4.0)
+    assert (later.start_time, later.end_time) == (5.0, 7.0)
+    for t in (4.0, 5.0, 5.7, 6.3, 7.0, 9.0):
+        assert later.at(t) == pytest.approx(inner.at(t - 4.0))
+    with pytest.raises(TrajectoryError, match="delay"):
+        Delayed(inner, float("nan"))
+    with pytest.raises(TrajectoryError, match="TrajectoryGenerator"):
+        Delayed(1.0, 2.0)  # type: ignore[arg-type]

@@ -293,6 +293,23 @@ class MissionSupervisor:
         self.update = update
         return update
 
+    def hold(self, t: float) -> bool:
+        """Operator hold at tick ``t`` (s): every primary stops smoothly from its reference and holds
+        (:meth:`Task.hold <uvms_mission.task.Task.hold>`); the guards go on deciding the partition.
+        False when the task is held already."""
+        changed = self.task.hold(t)
+        if changed:
+            self._tabulate(t)
+        return changed
+
+    def resume(self, t: float) -> bool:
+        """End the operator hold at tick ``t`` (s): the task goes on where the hold stopped it
+        (:meth:`Task.resume <uvms_mission.task.Task.resume>`). False when the task is not held."""
+        changed = self.task.resume(t)
+        if changed:
+            self._tabulate(t)
+        return changed
+
     def _apply_chain_change(self, change: ChainChange) -> None:
         """Add or remove a run-time virtual chain (reconfiguration: new D, B and N, §4.3)."""
         try:

@@ -34,6 +34,15 @@ the sim or the bridge; :mod:`uvms_ros.authority`).
 mission's first messages (model, samples, diagnostics) wait for
 (:class:`~uvms_ros.node_support.StartGate`).
 
+Operator services (``std_srvs/Trigger``): ``uvms/hold`` stops every primary
+variable smoothly from its reference and holds it; ``uvms/resume`` goes on
+with the task where the hold stopped it (:meth:`MissionSupervisor.hold
+<uvms_mission.mission_core.MissionSupervisor.hold>`). A request is answered
+at once and applies at the next tick boundary, with an OK diagnostic at that
+tick; a hold while held, a resume while not held, or either on a stopped
+mission is refused with the reason. The operating-state machine goes on
+deciding the partition while held. A restarted mission starts unheld.
+
 The mission's scene holds the measured joints and, for the virtual primary
 variables, the task reference (:meth:`MissionSupervisor.observe
 <uvms_mission.mission_core.MissionSupervisor.observe>`). Virtual variables
@@ -45,6 +54,7 @@ position and velocity.
 from __future__ import annotations
 
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
 
 from uvms_core.lockstep import (
@@ -105,6 +115,10 @@ class MissionNode(CountingNode):
         self._measured_crossed: tuple[str, ...] = ()  # guards whose protected value the measured joints crossed
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
+        self._operator_commands: list[str] = []  # "hold" / "resume" requests, applied at the next tick
+        self.create_service(Trigger, topics.HOLD_SERVICE, lambda _, response: self._on_operator("hold", response))
+        self.create_service(Trigger, topics.RESUME_SERVICE,
+                            lambda _, response: self._on_operator("resume", response))
         OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
                           topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
@@ -147,6 +161,21 @@ class MissionNode(CountingNode):
             return
         self._moved_obstacles.update(positions)
 
+    def _on_operator(self, command: str, response: Trigger.Response) -> Trigger.Response:
+        """Queue an operator ``hold`` or ``resume`` for the next tick, or refuse it with the reason."""
+        held = self._mission.task.held_since is not None
+        if self._operator_commands:
+            held = self._operator_commands[-1] == "hold"
+        if self._stopped:
+            response.success, response.message = False, f"{command} refused: {self._stopped}"
+        elif (command == "hold") == held:
+            response.success = False
+            response.message = f"{command} refused: the task is {'held already' if held else 'not held'}"
+        else:
+            self._operator_commands.append(command)
+            response.success, response.message = True, f"{command} from the next tick"
+        return response
+
     def _on_joint_states(self, msg: JointState) -> None:
         problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
         if problem:
@@ -183,6 +212,7 @@ class MissionNode(CountingNode):
                 self._mission.machine.move_obstacle(name, position)
             self._moved_obstacles.clear()
             self._mission.observe(msg.name, msg.position, t_k)
+            commanded = self._apply_operator_commands(t_k)
             update = self._mission.verify_state(t_k, dict(zip(msg.name, msg.velocity)))
         except (MissionError, OperatingStateError, KeyError, ValueError) as error:
             # No more references: guidance holds and the sim's timeout ends the run with this diagnostic out.
@@ -192,7 +222,19 @@ class MissionNode(CountingNode):
         self._report_crossings(t_k, list(update.planned_crossings) if update.changed else [])
         if update.changed:
             self._publish_model(stamp_ns)
-        self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method, update.changed or skipped))
+        self._publish_samples(tick_sample_stamps(k, self._step_ns, self._method,
+                                                 update.changed or skipped or commanded))
+
+    def _apply_operator_commands(self, t: float) -> bool:
+        """Apply the queued operator requests at tick ``t`` (s); True when the task changed."""
+        changed = False
+        for command in self._operator_commands:
+            applied = self._mission.hold(t) if command == "hold" else self._mission.resume(t)
+            changed = changed or applied
+            self.diagnostics.report(DiagnosticsReporter.OK, f"t = {t:.9g} s: operator {command}",
+                                    {"operator": command})
+        self._operator_commands.clear()
+        return changed
 
     def _report_crossings(self, t: float, planned: list[str]) -> None:
         """ERROR diagnostics at tick ``t`` (s): a new ramp that reaches a protected value (``planned``, at

@@ -20,6 +20,14 @@ already built from the variable's state (its handover, ``entered``) is used
 as it is. ``abrupt`` reproduces the thesis: the new generator starts at the
 current position with its own velocity (the spikes of the thesis's
 Figs. 45–51 and 65–69).
+
+An operator hold (:meth:`Task.hold`) stops every primary variable smoothly
+from its reference and holds it, whatever the switching; a variable that
+becomes primary while held is stopped and held too (a generator the
+operating-state machine gives, a ramp or a joint lock, still applies: the
+guards keep the chain safe). :meth:`Task.resume` goes on with the task where
+the hold stopped it: every generator later by the time held
+(:class:`~uvms_mission.trajectories.Delayed`), entered from the reference.
 """
 
 from __future__ import annotations
@@ -33,6 +41,7 @@ from uvms_core.scenario import ConstGenerator, ScenarioSpec, SegmentsGenerator, 
 from uvms_mission.handover import DEFAULT_LONGEST_STOP, DEFAULT_MAX_ACCELERATION, stop_and_hold
 from uvms_mission.trajectories import (
     Const,
+    Delayed,
     Handoff,
     LinearPoly,
     SequenceGenerator,
@@ -104,6 +113,9 @@ class Task:
         self.switching: SwitchingMode = switching
         self.transition_time = transition_time
         self._active: dict[str, TrajectoryGenerator] = {}
+        self.held_since: float | None = None    # s: the operator hold in force began then (None: not held)
+        self._paused: dict[str, TrajectoryGenerator] = {}   # the generators a hold stopped
+        self._delay = 0.0                       # s the task was held in all: its generators run that much later
         for variable in primary:
             self._active[variable] = self._file_generators.get(variable) or hold(initial[variable], 0.0, self._end_time)
 
@@ -161,11 +173,57 @@ class Task:
             if variable in measured:
                 self._active[variable] = self._resume(variable, t, measured[variable])
 
+    def hold(self, t: float) -> bool:
+        """Operator hold at ``t`` (s): every primary stops from its reference ``q_d(t), q̇_d(t)`` within
+        :attr:`longest_stop` s (at most :attr:`stop_acceleration`) and holds there. False when the task
+        is held already (nothing changes)."""
+        if self.held_since is not None:
+            return False
+        self._paused = dict(self._active)
+        self.held_since = t
+        self._active = {variable: stop_and_hold(self._reference_state(variable, t), t, self._end_time,
+                                                self.stop_acceleration, self.longest_stop)
+                        for variable in self._active}
+        return True
+
+    def resume(self, t: float) -> bool:
+        """Go on at ``t`` (s) where the hold stopped the task: each primary's generator of before the hold
+        (a variable that became primary since: its scenario generator) later by the time held, entered
+        from its reference at ``t``. False when the task is not held (nothing changes)."""
+        if self.held_since is None:
+            return False
+        delay = t - self.held_since
+        self._delay += delay
+        self.held_since = None
+        resumed = {}
+        for variable in self._active:
+            state = self._reference_state(variable, t)
+            paused = self._paused.get(variable)
+            resumed[variable] = (self._enter(state, t, Delayed(paused, delay)) if paused is not None
+                                 else self._resume(variable, t, state))
+        self._active, self._paused = resumed, {}
+        return True
+
+    def _reference_state(self, variable: str, t: float) -> TrajectorySample:
+        """Position and velocity of ``variable``'s reference at ``t`` (s), where a new generator starts."""
+        sample = self._active[variable].at(t)
+        return TrajectorySample(sample.position, sample.velocity)
+
+    def _file_generator(self, variable: str) -> TrajectoryGenerator | None:
+        """The scenario's generator of ``variable``, later by the time the task was held."""
+        generator = self._file_generators.get(variable)
+        if generator is None or not self._delay or isinstance(generator, Const):
+            return generator
+        return Delayed(generator, self._delay)
+
     def _resume(self, variable: str, t: float, state: TrajectorySample) -> TrajectoryGenerator:
-        """Generator of a variable that becomes primary at ``t`` (s) without one given: its scenario
-        generator while that still runs, entered from ``state``; else a hold, where a smooth stop from
-        ``state`` ends (at ``state`` itself when abrupt)."""
-        from_file = self._file_generators.get(variable)
+        """Generator of a variable that becomes primary at ``t`` (s) without one given: while the task is
+        held, a smooth stop from ``state``; else its scenario generator while that still runs, entered
+        from ``state``; else a hold, where a smooth stop from ``state`` ends (at ``state`` itself when
+        abrupt)."""
+        if self.held_since is not None:
+            return stop_and_hold(state, t, self._end_time, self.stop_acceleration, self.longest_stop)
+        from_file = self._file_generator(variable)
         if from_file is not None and not isinstance(from_file, Const) and from_file.end_time > t:
             return self._enter(state, t, from_file)
         if self.switching == "abrupt":

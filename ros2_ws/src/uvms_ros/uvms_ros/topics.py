@@ -36,6 +36,9 @@ OPERATING_STATE = "uvms/operating_state"
 GUIDANCE_STATUS = "uvms/guidance_status"
 ENVIRONMENT = "uvms/environment"
 SCENE_MARKERS = "uvms/scene_markers"
+# The mission's operator services (std_srvs/Trigger).
+HOLD_SERVICE = "uvms/hold"
+RESUME_SERVICE = "uvms/resume"
 # The URDF under the topic name robot_state_publisher and RViz use, in the node's namespace.
 ROBOT_DESCRIPTION = "robot_description"
 # ROS's own conventions are absolute: rclpy's sim time reads /clock, diagnostic tools /diagnostics.

@@ -24,6 +24,7 @@ Generators (the names of the thesis's Kast classes in brackets):
 * :class:`Handoff` -- a transition from the current state into a generator, then
   the generator itself: the tool that removes the velocity jumps the thesis
   reports at segment and operating-state switches.
+* :class:`Delayed` -- a generator later by a delay (a task resumed after a hold).
 
 Outside ``[start_time, end_time]`` every generator holds its boundary position
 with zero velocity and zero acceleration: before the start it holds the start
@@ -44,12 +45,13 @@ and :mod:`~uvms_mission.trajectories.transition` (:class:`Transition`,
 
 from uvms_mission.trajectories.base import TrajectoryError, TrajectoryGenerator, TrajectorySample
 from uvms_mission.trajectories.polynomial import Const, LinearPoly
-from uvms_mission.trajectories.sequence import SequenceGenerator
+from uvms_mission.trajectories.sequence import Delayed, SequenceGenerator
 from uvms_mission.trajectories.spline import Spline
 from uvms_mission.trajectories.transition import Handoff, Transition, transition_duration
 
 __all__ = [
     "Const",
+    "Delayed",
     "Handoff",
     "LinearPoly",
     "SequenceGenerator",

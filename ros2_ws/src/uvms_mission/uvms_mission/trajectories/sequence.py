@@ -1,4 +1,5 @@
-"""Generators back to back in time with joins continuous in position, velocity and acceleration."""
+"""Generators placed in time: back to back with joins continuous in position, velocity and acceleration,
+or one generator later by a delay."""
 
 from __future__ import annotations
 
@@ -202,3 +203,21 @@ class SequenceGenerator(TrajectoryGenerator):
 
     def _secants(self) -> tuple[tuple[float, float], tuple[float, float]]:
         return self.generators[0]._secants()[0], self.generators[-1]._secants()[1]
+
+
+class Delayed(TrajectoryGenerator):
+    """``generator`` ``delay`` s later: its state at ``t`` is the generator's state at ``t - delay``.
+
+    ``start_time`` and ``end_time`` are the generator's plus ``delay``; a task
+    held for ``delay`` s and then resumed goes on where it was stopped.
+    """
+
+    def __init__(self, generator: TrajectoryGenerator, delay: float) -> None:
+        if not isinstance(generator, TrajectoryGenerator):
+            raise TrajectoryError(f"generator must be a TrajectoryGenerator, got {type(generator).__name__}")
+        self.generator = generator
+        self.delay = _finite("delay", delay)
+        super().__init__(generator.start_time + self.delay, generator.end_time + self.delay)
+
+    def _evaluate(self, t: FloatArray) -> Evaluation:
+        return self.generator.sample(t - self.delay)

@@ -1,0 +1,112 @@
+"""Operator hold and resume: the mission's services stop the task smoothly and go on where it stopped."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from support.ros_env import INSTALL, REPO, require_built_workspace
+from uvms_core.scenario import load_scenario
+from uvms_mission.bag import decode_messages
+from uvms_mission.mission_core import MissionSupervisor
+from uvms_mission.trajectories import LinearPoly
+from uvms_ros import topics
+
+SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
+RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
+HOLD_AT, RESUME_AT = 4.0, 6.0   # s of sim time the test asks at (the mission applies them at its next tick)
+
+
+def _path(x0: float) -> LinearPoly:
+    """§7.1.1's q_t1 (m) from ``x0``: 2.2 m out and back twice, a rest-to-rest quintic per 8-s leg."""
+    return LinearPoly([0.0, 8.0, 16.0, 24.0, 32.0], [x0 + d for d in (0.0, 2.2, 0.0, 2.2, 0.0)])
+
+
+def test_the_supervisor_samples_the_held_task_and_the_resumed_one() -> None:
+    supervisor = MissionSupervisor(load_scenario(SCENARIO))
+    step_ns = 10_000_000
+    at = {k: supervisor.samples([k * step_ns])[0] for k in (400, 450, 700)}
+    assert supervisor.hold(4.0) and not supervisor.hold(4.0)
+    index = at[400].names.index("q_t1")
+    held = [supervisor.samples([k * step_ns])[0] for k in (400, 450, 700)]
+    assert held[0].positions[index] == pytest.approx(at[400].positions[index])     # no jump at the hold
+    assert held[1].positions[index] == held[2].positions[index]                     # at rest from 4.1 s
+    assert held[1].velocities[index] == 0.0 and held[1].revision == at[400].revision
+    assert supervisor.resume(7.0) and not supervisor.resume(7.0)
+    later = supervisor.samples([900 * step_ns])[0]
+    path = _path(supervisor.built.positions()["q_t1"])
+    assert later.positions[index] == pytest.approx(path.at(9.0 - 3.0).position, abs=1e-9)
+
+
+@pytest.mark.dds
+def test_hold_and_resume_over_dds_stop_the_arm_and_go_on_where_it_stopped(tmp_path: Path) -> None:
+    """The main job on the session's domain (``--domain env``); this process calls the services at
+    sim times it reads from ``/clock``."""
+    require_built_workspace()
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
+
+    rclpy.init()
+    node = rclpy.create_node("operator")
+    now = [0.0]
+    node.create_subscription(Clock, topics.CLOCK, lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
+                             topics.live_stream_qos())
+    hold, resume = (node.create_client(Trigger, name) for name in (topics.HOLD_SERVICE, topics.RESUME_SERVICE))
+    process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(tmp_path),
+                                "--no-review", "--domain", "env"],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    answers = []
+    try:
+        deadline = time.monotonic() + 240
+        for client, at in ((hold, HOLD_AT), (resume, RESUME_AT)):
+            while now[0] < at and process.poll() is None and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.01)
+            future = client.call_async(Trigger.Request())
+            rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+            answers.append(future.result())
+        twice = resume.call_async(Trigger.Request())   # the resume asked for is not applied yet: refused
+        rclpy.spin_until_future_complete(node, twice, timeout_sec=30)
+        output = process.communicate(timeout=240)[0]
+    finally:
+        if process.poll() is None:
+            process.kill()
+        node.destroy_node()
+        rclpy.shutdown()
+    assert process.returncode == 0, output[-3000:]
+    assert [(a.success, a.message) for a in answers] == [(True, "hold from the next tick"),
+                                                         (True, "resume from the next tick")]
+    assert (twice.result().success, twice.result().message) == (False, "resume refused: the task is not held")
+    applied: list[tuple[float, str]] = []
+    desired: dict[float, tuple[float, float]] = {}
+    speeds: dict[float, float] = {}
+    for message, decoded in decode_messages(tmp_path / "bag"):
+        if message.topic == "/diagnostics":
+            applied += [(float(s.message.split()[2]), s.values[0].value) for s in decoded.status
+                        if s.values and s.values[0].key == "operator"]
+            continue
+        if message.topic not in ("/uvms/task_reference", "/uvms/joint_states"):
+            continue
+        t = decoded.header.stamp.sec + decoded.header.stamp.nanosec * 1e-9
+        if message.topic == "/uvms/task_reference":
+            index = list(decoded.name).index("q_t1")
+            desired[t] = (decoded.position[index], decoded.velocity[index])
+        elif message.topic == "/uvms/joint_states":
+            speeds[t] = float(np.max(np.abs(decoded.velocity)))
+    assert [command for _, command in applied] == ["hold", "resume"]
+    (held_at, _), (resumed_at, _) = applied
+    assert HOLD_AT <= held_at < resumed_at
+    delay = resumed_at - held_at
+    path = _path(desired[0.0][0])
+    before = [abs(p - path.at(t).position) for t, (p, _) in desired.items() if t <= held_at]
+    held = [(p, v) for t, (p, v) in desired.items() if held_at + 0.1 < t <= resumed_at]  # stopped within 0.1 s
+    after = [abs(p - path.at(t - delay).position) for t, (p, _) in desired.items() if t > resumed_at + 0.6]
+    assert before and max(before) < 1e-9
+    assert held and {v for _, v in held} == {0.0} and len({p for p, _ in held}) == 1
+    assert after and max(after) < 1e-9                          # after the handoff: the task, later by the hold
+    at_rest = [speed for t, speed in speeds.items() if held_at + 0.3 < t <= resumed_at]
+    assert at_rest and max(at_rest) < 1e-3, max(at_rest)
