@@ -168,3 +168,14 @@ def test_a_definition_the_layout_cannot_walk_is_refused() -> None:
         bag.CdrLayout("pkg/msg/Text", "wstring text\n")
     with pytest.raises(bag.CdrLayoutError):
         bag.CdrLayout("pkg/msg/Outer", "pkg/Inner inner\n")
+
+
+def test_the_header_stamp_is_read_from_the_bytes_of_any_stamped_message() -> None:
+    from sensor_msgs.msg import JointState
+    from uvms_msgs.msg import TaskReference
+
+    for message in (JointState(name=["q_m1"], position=[0.5]), TaskReference(chain_revision=3)):
+        message.header.stamp.sec, message.header.stamp.nanosec = 12, 340_000_000
+        assert bag.header_stamp_ns(serialize_message(message)) == 12_340_000_000
+    with pytest.raises(bag.CdrLayoutError, match="no CDR header stamp"):
+        bag.header_stamp_ns(b"\x00\x01\x00\x00\x07")

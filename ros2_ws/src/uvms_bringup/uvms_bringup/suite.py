@@ -83,8 +83,7 @@ NODE_TOPICS: dict[str, NodeTopics] = {
                     (topics.REFERENCE_JOINT_STATES,)),
     SCENE_VIEW: NodeTopics(
         "uvms_scene_view", (topics.SCENE_MARKERS, topics.ROBOT_DESCRIPTION, topics.DIAGNOSTICS),
-        (topics.JOINT_STATES, topics.REFERENCE_JOINT_STATES, topics.TASK_REFERENCE, topics.ENVIRONMENT,
-         topics.CLOCK)),
+        (topics.JOINT_STATES, topics.TASK_REFERENCE, topics.ENVIRONMENT, topics.CLOCK)),
 }
 
 

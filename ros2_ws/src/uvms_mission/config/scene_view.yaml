@@ -7,6 +7,5 @@
     frame_id: world       # frame of the markers: the scene's world frame
     recorders: 0          # recording subscriptions the first messages wait for (run_suite: 1)
     joint_states_owner: uvms_sim,uvms_bridge        # docs/nodes.md#command-authority
-    reference_joint_states_owner: uvms_guidance
     task_reference_owner: uvms_mission
     executor: events      # events (rclpy EventsExecutor) | single_threaded (rclpy's default executor)

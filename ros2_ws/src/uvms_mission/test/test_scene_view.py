@@ -75,10 +75,9 @@ def test_unknown_names_and_non_finite_values_are_refused_and_change_nothing() ->
     assert refused == [names[0], "q_x"]
     assert frame is not None and frame.target is None              # no desired value was taken
     np.testing.assert_allclose(frame.geometry.arms[0].points[-1][:2], START_711, atol=1e-6)
-    assert view.take_reference(STEP_NS, ["q_t1", "q_v1"], [float("inf"), 5.0]) == ["q_t1"]   # hardware: passed over
 
 
-def test_721_grasps_are_closed_on_both_arm_ends_and_the_object_follows_the_reference() -> None:
+def test_721_grasps_are_closed_on_both_arm_ends_and_the_object_is_where_the_task_puts_it() -> None:
     scene = built("7.2.1")
     view = SceneView(scene, period_ns=STEP_NS)
     names, positions = hardware(scene)
@@ -89,9 +88,9 @@ def test_721_grasps_are_closed_on_both_arm_ends_and_the_object_follows_the_refer
     grasps = sorted(tuple(np.round(g, 9)) for g in frame.geometry.grasps)
     np.testing.assert_allclose(grasps, ends, atol=1e-6)
     shifted = [start["q_t1"] + 0.2, start["q_t2"], start["q_t3"]]
-    assert view.take_reference(STEP_NS, ["q_t1", "q_t2", "q_t3"], shifted) == []   # q_r(t_2), stamped t_1
+    assert view.take_desired(STEP_NS, ["q_t1", "q_t2", "q_t3"], shifted) == []   # the piece's pose, imposed
     frame, _ = view.take_joint_states(STEP_NS, names, positions)
-    assert frame.geometry.task_position[0] == pytest.approx(start["q_t1"])       # not q_r(t_2) yet
+    assert frame.geometry.task_position[0] == pytest.approx(start["q_t1"])       # stamped t_1: not before it
     frame, _ = view.take_joint_states(2 * STEP_NS, names, positions)
     assert frame.geometry.task_position[0] == pytest.approx(start["q_t1"] + 0.2)
 

@@ -15,11 +15,13 @@ RViz and Foxglove show the scene from these two topics without TF:
   (:mod:`uvms_core.robot_description`), for ``robot_state_publisher`` and
   RViz's RobotModel driven by ``/uvms/joint_states``.
 
-Inputs: ``/uvms/joint_states`` (``q_a``), ``/uvms/reference_joint_states``
-(``q_r``) and ``/uvms/task_reference`` (``q_d``), each from its owner
-(:mod:`uvms_ros.authority`), and ``/uvms/environment`` (moved obstacles,
-checked as the mission checks them). What the view does with them is
-:class:`uvms_mission.scene_view.SceneView`. A message with more entries than
+Inputs: ``/uvms/joint_states`` (``q_a``) and ``/uvms/task_reference``
+(``q_d``), each from its owner (:mod:`uvms_ros.authority`), and
+``/uvms/environment`` (moved obstacles, checked as the mission checks them).
+What the view does with them is :class:`uvms_mission.scene_view.SceneView`.
+Both streams are taken raw and only what a frame needs is decoded: the joint
+states of a frame's stamp (the others only have their header stamp read) and
+the latest ``q_d`` stamped before it (:class:`StampedStream`). A decoded message with more entries than
 the scene's variables is refused with a WARN diagnostic; unknown names and
 non-finite values are not drawn, with a WARN whenever the refused names change.
 
@@ -29,10 +31,12 @@ Parameters: ``scenario``, ``rate`` (Hz of stamps), ``frame_id``, ``recorders``
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections import deque
+from typing import Any, Sequence
 
 import numpy as np
 from geometry_msgs.msg import Point, Vector3
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, String
 from uvms_msgs.msg import Environment, TaskReference
@@ -45,10 +49,11 @@ from uvms_core.robot_description import robot_description
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scenario.limits import variable_bound
 from uvms_core.scene_builder import load_and_build
-from uvms_mission.scene_view import SceneFrame, SceneView
+from uvms_mission.bag import CdrLayoutError, header_stamp_ns
+from uvms_mission.scene_view import WAITING_SAMPLES, SceneFrame, SceneView
 from uvms_ros import topics
 from uvms_ros.authority import OwnedSubscription
-from uvms_ros.conversions import pose_message, stamp_nanoseconds, time_message
+from uvms_ros.conversions import pose_message, time_message
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
 from uvms_ros.parameters import NON_NEGATIVE, POSITIVE, SCENARIO, NodeConfigurationError, declare
 
@@ -72,6 +77,28 @@ COLOURS = {
     "obstacles": (0.84, 0.15, 0.16, 1.0),
     "obstacle_margins": (0.84, 0.15, 0.16, 0.2),
 }
+
+
+class StampedStream:
+    """Raw messages of one stream with their header stamps, kept until a frame takes the latest one stamped
+    before it; only that one is decoded. At most ``limit`` are kept (beyond that the oldest go: a frame
+    takes the latest before it, never an older one)."""
+
+    def __init__(self, msg_type: Any, limit: int = WAITING_SAMPLES) -> None:
+        self.msg_type = msg_type
+        self._kept: deque[tuple[int, bytes]] = deque(maxlen=limit)
+
+    def keep(self, stamp_ns: int, data: bytes) -> None:
+        """Keep serialised ``data`` stamped ``stamp_ns``."""
+        self._kept.append((stamp_ns, data))
+
+    def latest_before(self, stamp_ns: int) -> tuple[int, Any] | None:
+        """(stamp, decoded message) of the latest message stamped before ``stamp_ns``, the older ones dropped;
+        None when none is."""
+        latest = None
+        while self._kept and self._kept[0][0] < stamp_ns:
+            latest = self._kept.popleft()
+        return None if latest is None else (latest[0], deserialize_message(latest[1], self.msg_type))
 
 
 def _point(position: np.ndarray) -> Point:
@@ -137,17 +164,16 @@ class SceneViewNode(CountingNode):
         self._bound = variable_bound(built.scenario.spec)
         self._obstacles = [obstacle.name for obstacle in built.scenario.spec.obstacles]
         self._refused_names: dict[str, list[str]] = {}
+        self._desired = StampedStream(TaskReference)
         self._markers_pub = self.create_publisher(MarkerArray, topics.SCENE_MARKERS, topics.stream_qos())
         description_pub = self.create_publisher(String, topics.ROBOT_DESCRIPTION, topics.latched_qos())
         self._gate = StartGate(self, [(self._markers_pub, recorders), (description_pub, recorders),
                                       (self.diagnostics.publisher, recorders)])
         self.diagnostics.gate = self._gate
         OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
-                          topics.live_stream_qos())
-        OwnedSubscription(self, self.diagnostics, JointState, topics.REFERENCE_JOINT_STATES, self._on_reference,
-                          topics.live_stream_qos())
+                          topics.live_stream_qos(), raw=True)
         OwnedSubscription(self, self.diagnostics, TaskReference, topics.TASK_REFERENCE, self._on_desired,
-                          topics.live_stream_qos())
+                          topics.live_stream_qos(), raw=True)
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
         self._gate.publish(description_pub, String(data=robot_description(built)))
         self.get_logger().info(f"scene of {built.scenario.spec.name!r} on {self._markers_pub.topic_name} at "
@@ -168,20 +194,31 @@ class SceneViewNode(CountingNode):
                 self.diagnostics.report(DiagnosticsReporter.WARN, f"{topic}: not drawn: {refused} (no variable "
                                         "of the scene it may set, or not finite)")
 
-    def _on_reference(self, msg: JointState) -> None:
-        if not self._refused(topics.REFERENCE_JOINT_STATES, msg, JOINT_STATE_ARRAYS):
-            self._report_names(topics.REFERENCE_JOINT_STATES, self._view.take_reference(
-                stamp_nanoseconds(msg.header.stamp), msg.name, msg.position))
+    def _stamp(self, topic: str, data: bytes) -> int | None:
+        """The header stamp of a raw message, or None (with a WARN) when it has none."""
+        try:
+            return header_stamp_ns(data)
+        except CdrLayoutError as error:
+            self.diagnostics.report(DiagnosticsReporter.WARN, f"{topic} refused: {error}")
+            return None
 
-    def _on_desired(self, msg: TaskReference) -> None:
-        if not self._refused(topics.TASK_REFERENCE, msg, TASK_REFERENCE_ARRAYS):
-            self._report_names(topics.TASK_REFERENCE, self._view.take_desired(
-                stamp_nanoseconds(msg.header.stamp), msg.name, msg.position))
+    def _on_desired(self, data: bytes) -> None:
+        stamp = self._stamp(topics.TASK_REFERENCE, data)
+        if stamp is not None:
+            self._desired.keep(stamp, data)
 
-    def _on_joint_states(self, msg: JointState) -> None:
+    def _on_joint_states(self, data: bytes) -> None:
+        stamp = self._stamp(topics.JOINT_STATES, data)
+        if stamp is None or not self._view.due(stamp):
+            return
+        msg = deserialize_message(data, JointState)
         if self._refused(topics.JOINT_STATES, msg, JOINT_STATE_ARRAYS):
             return
-        frame, refused = self._view.take_joint_states(stamp_nanoseconds(msg.header.stamp), msg.name, msg.position)
+        latest = self._desired.latest_before(stamp)
+        if latest is not None and not self._refused(topics.TASK_REFERENCE, latest[1], TASK_REFERENCE_ARRAYS):
+            self._report_names(topics.TASK_REFERENCE, self._view.take_desired(latest[0], latest[1].name,
+                                                                              latest[1].position))
+        frame, refused = self._view.take_joint_states(stamp, msg.name, msg.position)
         self._report_names(topics.JOINT_STATES, refused)
         if frame is not None:
             self._gate.publish(self._markers_pub, scene_markers(frame, self._frame_id))

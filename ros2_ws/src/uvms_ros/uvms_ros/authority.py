@@ -106,16 +106,19 @@ def with_message_info(callback: Callable[[Any, Any], None]) -> Callable[..., Non
 class OwnedSubscription:
     """A subscription of ``node`` on the owned suite topic ``topic`` whose ``callback`` gets the owner's messages only.
 
-    ``owners`` defaults to the node's ``<topic>_owner`` parameter (:func:`declare_owner`).
+    ``owners`` defaults to the node's ``<topic>_owner`` parameter (:func:`declare_owner`). With ``raw``
+    the callback gets the serialised message (``bytes``), as a raw rclpy subscription does.
     """
 
     def __init__(self, node: Node, diagnostics: DiagnosticsReporter, msg_type: Any, topic: str,
-                 callback: Callable[[Any], None], qos: QoSProfile, owners: frozenset[str] | None = None) -> None:
+                 callback: Callable[[Any], None], qos: QoSProfile, owners: frozenset[str] | None = None,
+                 raw: bool = False) -> None:
         self._node = node
         self._diagnostics = diagnostics
         self._callback = callback
         owners = declare_owner(node, topic) if owners is None else owners
-        self._subscribe = lambda: node.create_subscription(msg_type, topic, with_message_info(self._on_message), qos)
+        self._subscribe = lambda: node.create_subscription(msg_type, topic, with_message_info(self._on_message), qos,
+                                                           raw=raw)
         # A transient_local reader is created again after a second publisher left, so that the owner's kept
         # samples (a latched chain it switched to meanwhile) are delivered again.
         self._kept = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL

@@ -34,7 +34,7 @@ Command line: ``python -m uvms_mission.bag info BAG`` and
 ``python -m uvms_mission.bag recover BAG``.
 """
 
-from uvms_mission.bag.cdr import CdrLayout
+from uvms_mission.bag.cdr import CdrLayout, header_stamp_ns
 from uvms_mission.bag.cli import format_info, main
 from uvms_mission.bag.definitions import DEFINITION_SEPARATOR, FIELD_LINE, PRIMITIVE_TYPES, message_definition
 from uvms_mission.bag.errors import (
@@ -86,7 +86,7 @@ from uvms_mission.bag.writer import (
 
 __all__ = [
     "BagError", "BagConfigurationError", "BagOutputError", "UnknownMessageTypeError", "BagFormatError",
-    "CdrLayoutError", "CdrLayout",
+    "CdrLayoutError", "CdrLayout", "header_stamp_ns",
     "PROFILE", "SCHEMA_ENCODING", "MESSAGE_ENCODING", "LIBRARY", "ROS_DISTRO", "METADATA_FILE", "METADATA_VERSION",
     "STORAGE_IDENTIFIER", "ROSBAG2_METADATA_RECORD", "SERIALIZED_METADATA_KEY", "NANOSECONDS_PER_SECOND",
     "INFINITE_NANOSECONDS", "QosProfileRecord", "serialize_qos_profiles",

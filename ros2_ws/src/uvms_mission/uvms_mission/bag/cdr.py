@@ -22,6 +22,10 @@ message without fields as one ``uint8``) and returns the offset after the
 last field. :meth:`CdrLayout.trim` keeps that plus the padding the
 encapsulation options declare (their two low bits, as a DDS payload carries
 it), so a payload as received from DDS is kept byte for byte.
+
+:func:`header_stamp_ns` reads the stamp of a message that starts with a
+``std_msgs/Header`` (``int32 sec``, ``uint32 nanosec`` at body offset 0)
+without decoding the rest.
 """
 
 from __future__ import annotations
@@ -40,6 +44,17 @@ PRIMITIVE_SIZES = {
 STRING = "string"
 # The member rosidl gives a message without fields, so that its struct is not empty.
 EMPTY_MESSAGE_MEMBER = ("uint8", None)
+
+
+def header_stamp_ns(data: bytes) -> int:
+    """The ``header.stamp`` (ns) of serialised ``data`` whose first field is a ``std_msgs/Header``.
+
+    Raises :class:`CdrLayoutError` when ``data`` is too short to hold one.
+    """
+    if len(data) < ENCAPSULATION_SIZE + 8:
+        raise CdrLayoutError(f"{len(data)} bytes hold no CDR header stamp")
+    sec, nanosec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, ENCAPSULATION_SIZE)
+    return sec * 1_000_000_000 + nanosec
 
 
 @dataclass(frozen=True)
