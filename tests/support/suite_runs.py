@@ -5,9 +5,12 @@ from __future__ import annotations
 import shutil
 import subprocess
 import time
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any, Iterator
 
 import numpy as np
+import rclpy
 import yaml
 
 from support.ros_env import INSTALL, REPO, require_built_workspace
@@ -39,6 +42,24 @@ def run_main_job(output: Path, *options: str, timeout: float = 240) -> subproces
     require_built_workspace()
     return subprocess.run([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(output), *options],
                           capture_output=True, text=True, timeout=timeout)
+
+
+@contextmanager
+def job_beside(node: Any, scenario: Path, output: Path) -> Iterator[subprocess.Popen[str]]:
+    """``run_suite`` on ``scenario`` into ``output`` on the test session's domain (``--domain env``), so
+    the test's rclpy ``node`` talks with it; output merged, no review. On leaving, a job still running is
+    killed, ``node`` destroyed and rclpy shut down."""
+    process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(scenario), "--output", str(output),
+                                "--no-review", "--domain", "env"],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        yield process
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate(timeout=30)
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 def start_main_job(output: Path, *options: str, new_session: bool = False) -> subprocess.Popen[str]:

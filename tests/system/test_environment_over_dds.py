@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
 import time
 from pathlib import Path
 
@@ -10,7 +9,8 @@ import numpy as np
 import pytest
 import rclpy
 
-from support.ros_env import INSTALL, REPO, require_built_workspace
+from support.ros_env import REPO, require_built_workspace
+from support.suite_runs import job_beside
 from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages
 from uvms_mission.mission_run import MissionStepper
@@ -18,7 +18,6 @@ from uvms_mission.operating_states import OperatingStateError, OperatingStateMac
 from uvms_ros import topics
 
 SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1-obstacle.yaml"
-RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 FAR = [20.0, 20.0, 0.0]  # m: nowhere near the arm
 
 
@@ -53,19 +52,11 @@ def test_environment_published_before_the_run_moves_the_obstacle_over_dds(tmp_pa
     node = rclpy.create_node("environment_source")
     publisher = node.create_publisher(Environment, topics.ENVIRONMENT, topics.latched_qos())
     publisher.publish(Environment(obstacle_names=["pillar"], obstacle_positions=[Point(x=FAR[0], y=FAR[1], z=FAR[2])]))
-    process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(tmp_path),
-                                "--no-review", "--domain", "env"],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
+    with job_beside(node, SCENARIO, tmp_path) as process:
         deadline = time.monotonic() + 240
         while process.poll() is None and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.1)  # serve the latched sample to late subscribers
         output = process.communicate(timeout=30)[0]
-    finally:
-        if process.poll() is None:
-            process.kill()
-        node.destroy_node()
-        rclpy.shutdown()
     assert process.returncode == 0, output[-3000:]
     states, environment = [], []
     for message, decoded in decode_messages(tmp_path / "bag"):

@@ -5,7 +5,10 @@ and compares it with :func:`uvms_mission.mission_run.run_mission` of the same
 file: recorded joints, the published operating-state changes (times, states,
 reasons) and guidance's status (no hold, Davies residual, task error). The
 runs take ~25 s of wall time each, so two go at once, each on its own DDS
-domain.
+domain. The scene view, an observer whose checks do not depend on the
+scenario's kinematics, runs in the scenes of :data:`VIEWED` (a run changing
+its chain, a 3D scene of two vehicles) and is left out of the others
+(``--no-view``), where its process would only slow two runs on two cores.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import pytest
 
 from support.guarded import THESIS_EPISODES, VEHICLE_JOINTS, elbow_distance, elbows, within_thesis_episodes
 from support.ros_env import INSTALL, SCENARIO_DIR, require_built_workspace
+from support.scene_markers import recorded_description, recorded_markers, urdf_positions
 from support.suite_runs import deviation_from_library
 from uvms_core.guidance_core import FLAG_GUARD_CROSSING, FLAG_HOLD
 from uvms_core.scenario import load_scenario
@@ -33,6 +37,7 @@ pytestmark = pytest.mark.dds
 
 SCENARIOS = ("7.1.2a", "7.1.2b-wpinv", "7.1.2b-hybrid", "7.1.3", "7.1.4", "7.2.1", "7.3.1", "7.3.2", "7.4.1",
              "7.1.1-obstacle", "7.3.1-join", "3d-ur5-mobile", "3d-two-uvms", "3d-panda-limits")
+VIEWED = ("7.3.1-join", "3d-two-uvms")
 RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 PARALLEL = 2
 
@@ -76,7 +81,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         started = {}
         for name in batch:
             command = [str(RUN_SUITE), "--scenario", str(SCENARIO_DIR / f"{name}.yaml"),
-                       "--output", str(folders[name]), "--no-review"]
+                       "--output", str(folders[name]), "--no-review", *([] if name in VIEWED else ["--no-view"])]
             with open(folders[name] / "output.log", "w") as log:  # a file, not a pipe nobody reads meanwhile
                 started[name] = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
         for name, process in started.items():
@@ -262,3 +267,21 @@ def test_recorded_elbow_keeps_clear_of_the_obstacle(runs: dict[str, Path]) -> No
     distance = elbow_distance(*(np.array([row[v] for row in rows]) for v in ("q_v1", "q_v2", "q_v3", "q_m1")),
                               obstacle.position)
     assert obstacle.protect_distance < distance.min() < obstacle.safe_distance
+
+
+@pytest.mark.parametrize("name", VIEWED)
+def test_the_recorded_scene_is_the_urdf_at_the_recorded_joints(name: str, runs: dict[str, Path]) -> None:
+    """Every recorded marker array: each arm's end effector where the recorded URDF puts it at the joints
+    recorded at its stamp (1e-9), one array per 0.1 s of the run."""
+    bag = runs[name] / "bag"
+    markers, joints = recorded_markers(bag), _read(bag).joints
+    duration = load_scenario(SCENARIO_DIR / f"{name}.yaml").spec.time.duration
+    assert sorted(markers) == [k * 100_000_000 for k in range(round(duration * 10) + 1)]
+    arms = [c for c in load_scenario(SCENARIO_DIR / f"{name}.yaml").chains
+            if not c.virtual and c.spec.base not in (None, "world")]
+    description = recorded_description(bag)
+    for stamp in list(markers)[::25]:
+        ends = urdf_positions(description, joints[stamp], [f"{arm.name}_link_{len(arm.spec.variables)}"
+                                                           for arm in arms])
+        for k, end in enumerate(ends):
+            np.testing.assert_allclose(markers[stamp][("end_effectors", k)][0], end, atol=1e-9)

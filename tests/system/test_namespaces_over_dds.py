@@ -50,5 +50,5 @@ def test_two_suites_in_namespaces_share_a_domain_without_crossing(tmp_path: Path
         summary = json.loads((tmp_path / ns / "summary.json").read_text())
         assert summary["ok"] and summary["messages_lost"] == {}
         assert summary["ros_domain"] == int(os.environ["ROS_DOMAIN_ID"])
-        assert sorted(summary["counted_nodes"]) == ["uvms_guidance", "uvms_mission", "uvms_sim"]
+        assert sorted(summary["counted_nodes"]) == ["uvms_guidance", "uvms_mission", "uvms_scene_view", "uvms_sim"]
         assert (tmp_path / ns / "review" / "report.html").is_file()

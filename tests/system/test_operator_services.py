@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from support.ros_env import INSTALL, REPO, require_built_workspace
+from support.ros_env import REPO, require_built_workspace
+from support.suite_runs import job_beside
 from uvms_core.scenario import load_scenario
 from uvms_mission.bag import decode_messages
 from uvms_mission.mission_core import MissionSupervisor
@@ -17,7 +17,6 @@ from uvms_mission.trajectories import LinearPoly
 from uvms_ros import topics
 
 SCENARIO = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios" / "7.1.1.yaml"
-RUN_SUITE = INSTALL / "uvms_bringup" / "lib" / "uvms_bringup" / "run_suite"
 HOLD_AT, RESUME_AT = 4.0, 6.0   # s of sim time the test asks at (the mission applies them at its next tick)
 
 
@@ -57,11 +56,8 @@ def test_hold_and_resume_over_dds_stop_the_arm_and_go_on_where_it_stopped(tmp_pa
     node.create_subscription(Clock, topics.CLOCK, lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
                              topics.live_stream_qos())
     hold, resume = (node.create_client(Trigger, name) for name in (topics.HOLD_SERVICE, topics.RESUME_SERVICE))
-    process = subprocess.Popen([str(RUN_SUITE), "--scenario", str(SCENARIO), "--output", str(tmp_path),
-                                "--no-review", "--domain", "env"],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     answers = []
-    try:
+    with job_beside(node, SCENARIO, tmp_path) as process:
         deadline = time.monotonic() + 240
         for client, at in ((hold, HOLD_AT), (resume, RESUME_AT)):
             while now[0] < at and process.poll() is None and time.monotonic() < deadline:
@@ -72,11 +68,6 @@ def test_hold_and_resume_over_dds_stop_the_arm_and_go_on_where_it_stopped(tmp_pa
         twice = resume.call_async(Trigger.Request())   # the resume asked for is not applied yet: refused
         rclpy.spin_until_future_complete(node, twice, timeout_sec=30)
         output = process.communicate(timeout=240)[0]
-    finally:
-        if process.poll() is None:
-            process.kill()
-        node.destroy_node()
-        rclpy.shutdown()
     assert process.returncode == 0, output[-3000:]
     assert [(a.success, a.message) for a in answers] == [(True, "hold from the next tick"),
                                                          (True, "resume from the next tick")]

@@ -81,7 +81,7 @@ def test_a_restarted_node_resumes_the_run_and_it_ends_as_the_library_run(tmp_pat
     assert any(m.startswith("tick t = ") and "sent again" in m for m in diagnostics), diagnostics
     # The bag holds what every node alive at the end published; the killed one's counts died with it.
     assert summary["messages_lost"] == {} and sorted(summary["counted_nodes"]) == [
-        "uvms_guidance", "uvms_mission", "uvms_sim"]
+        "uvms_guidance", "uvms_mission", "uvms_scene_view", "uvms_sim"]
     if executable == "mission_node":
         joined = [m for m in diagnostics if m.startswith("joined the run at t = ")]
         assert len(joined) == 1, diagnostics

@@ -24,7 +24,7 @@ def _clock_subscriptions(node: Node) -> int:
 
 def test_mission_and_guidance_run_on_the_sims_ticks(ros: None) -> None:
     from uvms_bringup.suite_container import node_makers, share_sim_clock
-    mission, guidance, sim = [make() for make in node_makers(str(SCENARIO))]
+    mission, guidance, sim = [make() for make in node_makers(str(SCENARIO), view=False)]
     assert _clock_subscriptions(mission) == _clock_subscriptions(guidance) == 1  # rclpy's own, before sharing
     share_sim_clock([mission, guidance, sim])
     assert _clock_subscriptions(mission) == _clock_subscriptions(guidance) == 0

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import yaml
 
+from support.scene_markers import recorded_description, recorded_markers, urdf_positions
 from support.suite_runs import (
     JOINTS,
     TICKS,
@@ -29,7 +30,7 @@ from support.suite_runs import (
     start_main_job,
     wait_for_recorded,
 )
-from uvms_mission.bag import bag_info, decode_messages
+from uvms_mission.bag import bag_info
 
 L_V3, LINKS = 2.65, (2.0, 2.0, 2.15)
 
@@ -110,20 +111,8 @@ def test_end_effector_error_from_recorded_joints_is_below_a_millimetre(runs: lis
     assert max(errors) <= 1e-3, max(errors)
 
 
-def _scene_markers(bag: Path) -> dict[int, dict[tuple[str, int], np.ndarray]]:
-    """Recorded ``/uvms/scene_markers`` by stamp (ns): (namespace, id) → the marker's position and points (m)."""
-    out: dict[int, dict[tuple[str, int], np.ndarray]] = {}
-    for message, decoded in decode_messages(bag):
-        if message.topic == "/uvms/scene_markers":
-            (stamp,) = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in decoded.markers}
-            assert {m.header.frame_id for m in decoded.markers} == {"world"}
-            out[stamp] = {(m.ns, m.id): np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]] +
-                                                 [[p.x, p.y, p.z] for p in m.points]) for m in decoded.markers}
-    return out
-
-
 def test_recorded_markers_put_the_end_effector_where_the_thesis_task_says(runs: list[Path]) -> None:
-    markers = _scene_markers(runs[0] / "bag")
+    markers = recorded_markers(runs[0] / "bag")
     assert sorted(markers) == [k * 100_000_000 for k in range(321)]   # 10 Hz of sim time, t = 0 .. 32 s
     recorded = joint_states(runs[0] / "bag")
     p0 = _end_effector(recorded[0])
@@ -140,26 +129,15 @@ def test_recorded_markers_put_the_end_effector_where_the_thesis_task_says(runs: 
 
 
 def test_the_recorded_robot_description_moves_like_the_recorded_markers(runs: list[Path]) -> None:
-    import pinocchio
-
-    (description,) = [d.data for m, d in decode_messages(runs[0] / "bag") if m.topic == "/robot_description"]
-    model = pinocchio.buildModelFromXML(description)
-    data = model.createData()
-    recorded, markers = joint_states(runs[0] / "bag"), _scene_markers(runs[0] / "bag")
+    description = recorded_description(runs[0] / "bag")
+    recorded, markers = joint_states(runs[0] / "bag"), recorded_markers(runs[0] / "bag")
     for stamp in list(markers)[::40]:
-        values = dict(zip(JOINTS, recorded[stamp]))
-        q = pinocchio.neutral(model)
-        for joint_id in range(1, model.njoints):
-            value, start = values[model.names[joint_id]], model.joints[joint_id].idx_q
-            q[start:start + model.joints[joint_id].nq] = ([np.cos(value), np.sin(value)]
-                                                          if model.joints[joint_id].nq == 2 else [value])
-        pinocchio.framesForwardKinematics(model, data, q)
-        np.testing.assert_allclose(data.oMf[model.getFrameId("m1_link_3")].translation,
-                                   markers[stamp][("end_effectors", 0)][0], atol=1e-9)
+        (end,) = urdf_positions(description, dict(zip(JOINTS, recorded[stamp])), ["m1_link_3"])
+        np.testing.assert_allclose(end, markers[stamp][("end_effectors", 0)][0], atol=1e-9)
 
 
 def test_two_runs_record_the_same_scene_markers(runs: list[Path], composed: Path) -> None:
-    first, second, together = (_scene_markers(r / "bag") for r in (*runs, composed))
+    first, second, together = (recorded_markers(r / "bag") for r in (*runs, composed))
     assert sorted(first) == sorted(second) == sorted(together)
     for other in (second, together):
         assert all(first[s].keys() == other[s].keys() and all(np.array_equal(first[s][k], other[s][k])

@@ -84,13 +84,15 @@ def node_command(node: SuiteNode) -> list[str]:
     return [str(prefix / "lib" / node.package / node.executable), *node_arguments(node)]
 
 
-def container_command(scenario: str, executor: str | None, switching: str | None, plant: str | None) -> list[str]:
-    """The command line of ``uvms_bringup suite_container`` hosting mission, guidance and sim for a run."""
+def container_command(scenario: str, executor: str | None, switching: str | None, plant: str | None,
+                      view: bool = True) -> list[str]:
+    """The command line of ``uvms_bringup suite_container`` hosting mission, guidance and sim for a run
+    (with ``view``, a run whose scene view is a process of its own)."""
     package, executable = CONTAINER.split("/")
     command = [str(Path(get_package_prefix(package)) / "lib" / package / executable), "--scenario", scenario]
     for option, value in (("--executor", executor), ("--switching", switching), ("--plant", plant)):
         command += [option, value] if value is not None else []
-    return command
+    return command + ([] if view else ["--no-view"])
 
 
 COUNTING_NODES = ("uvms_mission", "uvms_guidance", "uvms_sim")  # their published counts close a clean run
@@ -239,7 +241,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         recorder = {RECORDER: commands.pop(RECORDER)}
         view = {SCENE_VIEW: commands.pop(SCENE_VIEW)} if SCENE_VIEW in commands else {}
         if args.compose:
-            commands = {CONTAINER: [*container_command(str(scenario), args.executor, args.switching, args.plant),
+            commands = {CONTAINER: [*container_command(str(scenario), args.executor, args.switching, args.plant,
+                                                       not args.no_view),
                                     *(["--ros-args", *topics.namespace_arguments(namespace)] if namespace else [])]}
         commands = {**view, **commands}  # the scene view is an observer: its own process in every layout
         ends_run = CONTAINER if args.compose else SIM

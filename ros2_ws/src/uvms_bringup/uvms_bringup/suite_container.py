@@ -53,9 +53,11 @@ NODE_CLASSES: dict[str, Callable[..., Node]] = {
 
 
 def node_makers(scenario: str, executor: str | None = None, switching: str | None = None,
-                plant: str | None = None) -> list[Callable[[], Node]]:
-    """One constructor per lockstep node of the suite table, each with its own ROS arguments."""
-    nodes = [node for node in suite_nodes(scenario, "", executor, switching, plant) if node.name not in OBSERVERS]
+                plant: str | None = None, view: bool = True) -> list[Callable[[], Node]]:
+    """One constructor per lockstep node of the suite table, each with its own ROS arguments (the sim's
+    subscriber count with the scene view's process or, without ``view``, without it)."""
+    nodes = [node for node in suite_nodes(scenario, "", executor, switching, plant, view=view)
+             if node.name not in OBSERVERS]
     missing = [node.name for node in nodes if node.name not in NODE_CLASSES]
     if missing:
         raise NodeConfigurationError(f"the suite table names nodes this container cannot host: {missing}")
@@ -86,7 +88,9 @@ def main(args: Sequence[str] | None = None) -> None:
                         help="executor of the process (default: the nodes' parameter files)")
     parser.add_argument("--switching", choices=("smooth", "abrupt"), default=None)
     parser.add_argument("--plant", choices=("kinematic", "dynamic"), default=None)
+    parser.add_argument("--no-view", action="store_true", help="the run has no scene view: the sim waits for "
+                        "one subscriber less")
     options = parser.parse_args(remove_ros_args(argv)[1:])
-    makers = node_makers(options.scenario, options.executor, options.switching, options.plant)
+    makers = node_makers(options.scenario, options.executor, options.switching, options.plant, not options.no_view)
     run_nodes(makers, "uvms_suite_container",
               (PlantInputError, ScenarioError, LockstepError, NodeConfigurationError), argv, connect=share_sim_clock)
