@@ -153,9 +153,15 @@ def test_a_silent_foreign_publisher_on_a_stream_costs_the_bag_no_suite_message(t
         assert wait_until(lambda: (tmp_path / "bag" / "metadata.yaml").is_file(), 60), "the recorder never started"
         stray = Stray(int(os.environ["ROS_DOMAIN_ID"]), "/" + topics.GUIDANCE_STATUS, GuidanceStatus, qos)
         assert wait_until(lambda: stray.publisher.get_subscription_count() > 0, 60), "no second subscription"
-        recorder = [(info.qos_profile.reliability.name, info.qos_profile.durability.name)
-                    for info in stray.node.get_subscriptions_info_by_topic("/" + topics.GUIDANCE_STATUS)
-                    if info.node_name == "uvms_recorder"]
+
+        def recorder_subscriptions() -> list[tuple[str, str]]:
+            # The graph names an endpoint's node once discovery has mapped it: until then it lists none.
+            return sorted((info.qos_profile.reliability.name, info.qos_profile.durability.name)
+                          for info in stray.node.get_subscriptions_info_by_topic("/" + topics.GUIDANCE_STATUS)
+                          if info.node_name == "uvms_recorder")
+
+        wait_until(lambda: len(recorder_subscriptions()) >= 2 or job.poll() is not None, 60)
+        recorder = recorder_subscriptions()
         stdout, stderr = _finish(job)
     finally:
         if stray is not None:
