@@ -14,7 +14,7 @@ import pytest  # noqa: E402
 
 from uvms_core.scenario import resolve_scenario_file  # noqa: E402
 from uvms_core.scene_builder import load_and_build  # noqa: E402
-from uvms_mission.review.time_plots import ROUND_OFF, mark_round_off, variable_label  # noqa: E402
+from uvms_mission.review.time_plots import ROUND_OFF, flatten_round_off, mark_round_off, variable_label  # noqa: E402
 
 SCENARIO = resolve_scenario_file("package://uvms_core/scenarios/7.1.1.yaml")  # the installed uvms_core copy
 
@@ -36,6 +36,18 @@ def test_a_panel_with_signal_is_left_to_the_lines(largest: float) -> None:
     figure, ax = plt.subplots()
     assert not mark_round_off(ax, np.array([0.0, -largest]))
     assert len(ax.texts) == 0
+    plt.close(figure)
+
+
+@pytest.mark.parametrize("centre", [0.0, 3.14159, -12.0])
+def test_values_that_differ_only_by_round_off_are_drawn_as_a_constant(centre: float) -> None:
+    figure, ax = plt.subplots()
+    noise = centre + np.array([0.0, 1e-15, -2e-15, np.nan])
+    ax.plot(noise)
+    assert flatten_round_off(ax, noise)
+    low, high = ax.get_ylim()
+    assert low < centre < high and high - low == pytest.approx(0.1 * max(abs(centre), 1.0))
+    assert not flatten_round_off(ax, np.array([centre, centre + 2 * ROUND_OFF]))   # a spread worth drawing
     plt.close(figure)
 
 

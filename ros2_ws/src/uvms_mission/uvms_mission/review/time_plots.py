@@ -3,7 +3,8 @@
 Operating-state episodes are shaded lightly and switches dotted in every panel;
 small values are drawn in milli, micro or nano units so that tick labels stay
 plain numbers, and a panel whose values all stay below :data:`ROUND_OFF` says
-so in words instead of drawing floating-point round-off as if it were signal.
+so in words instead of drawing floating-point round-off as if it were signal;
+one whose values differ by less than that is drawn as the constant it is.
 """
 
 from __future__ import annotations
@@ -77,6 +78,22 @@ def mark_round_off(ax: Axes, values: np.ndarray) -> bool:
     text += " wherever recorded" if np.isnan(values).any() else " throughout"
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.35", fontsize=9)
     ax.set_yticks([])
+    return True
+
+
+def flatten_round_off(ax: Axes, values: np.ndarray) -> bool:
+    """Give ``ax`` the y range of a constant when its finite values differ by less than :data:`ROUND_OFF`.
+
+    Matplotlib would otherwise zoom into the spread, and a variable that is 0 or 3.14159... up to the last
+    bits would be drawn as noise at the scale of 1e-15. The range is the value ± 5 % of its size (at least
+    ± 0.05). Returns True when it set one.
+    """
+    finite = values[np.isfinite(values)]
+    if not finite.size or np.ptp(finite) >= ROUND_OFF:
+        return False
+    centre = float(np.mean(finite))
+    half = 0.05 * max(abs(centre), 1.0)
+    ax.set_ylim(centre - half, centre + half)
     return True
 
 
@@ -157,6 +174,9 @@ def plot_task(run: Run, task: TaskErrors | None, path: Path) -> Path | None:
                 right.plot(task.times, task.errors[:, column] / error_scale, color=line.get_color(), lw=0.9)
         handles += [plt.Line2D([], [], color="0.3", ls="--"), plt.Line2D([], [], color="0.3")]
         labels += ["desired q_d", "actual q_a"]
+        measured_columns = [column for name, column in zip(members, columns) if name not in task.unmeasured]
+        shown = np.concatenate([task.desired[:, columns].ravel(), task.actual[:, measured_columns].ravel()])
+        flatten_round_off(left, shown / scale)
         left.set_ylabel(f"{title} [{scaled_unit}]")
         right.set_ylabel(f"{title} error [{error_unit}]")
         if not measured:
@@ -214,6 +234,7 @@ def plot_joints(run: Run, path: Path) -> Path | None:
                     ax.plot(joints.stamps, actual[:, k] / scale, lw=0.9, color=colour)
                 for k, (_, colour) in enumerate(referenced):
                     ax.plot(reference.stamps, planned[:, k] / scale, "--", color=colour, lw=1.2, alpha=0.8)
+                flatten_round_off(ax, np.concatenate([actual.ravel(), planned.ravel()]) / scale)
             ax.set_ylabel(f"{title} [{scaled_unit}]")
             ax.grid(alpha=0.3)
             _shade_states(ax, run, end)
