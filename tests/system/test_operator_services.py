@@ -97,7 +97,8 @@ def test_hold_and_resume_over_dds_stop_the_arm_and_go_on_where_it_stopped(tmp_pa
     held = [(p, v) for t, (p, v) in desired.items() if held_at + 0.1 < t <= resumed_at]  # stopped within 0.1 s
     after = [abs(p - path.at(t - delay).position) for t, (p, _) in desired.items() if t > resumed_at + 0.6]
     assert before and max(before) < 1e-9
-    assert held and {v for _, v in held} == {0.0} and len({p for p, _ in held}) == 1
+    # at rest (the stop's quintic ends with a rate of 1e-29 at most) where the stop ended
+    assert held and max(abs(v) for _, v in held) < 1e-12 and np.ptp([p for p, _ in held]) < 1e-12
     assert after and max(after) < 1e-9                          # after the handoff: the task, later by the hold
     at_rest = [speed for t, speed in speeds.items() if held_at + 0.3 < t <= resumed_at]
     assert at_rest and max(at_rest) < 1e-3, max(at_rest)
