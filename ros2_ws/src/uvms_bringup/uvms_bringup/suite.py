@@ -101,8 +101,8 @@ def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = 
     empty: the scenario's) override the parameter files when given. The
     values are strings, or launch substitutions resolved at launch time.
     With ``restarts`` (nodes of :data:`RESTARTABLE` are restarted when they
-    die) the sim waits up to :data:`RESTART_REFERENCE_TIMEOUT` s for a reference. Without ``view`` the
-    run has no scene view, and the sim waits for one subscriber less.
+    die) the sim waits up to :data:`RESTART_REFERENCE_TIMEOUT` s for a reference. Without ``view``
+    the run has no scene view, and the sim waits for one subscriber less.
     """
     common: dict[str, Any] = {"scenario": scenario}
     if executor is not None:
@@ -110,8 +110,8 @@ def suite_nodes(scenario: Any, bag: Any, executor: Any = None, switching: Any = 
     mission: dict[str, Any] = {**common, "recorders": 1}
     if switching is not None:
         mission["switching"] = switching
-    observers = [SuiteNode("uvms_mission", "scene_view_node", "scene_view.yaml", {**common, "recorders": 1})]
-    observers = observers if view else []
+    observers = [SuiteNode("uvms_mission", "scene_view_node", "scene_view.yaml", {**common, "recorders": 1})
+                 ] if view else []
     return [
         SuiteNode("uvms_mission", "recorder_node", "recorder.yaml", {"output": bag, "use_sim_time": True}),
         SuiteNode("uvms_mission", "mission_node", "mission.yaml", mission),
