@@ -6,6 +6,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SystemOperatingState.msg"
@@ -14,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GuidanceStatus.msg"
   "msg/TaskReference.msg"
   "msg/Environment.msg"
+  "action/ExecuteTask.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

@@ -217,7 +217,7 @@ class MissionSchedule:
 
     def __init__(self, step_ns: int, ticks: int) -> None:
         self._step_ns = step_ns
-        self._ticks = ticks
+        self.ticks = ticks   # N: the mission runs ticks 0 … N − 1
         self.last_tick = -1  # the tick the mission is on (-1: none yet)
 
     def on_joint_states(self, stamp_ns: int, stopped: bool = False) -> MissionTick:
@@ -227,7 +227,7 @@ class MissionSchedule:
             return MissionTick("between", k)
         if k < self.last_tick:
             return MissionTick("behind", k)
-        if k >= self._ticks or stopped:
+        if k >= self.ticks or stopped:
             return MissionTick("ignored", k)
         if k == self.last_tick:
             return MissionTick("resend", k)

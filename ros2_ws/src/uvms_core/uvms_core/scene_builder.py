@@ -207,7 +207,7 @@ def _close_initial_configuration(built: BuiltScene) -> None:
     real_free = [c for c in free_chains if not c.virtual]
     if not real_free:
         scene.close_virtual_chains()
-    residual = _newton_closure(scene, scene.indices(free)) if free else _max_closure_error(scene)
+    residual = close_circuits(scene, scene.indices(free))
     if residual > CLOSURE_TOLERANCE:
         names = [c.name for c in free_chains] or [c.name for c in scenario.chains]
         index = scenario.chains.index(free_chains[0]) if free_chains else 0
@@ -221,8 +221,15 @@ def _max_closure_error(scene: Scene) -> float:
     return float(np.max(np.abs(errors))) if errors.size else 0.0
 
 
-def _newton_closure(scene: Scene, free: np.ndarray) -> float:
-    """Gauss–Newton with minimum-norm steps on the closure errors over columns ``free``."""
+def close_circuits(scene: Scene, free: np.ndarray) -> float:
+    """Close every circuit of ``scene`` by Gauss–Newton over columns ``free``; the max |closure error| left.
+
+    Minimum-norm least-squares steps on the closure errors (finite-difference Jacobian), from the
+    scene's positions, at most :data:`MAX_NEWTON_ITERATIONS`; the scene is left at the last iterate,
+    its solved angles wrapped to (−π, π]. Without free columns: the scene's closure error as it is.
+    """
+    if not free.size:
+        return _max_closure_error(scene)
     q = scene.positions.copy()
     for _ in range(MAX_NEWTON_ITERATIONS):
         scene.set_positions(q)

@@ -5,5 +5,6 @@
     use_sim_time: true
     switching: smooth     # smooth: handoffs and weight blends at switches | abrupt: the thesis's switching
     recorders: 0          # recording subscriptions the streams wait for before their first message (run_suite: 1)
+    feedback_period: 0.1  # s of task time between two feedback messages of the running task goal (uvms/execute_task)
     joint_states_owner: uvms_sim,uvms_bridge  # the node(s) whose q_a it takes (docs/nodes.md#command-authority)
     executor: events      # events (rclpy EventsExecutor, faster) | single_threaded (rclpy's default executor)

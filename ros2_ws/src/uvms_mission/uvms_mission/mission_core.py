@@ -28,7 +28,7 @@ the same ticks.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -36,6 +36,7 @@ import numpy as np
 from uvms_core.chain_config import WeightBlend
 from uvms_core.errors import UvmsError
 from uvms_core.kinematics.scene import ROOT
+from uvms_core.kinematics.screws import wrap_angle
 from uvms_core.lockstep import new_sample_stamps, seconds, stage_stamps, tick_count
 from uvms_core.messages import STATE_CODES
 from uvms_core.poses import PoseData
@@ -51,6 +52,7 @@ from uvms_core.scenario import MEASURES, WORLD, Scenario, ScenarioError
 from uvms_core.scene_builder import BuiltScene, build_scene
 from uvms_mission.operating_states import ChainChange, ModelUpdate, OperatingStateMachine
 from uvms_mission.task import SwitchingMode, Task, TickTable
+from uvms_mission.task_goal import GoalTracker, TaskGoal, check_goal, goal_generators
 from uvms_mission.trajectories import TrajectorySample
 
 STIFF_WEIGHT = 1.0e4
@@ -309,6 +311,69 @@ class MissionSupervisor:
         if changed:
             self._tabulate(t)
         return changed
+
+    # ------------------------------------------------------------------ goals sent at run time
+
+    def movable_variables(self) -> list[str]:
+        """Variables a goal's reach check may solve: those the model in force leaves secondary, and
+        each hardware variable of a system that one of its operating states leaves secondary (not in
+        the scenario's ``primary``, not locked by a fault in force)."""
+        spec = self.scenario.spec
+        always = set(spec.primary)
+        now = self._previous_signals[0] if self._previous_signals is not None else 0.0
+        always.update(fault.lock for fault in spec.faults if fault.at <= now)
+        chains = {chain.name: chain.spec.variables for chain in self.scenario.chains}
+        freeable: set[str] = set()
+        for system in spec.systems.values():
+            hardware = [v for name in [system.vehicle, *system.arms] for v in chains.get(name, [])]
+            for state in system.states.values():
+                freeable.update(v for v in hardware if v not in state.primary)
+        primary = set(self.primary)
+        return [v for v in self.variables if v not in primary or (v in freeable and v not in always)]
+
+    def start_goal(self, goal: TaskGoal, t: float) -> GoalTracker:
+        """Start ``goal`` at tick ``t`` (s): checked again on the model in force (:class:`GoalRejected`),
+        then its generators drive its variables from their reference (:meth:`Task.set_goal
+        <uvms_mission.task.Task.set_goal>`)."""
+        check_goal(replace(goal, start=None), self, t - self.step)
+        reference = {v: TrajectorySample(*self._reference(v, t)) for v in goal.variables}
+        self.task.set_goal(t, goal_generators(goal, t, reference))
+        self._tabulate(t)
+        return GoalTracker(goal, t, t + goal.duration)
+
+    def cancel_goal(self, goal: TaskGoal, t: float) -> None:
+        """Cancel ``goal`` at tick ``t`` (s): the task holds, the goal's variables where they stop
+        (:meth:`Task.cancel <uvms_mission.task.Task.cancel>`)."""
+        self.task.cancel(t, goal.variables)
+        self._tabulate(t)
+
+    def _reference(self, variable: str, t: float) -> tuple[float, float]:
+        """(q_d, q̇_d) of primary ``variable`` at ``t`` (s)."""
+        positions, velocities = self.table.at(t)
+        k = self.table.names.index(variable)
+        return float(positions[k]), float(velocities[k])
+
+    def task_errors(self, names: Sequence[str], t: float) -> np.ndarray:
+        """``e = q_d(t) − q_a`` of primary ``names`` (m or rad, angles wrapped) on the scene set by
+        :meth:`observe`: a hardware variable's measured value, a virtual one's closure coordinate
+        (its chain's actual pose, thesis Eq. 7.3)."""
+        desired = np.array([self._reference(v, t)[0] for v in names])
+        actual = np.empty(len(names))
+        closed: dict[str, np.ndarray] = {}
+        for k, name in enumerate(names):
+            chain = self.built.scene_name[name].partition(".")[0]
+            column = self._columns[name]
+            if self.scene.chain(chain).role.virtual and chain in self.scene.closing_chains:
+                if chain not in closed:
+                    closed[chain] = self.scene.closure_coordinates(chain)
+                start = self.scene.chain_slice(chain).start or 0
+                actual[k] = closed[chain][column - start]
+            else:
+                actual[k] = self.scene.positions[column]
+        errors = desired - actual
+        revolute = self.scene.revolute_mask[[self._columns[n] for n in names]]
+        errors[revolute] = wrap_angle(errors[revolute])
+        return errors
 
     def _apply_chain_change(self, change: ChainChange) -> None:
         """Add or remove a run-time virtual chain (reconfiguration: new D, B and N, §4.3)."""

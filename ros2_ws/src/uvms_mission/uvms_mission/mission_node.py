@@ -43,6 +43,13 @@ tick; a hold while held, a resume while not held, or either on a stopped
 mission is refused with the reason. The operating-state machine goes on
 deciding the partition while held. A restarted mission starts unheld.
 
+Task action ``uvms/execute_task`` (``uvms_msgs/action/ExecuteTask``): goals
+sent at run time drive some of the task's variables through waypoints,
+checked at once and rejected with the reason on ``/diagnostics``, started at
+a tick boundary, preempted by a newer goal, held by a cancel
+(:mod:`uvms_mission.goal_server`); feedback every ``feedback_period`` s of
+task time (default 0.1).
+
 The mission's scene holds the measured joints and, for the virtual primary
 variables, the task reference (:meth:`MissionSupervisor.observe
 <uvms_mission.mission_core.MissionSupervisor.observe>`). Virtual variables
@@ -69,6 +76,7 @@ from uvms_core.messages import JOINT_STATE_ARRAYS, environment_problem, oversize
 from uvms_core.scenario import DEFAULT_SCENARIO, ScenarioError
 from uvms_core.scenario.limits import variable_bound
 from uvms_core.scene_builder import load_and_build
+from uvms_mission.goal_server import TaskGoalServer
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
 from uvms_mission.trajectories import TrajectorySample
@@ -77,7 +85,7 @@ from uvms_ros.authority import OwnedSubscription
 from uvms_ros.conversions import pose_message, stamp_nanoseconds, time_message
 from uvms_ros.definitions import DefinitionWatch
 from uvms_ros.node_support import CountingNode, DiagnosticsReporter, StartGate, run_node
-from uvms_ros.parameters import NON_NEGATIVE, SCENARIO, NodeConfigurationError, declare
+from uvms_ros.parameters import NON_NEGATIVE, POSITIVE, SCENARIO, NodeConfigurationError, declare
 
 ENVIRONMENT_FORM = "obstacle_positions as geometry_msgs/Point[] (one point per name, m)"
 
@@ -119,6 +127,9 @@ class MissionNode(CountingNode):
         self.create_service(Trigger, topics.HOLD_SERVICE, lambda _, response: self._on_operator("hold", response))
         self.create_service(Trigger, topics.RESUME_SERVICE,
                             lambda _, response: self._on_operator("resume", response))
+        feedback_period = declare(self, "feedback_period", 0.1, "task time (s) between two feedback messages of "
+                                  "the running task goal", POSITIVE)
+        self._goals = TaskGoalServer(self, self._mission, self.diagnostics, self._system_states, feedback_period)
         OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
                           topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
@@ -135,11 +146,18 @@ class MissionNode(CountingNode):
         chain = ActiveChain(**fields)
         chain.header.stamp = time_message(stamp_ns)
         self._gate.publish(self._chain_pub, chain)
-        state = OperatingState(chain_revision=data.revision)
+        state = OperatingState(chain_revision=data.revision, systems=self._system_states(stamp_ns))
         state.header.stamp = chain.header.stamp
+        self._gate.publish(self._state_pub, state)
+
+    def _system_states(self, stamp_ns: int | None = None) -> list[SystemOperatingState]:
+        """Every system's operating state in force, its locked joints those of the faults due by
+        ``stamp_ns`` (ns; default the mission's last tick)."""
+        if stamp_ns is None:
+            stamp_ns = max(self._schedule.last_tick, 0) * self._step_ns
         file = self._mission.scenario.file
         faults = self._mission.scenario.spec.faults
-        state.systems = [
+        return [
             SystemOperatingState(
                 system=system, state=state_code(file, system, current.state), state_name=current.state,
                 conditions=[state_code(file, system, current.state)],
@@ -150,7 +168,6 @@ class MissionNode(CountingNode):
                 since=time_message(stamp_of(current.since)))
             for system, current in self._mission.update.states.items()
         ]
-        self._gate.publish(self._state_pub, state)
 
     def _on_environment(self, msg: Environment) -> None:
         """Obstacle positions to apply at the next tick; a malformed message is refused whole (WARN),
@@ -213,12 +230,17 @@ class MissionNode(CountingNode):
             self._moved_obstacles.clear()
             self._mission.observe(msg.name, msg.position, t_k)
             commanded = self._apply_operator_commands(t_k)
+            commanded = self._goals.before_tick(t_k) or commanded
             update = self._mission.verify_state(t_k, dict(zip(msg.name, msg.velocity)))
+            self._goals.after_tick(t_k)
         except (MissionError, OperatingStateError, KeyError, ValueError) as error:
             # No more references: guidance holds and the sim's timeout ends the run with this diagnostic out.
             self._stopped = f"mission stopped at t = {stamp_ns / NANOSECONDS_PER_SECOND:.9g} s: {error}"
             self.diagnostics.report(DiagnosticsReporter.ERROR, self._stopped)
+            self._goals.abort_all(self._stopped)
             return
+        if k == self._schedule.ticks - 1:
+            self._goals.abort_all(f"the run ended at t = {t_k:.9g} s, the mission's last tick")
         self._report_crossings(t_k, list(update.planned_crossings) if update.changed else [])
         if update.changed:
             self._publish_model(stamp_ns)
@@ -229,7 +251,10 @@ class MissionNode(CountingNode):
         """Apply the queued operator requests at tick ``t`` (s); True when the task changed."""
         changed = False
         for command in self._operator_commands:
+            held_since = self._mission.task.held_since
             applied = self._mission.hold(t) if command == "hold" else self._mission.resume(t)
+            if applied and command == "resume" and held_since is not None:
+                self._goals.on_resume(t - held_since)
             changed = changed or applied
             self.diagnostics.report(DiagnosticsReporter.OK, f"t = {t:.9g} s: operator {command}",
                                     {"operator": command})

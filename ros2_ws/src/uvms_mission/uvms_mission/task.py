@@ -204,6 +204,31 @@ class Task:
         self._active, self._paused = resumed, {}
         return True
 
+    def set_goal(self, t: float, generators: Mapping[str, TrajectoryGenerator]) -> None:
+        """A goal's ``generators`` drive their primaries from ``t`` (s), each entered from its reference
+        ``q_d(t), q̇_d(t)`` through a :class:`~uvms_mission.trajectories.Handoff` (whatever the switching:
+        a goal is not a thesis switch); they replace the scenario's generators of those variables, so a
+        variable that becomes primary again goes on with the goal. A hold in force ends: the variables
+        the goal does not drive stay where the hold stopped them. KeyError for a secondary variable."""
+        missing = [v for v in generators if v not in self._active]
+        if missing:
+            raise KeyError(f"goal variables {missing} are not primary")
+        if self.held_since is not None:
+            self.held_since, self._paused = None, {}
+        for variable, generator in generators.items():
+            self._active[variable] = Handoff(self._reference_state(variable, t), t, generator, self.transition_time)
+            # Stored so that the delay of the holds before now does not apply to it (_file_generator).
+            self._file_generators[variable] = Delayed(generator, -self._delay) if self._delay else generator
+
+    def cancel(self, t: float, variables: Iterable[str]) -> None:
+        """Cancel a goal at ``t`` (s): the task holds (:meth:`hold`, if not held already), and the goal's
+        ``variables`` stay where they stop, also after a :meth:`resume` or when they become primary again."""
+        self.hold(t)
+        for variable in variables:
+            self._file_generators.pop(variable, None)
+            if variable in self._paused:
+                self._paused[variable] = hold(self._active[variable].at(self._end_time).position, t, self._end_time)
+
     def _reference_state(self, variable: str, t: float) -> TrajectorySample:
         """Position and velocity of ``variable``'s reference at ``t`` (s), where a new generator starts."""
         sample = self._active[variable].at(t)

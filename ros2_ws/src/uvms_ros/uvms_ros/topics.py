@@ -39,6 +39,8 @@ SCENE_MARKERS = "uvms/scene_markers"
 # The mission's operator services (std_srvs/Trigger).
 HOLD_SERVICE = "uvms/hold"
 RESUME_SERVICE = "uvms/resume"
+# The mission's task action (uvms_msgs/action/ExecuteTask): goals sent at run time.
+EXECUTE_TASK_ACTION = "uvms/execute_task"
 # The URDF under the topic name robot_state_publisher and RViz use, in the node's namespace.
 ROBOT_DESCRIPTION = "robot_description"
 # ROS's own conventions are absolute: rclpy's sim time reads /clock, diagnostic tools /diagnostics.

@@ -1,0 +1,191 @@
+"""The task action over DDS: goals sent while the main job runs, preempted, cancelled and rejected.
+
+The main job runs beside the test on the session's domain (``--domain env``);
+this process sends goals to ``uvms/execute_task`` at sim times it reads from
+``/clock``. Every check on the motion reads the bag: the end effector from
+the recorded joints through the scene's kinematics, velocities from the
+recorded positions, the goals' history from ``/diagnostics``.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from support.ros_env import REPO, require_built_workspace
+from support.suite_runs import job_beside
+from uvms_core.scenario import load_scenario
+from uvms_core.scene_builder import build_scene
+from uvms_mission.bag import decode_messages
+from uvms_mission.switching_metrics import largest_velocity_change
+from uvms_ros import topics
+
+SCENARIOS = REPO / "ros2_ws" / "src" / "uvms_core" / "scenarios"
+ARM = ["q_m1", "q_m2", "q_m3"]
+JUMP_RATIO = 10.0      # a preemption's largest velocity change per tick, at least this far below an abrupt one's
+REACHED_ERROR_M = 2e-3
+STOPPED_WITHIN_S = 0.2
+AT_REST = 1e-3         # m/s or rad/s: the largest joint speed of a scene that stopped
+
+pytestmark = pytest.mark.dds
+
+
+class Operator:
+    """An rclpy node with the action client, the sim time of ``/clock`` and the feedback received."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.action import ActionClient
+        from rosgraph_msgs.msg import Clock
+        from uvms_msgs.action import ExecuteTask
+
+        rclpy.init()
+        self.rclpy, self.ExecuteTask = rclpy, ExecuteTask
+        self.node = rclpy.create_node("operator")
+        self.now = 0.0
+        self.feedback: list[Any] = []
+        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.live_stream_qos())
+        self.client = ActionClient(self.node, ExecuteTask, topics.EXECUTE_TASK_ACTION)
+
+    def _on_clock(self, msg: Any) -> None:
+        self.now = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def wait_until(self, t: float, process: Any, deadline: float) -> None:
+        """Spin until sim time ``t`` (s), the job's end or the wall-clock ``deadline``."""
+        while self.now < t and process.poll() is None and time.monotonic() < deadline:
+            self.rclpy.spin_once(self.node, timeout_sec=0.005)
+        assert self.now >= t, f"sim time {self.now} s did not reach {t} s"
+
+    def send(self, variables: list[str], times: list[float], positions: list[float]) -> Any:
+        """Send a goal; its goal handle (``accepted`` says whether the mission took it)."""
+        goal = self.ExecuteTask.Goal(variables=variables, times=times, positions=positions)
+        future = self.client.send_goal_async(goal, feedback_callback=lambda m: self.feedback.append(m.feedback))
+        self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=30)
+        return future.result()
+
+    def result(self, handle: Any) -> Any:
+        """The goal's result (status and the Result message) once it ended."""
+        future = handle.get_result_async()
+        self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=120)
+        return future.result()
+
+    def cancel(self, handle: Any) -> None:
+        """Ask the mission to cancel the goal of ``handle``."""
+        future = handle.cancel_goal_async()
+        self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=30)
+
+
+def _recorded(bag: Path, scenario: Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, list[tuple]]:
+    """From the bag: joint-state times (s), each joint's positions, the end effector's task coordinates
+    (q_t1..q_t3 closing the arm's circuit, one row per joint state), and the goals' diagnostics
+    (level, message, values)."""
+    built = build_scene(load_scenario(scenario))
+    times, rows, goals = [], [], []
+    for message, decoded in decode_messages(bag):
+        if message.topic == "/uvms/joint_states":
+            times.append(decoded.header.stamp.sec + decoded.header.stamp.nanosec * 1e-9)
+            rows.append(dict(zip(decoded.name, decoded.position)))
+        elif message.topic == "/diagnostics":
+            goals += [(s.level, s.message, dict((v.key, v.value) for v in s.values)) for s in decoded.status
+                      if any(v.key in ("goal", "rejection") for v in s.values)]
+    joints = {name: np.array([row[name] for row in rows]) for name in rows[0]}
+    virtual = {v for c in built.scenario.chains if c.virtual for v in c.spec.variables}
+    hardware = [n for n in rows[0] if n not in virtual]
+    effector = []
+    for row in rows:
+        built.scene.set_positions({built.scene_name[n]: row[n] for n in hardware})
+        effector.append(built.scene.closure_coordinates("t").copy())
+    return np.array(times), joints, np.array(effector), goals
+
+
+def _applied_at(message: str) -> float:
+    """The tick time in a goal's result message (``… at t = 4.02 s …``)."""
+    return float(message.split("t = ")[1].split(" s")[0])
+
+
+def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: Path) -> None:
+    """§7.1.1: goal A at 2 s, preempted at 4 s by goal B (reached), a goal naming an unknown variable
+    rejected, goal C at 9 s cancelled at 10 s."""
+    require_built_workspace()
+    scenario = SCENARIOS / "7.1.1.yaml"
+    x0, y0 = 3.9355752458347397, 3.6820888817035087
+    operator = Operator()
+    with job_beside(operator.node, scenario, tmp_path) as process:
+        deadline = time.monotonic() + 240
+        assert operator.client.wait_for_server(timeout_sec=60)
+        operator.wait_until(2.0, process, deadline)
+        a = operator.send(["q_t1", "q_t2"], [4.0], [x0 + 1.0, y0 - 0.6])
+        operator.wait_until(4.0, process, deadline)
+        b = operator.send(["q_t1", "q_t2"], [3.0], [x0 + 0.3, y0 + 0.4])
+        unknown = operator.send(["q_z9"], [1.0], [0.0])
+        result_a, result_b = operator.result(a), operator.result(b)
+        operator.wait_until(9.0, process, deadline)
+        c = operator.send(["q_t1", "q_t2"], [4.0], [x0 + 1.2, y0])
+        operator.wait_until(10.0, process, deadline)
+        operator.cancel(c)
+        result_c = operator.result(c)
+        output = process.communicate(timeout=240)[0]
+    assert process.returncode == 0, output[-3000:]
+    assert a.accepted and b.accepted and c.accepted and not unknown.accepted
+    assert (result_a.result.outcome, result_b.result.outcome, result_c.result.outcome) == \
+        ("preempted", "succeeded", "canceled")
+    assert result_b.status == 4 and result_c.status == 5 and result_a.status == 6   # SUCCEEDED, CANCELED, ABORTED
+    assert operator.feedback and all(f.variables == ["q_t1", "q_t2"] for f in operator.feedback)
+    assert operator.feedback[-1].systems[0].state_name == "stationary"
+
+    times, joints, effector, goals = _recorded(tmp_path / "bag", scenario)
+    started = [_applied_at(m) for _, m, v in goals if v.get("goal") == "started"]
+    assert len(started) == 3 and 2.0 <= started[0] < 4.0 <= started[1] < 9.0 <= started[2]
+    assert [v["goal"] for _, _, v in goals if v.get("goal") not in (None, "started")] == \
+        ["preempted", "succeeded", "canceled"]
+    rejected = [(m, v) for _, m, v in goals if "rejection" in v]
+    assert rejected == [("task goal rejected (unknown_variable: ['q_z9'] are not variables of scenario "
+                         "'7.1.1 straight-line task, stationary vehicle')",
+                         {"rejection": "unknown_variable", "variables": "q_z9"})]
+
+    # B reached within its duration: the recorded end effector at its end.
+    b_end = started[1] + 3.0
+    k = int(np.argmin(np.abs(times - b_end)))
+    assert np.abs(effector[k, :2] - [x0 + 0.3, y0 + 0.4]).max() <= REACHED_ERROR_M, effector[k]
+    # The preemption: no step in the arm's velocities, against the step an abrupt switch into B (at rest) makes.
+    arm = np.column_stack([joints[n] for n in ARM])
+    before = (times > started[1] - 0.05) & (times <= started[1])
+    speed_at_switch = np.abs(np.diff(arm[before], axis=0) / np.diff(times[before])[:, None]).max()
+    window = (times >= started[1] - 0.02) & (times <= started[1] + 0.6)
+    change, _ = largest_velocity_change(times[window], arm[window])
+    assert speed_at_switch > 0.05 and change * JUMP_RATIO <= speed_at_switch, (change, speed_at_switch)
+    # The cancel: the scene stops within 0.2 s of the tick it applied at, and stays.
+    cancelled_at = _applied_at(result_c.result.message)
+    after = times > cancelled_at + STOPPED_WITHIN_S
+    speeds = np.abs(np.diff(arm[after], axis=0) / np.diff(times[after])[:, None])
+    assert speeds.max() < AT_REST, speeds.max()
+    assert np.abs(np.diff(effector[after], axis=0)).max() < AT_REST * 0.01
+
+
+def test_a_goal_towards_the_elbow_singularity_makes_the_vehicle_join(tmp_path: Path) -> None:
+    """§7.1.2b (hybrid states): a goal stretching the arm towards q_m2 = 0; the mobile state takes the vehicle
+    in, and the recorded q_m2 stays above 0."""
+    require_built_workspace()
+    scenario = SCENARIOS / "7.1.2b-hybrid.yaml"
+    x0 = 3.9355752458347397
+    operator = Operator()
+    with job_beside(operator.node, scenario, tmp_path) as process:
+        deadline = time.monotonic() + 240
+        assert operator.client.wait_for_server(timeout_sec=60)
+        operator.wait_until(1.0, process, deadline)
+        goal = operator.send(["q_t1"], [5.0], [x0 + 2.6])
+        result = operator.result(goal)
+        output = process.communicate(timeout=240)[0]
+    assert process.returncode == 0, output[-3000:]
+    assert goal.accepted and result.result.outcome == "succeeded", result.result.message
+    times, joints, effector, _ = _recorded(tmp_path / "bag", scenario)
+    assert joints["q_m2"].min() > 0.0
+    assert np.ptp(joints["q_v1"]) > 0.1                        # the vehicle moved in
+    end = int(np.argmin(np.abs(times - (1.01 + 5.0))))
+    assert abs(effector[end, 0] - (x0 + 2.6)) <= REACHED_ERROR_M
+    states = [d for m, d in decode_messages(tmp_path / "bag") if m.topic == "/uvms/operating_state"]
+    assert "mobile" in {s.state_name for state in states for s in state.systems}
