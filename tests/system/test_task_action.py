@@ -189,3 +189,86 @@ def test_a_goal_towards_the_elbow_singularity_makes_the_vehicle_join(tmp_path: P
     assert abs(effector[end, 0] - (x0 + 2.6)) <= REACHED_ERROR_M
     states = [d for m, d in decode_messages(tmp_path / "bag") if m.topic == "/uvms/operating_state"]
     assert "mobile" in {s.state_name for state in states for s in state.systems}
+
+
+class RealtimeGoals:
+    """On a realtime run: goal A 1.5 s after the first tick (the end effector's height q_t3 moved in 1.5 s),
+    goal C (down 2 cm in 2 s) at 4.0 s cancelled at 4.6 s; keeps each goal's handle and result."""
+
+    A_AT, C_AT, CANCEL_AT = 1.5, 4.0, 4.6
+
+    def __init__(self, target_a: float, target_c: float) -> None:
+        self.targets = {"a": target_a, "c": target_c}
+        self.handles: dict[str, Any] = {}
+        self.results: dict[str, Any] = {}
+
+    def attach(self, node: Any) -> None:
+        """The action client, on the probe's node."""
+        from rclpy.action import ActionClient
+        from uvms_msgs.action import ExecuteTask
+
+        self.ExecuteTask = ExecuteTask
+        self.client = ActionClient(node, ExecuteTask, topics.EXECUTE_TASK_ACTION)
+
+    @staticmethod
+    def _wait(future: Any, timeout: float = 30.0) -> Any:
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.002)
+        return future.result()
+
+    def _send(self, name: str, duration: float) -> None:
+        goal = self.ExecuteTask.Goal(variables=["q_t3"], times=[duration], positions=[self.targets[name]])
+        self.handles[name] = self._wait(self.client.send_goal_async(goal))
+
+    def act(self, first_tick: float) -> None:
+        """Send A, send C, cancel C, then wait for both results."""
+        assert self.client.wait_for_server(timeout_sec=10)
+        time.sleep(max(0.0, first_tick + self.A_AT - time.monotonic()))
+        self._send("a", 1.5)
+        time.sleep(max(0.0, first_tick + self.C_AT - time.monotonic()))
+        self._send("c", 2.0)
+        time.sleep(max(0.0, first_tick + self.CANCEL_AT - time.monotonic()))
+        self._wait(self.handles["c"].cancel_goal_async())
+        for name, handle in self.handles.items():
+            self.results[name] = self._wait(handle.get_result_async())
+
+
+def test_realtime_goals_with_the_fake_controller_are_reached_and_cancelled() -> None:
+    """BlueROV2 + arm, guidance at 200 Hz, the bridge and the fake controller (its rates and delays, its
+    noise off so that "stopped" can be read from single samples): goal A raises the end effector 3 cm in
+    1.5 s while the vehicle and q_t1, q_t2 follow the scenario, reached within 2 mm (the end effector from
+    the joint states the bridge published, over the 0.3 s after the goal's end); goal C is cancelled:
+    guidance's references of every joint stop within 0.2 s."""
+    require_built_workspace()
+    from uvms_bridge.realtime_run import run_realtime, share
+    from uvms_core.scenario import resolve_scenario_file
+
+    scenario = "package://uvms_bridge/scenarios/bluerov2_5fn_arm.yaml"
+    built = build_scene(load_scenario(resolve_scenario_file(scenario)))
+    height = built.positions()["q_t3"]
+    operator = RealtimeGoals(height + 0.03, height + 0.01)   # the arm starts near its reach downwards
+    run = run_realtime(scenario, share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"), 200.0, 1.5 / 200.0, 6.0,
+                       fake_parameters={"position_noise": 0.0, "angle_noise": 0.0, "joint_noise": 0.0},
+                       operator=operator)
+    assert all(code == 0 for code in run.return_codes.values()), run.outputs
+    assert all(handle.accepted for handle in operator.handles.values())
+    outcomes = {name: result.result.outcome for name, result in operator.results.items()}
+    assert outcomes == {"a": "succeeded", "c": "canceled"}, {n: r.result.message for n, r in operator.results.items()}
+    a_started = _applied_at(operator.results["a"].result.message) - 1.5      # "reached at t = …" minus its duration
+    virtual = {v for c in built.scenario.chains if c.virtual for v in c.spec.variables}
+
+    def effector(sample: Any) -> np.ndarray:
+        built.scene.set_positions({built.scene_name[n]: p for n, p in zip(sample.names, sample.positions)
+                                   if n not in virtual})
+        return built.scene.closure_coordinates("t")[:3].copy()
+
+    t0 = run.actual[0].stamp_ns * 1e-9
+    reached = [effector(s) for s in run.actual if a_started + 1.5 <= s.stamp_ns * 1e-9 - t0 <= a_started + 1.8]
+    errors = [abs(pose[2] - operator.targets["a"]) for pose in reached]
+    assert reached and max(errors) <= REACHED_ERROR_M, max(errors)
+    cancelled_at = _applied_at(operator.results["c"].result.message)
+    held = [s for s in run.references if s.stamp_ns * 1e-9 - t0 > cancelled_at + STOPPED_WITHIN_S]
+    positions, stamps = np.array([s.positions for s in held]), np.array([s.stamp_ns * 1e-9 for s in held])
+    speeds = np.abs(np.diff(positions, axis=0) / np.diff(stamps)[:, None])
+    assert len(held) > 100 and speeds.max() < AT_REST, speeds.max()

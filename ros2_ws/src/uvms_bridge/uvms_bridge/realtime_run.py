@@ -25,7 +25,7 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol, Sequence
 
 import numpy as np
 
@@ -118,6 +118,17 @@ def share(package: str, relative: str) -> str:
 
 
 @dataclass
+class RunOperator(Protocol):
+    """Someone acting on a realtime run from the probe's node (sending goals, calling services)."""
+
+    def attach(self, node: Node) -> None:
+        """Make clients and subscriptions on the probe ``node`` (before it spins, in its own thread)."""
+
+    def act(self, first_tick: float) -> None:
+        """Act on the run; ``first_tick``: the first q_a's arrival (monotonic s). Runs in the caller's
+        thread while the probe spins; the run lasts its ``duration`` from ``first_tick`` in all."""
+
+
 class Relay:
     """``reader`` (``mission``, ``guidance``, ``bridge`` or ``fake_controller``) reads ``topic`` from ``output``,
     which the process ``command`` publishes from ``topic`` (a fault injector, say), as node ``node``.
@@ -197,7 +208,8 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                  stop_feedback_after: float | None = None, fake_parameters: dict[str, object] | None = None,
                  bridge_parameters: dict[str, object] | None = None, startup_timeout: float = 60.0,
                  domain_id: int | None = None, sequenced: bool = True,
-                 relay: Relay | None = None, restart_bridge_after: float | None = None) -> RunRecord:
+                 relay: Relay | None = None, restart_bridge_after: float | None = None,
+                 operator: RunOperator | None = None) -> RunRecord:
     """Run the chain for ``duration`` s of ticks (after the first q_a) and return what the probe recorded.
 
     ``stop_feedback_after`` (s after the first tick): cut every feedback stream of the fake controller.
@@ -208,7 +220,8 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     :class:`Relay`; its output is ``outputs["relay"]``. ``restart_bridge_after`` (s after the first
     tick; not with ``stop_feedback_after``): kill the bridge with SIGKILL and start it again at once;
     the rest of ``duration`` counts from the new bridge's first tick (its start takes seconds), and
-    the killed bridge's output is ``outputs["killed bridge"]``.
+    the killed bridge's output is ``outputs["killed bridge"]``. ``operator``: its entities are made on
+    the probe node before the run, and :meth:`RunOperator.act` runs once the first tick arrived.
     """
     if restart_bridge_after is not None and stop_feedback_after is not None:
         raise ValueError("restart_bridge_after and stop_feedback_after cannot be combined")
@@ -277,6 +290,8 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
         for topic, kind in streams.items():
             probe.create_subscription(kind, topic, with_message_info(keeper(received[topic])), topics.live_stream_qos(),
                                       raw=True)
+        if operator is not None:
+            operator.attach(probe)
 
     with listening_probe("realtime_probe", subscribe, domain_id) as probe:
         stop_pub = probe.create_publisher(String, "/fake_controller/stop", 10)
@@ -323,6 +338,8 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                     processes["bridge"] = start("bridge")
                     resumed = first_tick_after(record.restart_time)
                     end = (time.monotonic() if resumed is None else resumed) + duration - restart_bridge_after
+                if operator is not None:
+                    operator.act(first)
                 if stop_feedback_after is not None:
                     time.sleep(max(0.0, first + stop_feedback_after - time.monotonic()))
                     record.stop_time = time.monotonic()
