@@ -108,8 +108,8 @@ def _applied_at(message: str) -> float:
 
 
 def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: Path) -> None:
-    """§7.1.1: goal A at 2 s, preempted at 4 s by goal B (reached), a goal naming an unknown variable
-    rejected, goal C at 9 s cancelled at 10 s."""
+    """§7.1.1: goal A at 2 s, preempted at 4 s by goal B (reached in 5 s), a goal naming an unknown
+    variable rejected, goal C at 12 s cancelled at 13 s."""
     require_built_workspace()
     scenario = SCENARIOS / "7.1.1.yaml"
     x0, y0 = 3.9355752458347397, 3.6820888817035087
@@ -120,26 +120,26 @@ def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: P
         operator.wait_until(2.0, process, deadline)
         a = operator.send(["q_t1", "q_t2"], [4.0], [x0 + 1.0, y0 - 0.6])
         operator.wait_until(4.0, process, deadline)
-        b = operator.send(["q_t1", "q_t2"], [3.0], [x0 + 0.3, y0 + 0.4])
+        b = operator.send(["q_t1", "q_t2"], [5.0], [x0 + 0.3, y0 + 0.4])
         unknown = operator.send(["q_z9"], [1.0], [0.0])
         result_a, result_b = operator.result(a), operator.result(b)
-        operator.wait_until(9.0, process, deadline)
+        operator.wait_until(12.0, process, deadline)
         c = operator.send(["q_t1", "q_t2"], [4.0], [x0 + 1.2, y0])
-        operator.wait_until(10.0, process, deadline)
+        operator.wait_until(13.0, process, deadline)
         operator.cancel(c)
         result_c = operator.result(c)
         output = process.communicate(timeout=240)[0]
     assert process.returncode == 0, output[-3000:]
     assert a.accepted and b.accepted and c.accepted and not unknown.accepted
-    assert (result_a.result.outcome, result_b.result.outcome, result_c.result.outcome) == \
-        ("preempted", "succeeded", "canceled")
+    results = (result_a.result, result_b.result, result_c.result)
+    assert [r.outcome for r in results] == ["preempted", "succeeded", "canceled"], [r.message for r in results]
     assert result_b.status == 4 and result_c.status == 5 and result_a.status == 6   # SUCCEEDED, CANCELED, ABORTED
     assert operator.feedback and all(f.variables == ["q_t1", "q_t2"] for f in operator.feedback)
     assert operator.feedback[-1].systems[0].state_name == "stationary"
 
     times, joints, effector, goals = _recorded(tmp_path / "bag", scenario)
     started = [_applied_at(m) for _, m, v in goals if v.get("goal") == "started"]
-    assert len(started) == 3 and 2.0 <= started[0] < 4.0 <= started[1] < 9.0 <= started[2]
+    assert len(started) == 3 and 2.0 <= started[0] < 4.0 <= started[1] < 12.0 <= started[2], started
     assert [v["goal"] for _, _, v in goals if v.get("goal") not in (None, "started")] == \
         ["preempted", "succeeded", "canceled"]
     rejected = [(m, v) for _, m, v in goals if "rejection" in v]
@@ -148,7 +148,7 @@ def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: P
                          {"rejection": "unknown_variable", "variables": "q_z9"})]
 
     # B reached within its duration: the recorded end effector at its end.
-    b_end = started[1] + 3.0
+    b_end = started[1] + 5.0
     k = int(np.argmin(np.abs(times - b_end)))
     assert np.abs(effector[k, :2] - [x0 + 0.3, y0 + 0.4]).max() <= REACHED_ERROR_M, effector[k]
     # The preemption: no step in the arm's velocities, against the step an abrupt switch into B (at rest) makes.

@@ -117,7 +117,6 @@ def share(package: str, relative: str) -> str:
     return str(_install() / package / "share" / package / relative)
 
 
-@dataclass
 class RunOperator(Protocol):
     """Someone acting on a realtime run from the probe's node (sending goals, calling services)."""
 
@@ -129,6 +128,7 @@ class RunOperator(Protocol):
         thread while the probe spins; the run lasts its ``duration`` from ``first_tick`` in all."""
 
 
+@dataclass
 class Relay:
     """``reader`` (``mission``, ``guidance``, ``bridge`` or ``fake_controller``) reads ``topic`` from ``output``,
     which the process ``command`` publishes from ``topic`` (a fault injector, say), as node ``node``.

@@ -14,10 +14,10 @@ task time and at its end: progress, ``q_d − q_a`` of its variables measured
 from the joint states, and every system's operating state. It ends at the
 first tick at or after its last waypoint (later by any operator hold):
 ``succeeded`` when its final error is within the scenario's ``bounds.task``,
-else ``aborted``. Goals still open when the mission stops or the run ends
-are ``aborted`` with the reason. Each start and end is one status on
-``/diagnostics`` (values ``goal``: started or the outcome, ``goal_id``), so
-the bag holds every goal's history.
+else ``aborted``. Goals still open when the mission stops or the run ends,
+and any accepted after, are ``aborted`` with the reason. Each start and end
+is one status on ``/diagnostics`` (values ``goal``: started or the outcome,
+``goal_id``), so the bag holds every goal's history.
 """
 
 from __future__ import annotations
@@ -86,6 +86,7 @@ class TaskGoalServer:
         self._last_tick: float | None = None
         self._due: list[_Goal] = []          # accepted, not started yet (oldest first)
         self._running: _Goal | None = None
+        self._closed = ""                    # why no goal can run any more (the mission stopped, the run ended)
         self._server = ActionServer(node, ExecuteTask, topics.EXECUTE_TASK_ACTION, self._execute,
                                     goal_callback=self._on_request,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT)
@@ -103,7 +104,10 @@ class TaskGoalServer:
     async def _execute(self, handle: ServerGoalHandle) -> ExecuteTask.Result:
         """Queue an accepted goal for its tick; the result is set when it ends."""
         entry = _Goal(handle, goal_from_request(handle.request))
-        self._due.append(entry)
+        if self._closed:
+            self._finish(entry, "aborted", self._closed)
+        else:
+            self._due.append(entry)
         result: ExecuteTask.Result = await entry.done
         return result
 
@@ -174,7 +178,9 @@ class TaskGoalServer:
             self._running.tracker.delay(held)
 
     def abort_all(self, reason: str) -> None:
-        """End every open goal as ``aborted`` with ``reason`` (the mission stopped, the run ended)."""
+        """End every open goal, and abort any accepted later, as ``aborted`` with ``reason`` (the mission
+        stopped, the run ended)."""
+        self._closed = reason
         for entry in [*self._due, *([self._running] if self._running is not None else [])]:
             self._finish(entry, "aborted", reason)
         self._due.clear()
