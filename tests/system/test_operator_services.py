@@ -102,3 +102,54 @@ def test_hold_and_resume_over_dds_stop_the_arm_and_go_on_where_it_stopped(tmp_pa
     assert after and max(after) < 1e-9                          # after the handoff: the task, later by the hold
     at_rest = [speed for t, speed in speeds.items() if held_at + 0.3 < t <= resumed_at]
     assert at_rest and max(at_rest) < 1e-3, max(at_rest)
+
+
+@pytest.mark.dds
+def test_an_operating_state_request_moves_the_vehicle_in_and_a_release_stops_it(tmp_path: Path) -> None:
+    """7.1.2b-hybrid, whose vehicle the guards keep stationary until 7 s: ``uvms1`` kept mobile at 1 s, a
+    state the scenario does not have refused, ``uvms1`` released at 4 s. Read from the bag: the recorded
+    vehicle moves from the request on and is at rest again after the release."""
+    require_built_workspace()
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+    from uvms_msgs.srv import SetOperatingState
+
+    rclpy.init()
+    node = rclpy.create_node("operator")
+    now = [0.0]
+    node.create_subscription(Clock, topics.CLOCK, lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
+                             topics.live_stream_qos())
+    client = node.create_client(SetOperatingState, topics.SET_OPERATING_STATE_SERVICE)
+    answers = []
+    scenario = SCENARIO.with_name("7.1.2b-hybrid.yaml")
+    with job_beside(node, scenario, tmp_path) as process:
+        deadline = time.monotonic() + 240
+        for at, state in ((1.0, "mobile"), (1.0, "docked"), (4.0, "")):
+            while now[0] < at and process.poll() is None and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.01)
+            future = client.call_async(SetOperatingState.Request(system="uvms1", state=state))
+            rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+            answers.append((future.result().success, future.result().message))
+        output = process.communicate(timeout=240)[0]
+    assert process.returncode == 0, output[-3000:]
+    assert answers == [(True, "uvms1 kept mobile from the next tick while no guard holds"),
+                       (False, "request refused: 'docked' is not a state of uvms1 (states: ['mobile', 'stationary'])"),
+                       (True, "uvms1 released to its guards from the next tick")]
+    states, vehicle = [], {}
+    for message, decoded in decode_messages(tmp_path / "bag"):
+        t = decoded.header.stamp.sec + decoded.header.stamp.nanosec * 1e-9 if hasattr(decoded, "header") else 0.0
+        if message.topic == "/uvms/operating_state":
+            states.append((t, decoded.systems[0].state_name, decoded.systems[0].reason))
+        elif message.topic == "/uvms/joint_states":
+            vehicle[t] = (decoded.position[list(decoded.name).index("q_v1")],
+                          decoded.position[list(decoded.name).index("q_v2")])
+    kept = [t for t, state, reason in states
+            if state == "mobile" and reason.startswith("operator request: keep mobile")]
+    released = [t for t, state, _ in states if state == "stationary" and t >= 4.0]
+    assert kept and 1.0 <= kept[0] < 1.5 and released and 4.0 <= released[0] < 4.5, states   # at the next tick
+    times = np.array(sorted(vehicle))
+    q = np.array([vehicle[t] for t in times])
+    speed = np.abs(np.diff(q, axis=0) / np.diff(times)[:, None]).max(axis=1)
+    assert speed[times[1:] <= kept[0]].max() < 1e-9                  # stationary before the request
+    assert speed[(times[1:] > kept[0]) & (times[1:] < released[0])].max() > 1e-3   # mobile: the vehicle helps
+    assert speed[(times[1:] > released[0] + 0.2) & (times[1:] < 6.0)].max() < 1e-6  # stationary again

@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TaskReference.msg"
   "msg/Environment.msg"
   "action/ExecuteTask.action"
+  "srv/SetOperatingState.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

@@ -202,3 +202,39 @@ def test_a_ramp_that_reaches_the_protected_value_is_reported_at_the_switch() -> 
 def test_protect_must_lie_beyond_the_entry_threshold() -> None:
     with pytest.raises(ValueError, match="protects a value 'above' a smaller one"):
         parse_scenario(elbow_guard_variant(protect=0.2), str(SCENARIOS / "variant.yaml"), LIBRARY)
+
+
+def test_an_operator_request_keeps_a_state_until_released(hybrid: OperatingStateMachine) -> None:
+    assert hybrid.state_request_problem("uvms1", "mobile") == ""
+    hybrid.request_state(1.0, "uvms1", "mobile")
+    kept = hybrid.update(1.0, _signals())
+    assert kept.changed and kept.states["uvms1"].state == "mobile"
+    assert kept.states["uvms1"].reason == "operator request: keep mobile"
+    assert kept.became_secondary == ("q_v1", "q_v2") and kept.weights == {"q_v1": 100.0, "q_v2": 100.0}
+    assert not hybrid.update(2.0, _signals()).changed
+    hybrid.request_state(3.0, "uvms1", "")
+    released = hybrid.update(3.0, _signals())
+    assert released.changed and released.states["uvms1"].state == "stationary"
+    assert released.became_primary == ("q_v1", "q_v2")
+
+
+def test_a_guard_outranks_an_operator_request_and_refuses_it_while_it_holds(hybrid: OperatingStateMachine) -> None:
+    hybrid.update(7.0, _signals(q_m2=0.09))                               # the singularity guard: mobile
+    problem = hybrid.state_request_problem("uvms1", "stationary")
+    assert problem.startswith("uvms1 is mobile because of q_m2_near_singularity (") and \
+        problem.endswith("a guard outranks an operator request")
+    assert hybrid.state_request_problem("uvms1", "mobile") == ""          # what the guard wants anyway
+    hybrid.request_state(7.5, "uvms1", "stationary")                      # asked all the same: it waits
+    assert hybrid.update(7.5, _signals(q_m2=0.6)).states["uvms1"].state == "mobile"
+    cleared = hybrid.update(7.75, _signals(q_m2=0.72))
+    assert cleared.states["uvms1"].state == "stationary"
+    assert cleared.states["uvms1"].reason == "operator request: keep stationary"
+
+
+def test_an_operator_request_names_a_system_and_a_state_of_the_scenario(hybrid: OperatingStateMachine) -> None:
+    assert hybrid.state_request_problem("uvms9", "mobile") == \
+        "'uvms9' is not a system of the scenario (systems: ['uvms1'])"
+    assert hybrid.state_request_problem("uvms1", "docked") == \
+        "'docked' is not a state of uvms1 (states: ['mobile', 'stationary'])"
+    with pytest.raises(OperatingStateError, match="'docked' is not a state of uvms1"):
+        hybrid.request_state(1.0, "uvms1", "docked")

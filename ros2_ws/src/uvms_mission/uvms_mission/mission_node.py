@@ -50,6 +50,14 @@ a tick boundary, preempted by a newer goal, held by a cancel
 (:mod:`uvms_mission.goal_server`); feedback every ``feedback_period`` s of
 task time (default 0.1).
 
+Operating-state request ``uvms/set_operating_state``
+(``uvms_msgs/SetOperatingState``): keep a system in one of its scenario's
+states, or release it (empty state); the weakest condition of the system
+(:meth:`OperatingStateMachine.request_state
+<uvms_mission.operating_states.machine.OperatingStateMachine.request_state>`),
+refused with the reason while a guard holds on the system for another state,
+applied at the next tick with an OK diagnostic.
+
 The mission's scene holds the measured joints and, for the virtual primary
 variables, the task reference (:meth:`MissionSupervisor.observe
 <uvms_mission.mission_core.MissionSupervisor.observe>`). Virtual variables
@@ -63,6 +71,7 @@ from __future__ import annotations
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
+from uvms_msgs.srv import SetOperatingState
 
 from uvms_core.lockstep import (
     NANOSECONDS_PER_SECOND,
@@ -124,12 +133,14 @@ class MissionNode(CountingNode):
         self._stopped = ""
         self._moved_obstacles: dict[str, list[float]] = {}  # from /uvms/environment, applied at the next tick
         self._operator_commands: list[str] = []  # "hold" / "resume" requests, applied at the next tick
+        self._state_requests: list[tuple[str, str]] = []  # (system, state or ''), applied at the next tick
         self.create_service(Trigger, topics.HOLD_SERVICE, lambda _, response: self._on_operator("hold", response))
         self.create_service(Trigger, topics.RESUME_SERVICE,
                             lambda _, response: self._on_operator("resume", response))
         feedback_period = declare(self, "feedback_period", 0.1, "task time (s) between two feedback messages of "
                                   "the running task goal", POSITIVE)
         self._goals = TaskGoalServer(self, self._mission, self.diagnostics, self._system_states, feedback_period)
+        self.create_service(SetOperatingState, topics.SET_OPERATING_STATE_SERVICE, self._on_state_request)
         OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
                           topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
@@ -193,6 +204,29 @@ class MissionNode(CountingNode):
             response.success, response.message = True, f"{command} from the next tick"
         return response
 
+    def _on_state_request(self, request: SetOperatingState.Request,
+                          response: SetOperatingState.Response) -> SetOperatingState.Response:
+        """Queue an operator's operating-state request for the next tick, or refuse it with the reason."""
+        system, state = request.system, request.state
+        problem = self._stopped or self._mission.machine.state_request_problem(system, state)
+        if problem:
+            response.success, response.message = False, f"request refused: {problem}"
+        else:
+            self._state_requests.append((system, state))
+            response.success = True
+            response.message = (f"{system} kept {state} from the next tick while no guard holds" if state else
+                                f"{system} released to its guards from the next tick")
+        return response
+
+    def _apply_state_requests(self, t: float) -> None:
+        """Hand the queued operating-state requests to the state machine at tick ``t`` (s)."""
+        for system, state in self._state_requests:
+            self._mission.machine.request_state(t, system, state)
+            self.diagnostics.report(DiagnosticsReporter.OK, f"t = {t:.9g} s: operator "
+                                    + (f"keeps {system} {state}" if state else f"releases {system} to its guards"),
+                                    {"operator": "state", "system": system, "state": state})
+        self._state_requests.clear()
+
     def _on_joint_states(self, msg: JointState) -> None:
         problem = oversized(msg, JOINT_STATE_ARRAYS, self._variable_bound)
         if problem:
@@ -231,6 +265,7 @@ class MissionNode(CountingNode):
             self._mission.observe(msg.name, msg.position, t_k)
             commanded = self._apply_operator_commands(t_k)
             commanded = self._goals.before_tick(t_k) or commanded
+            self._apply_state_requests(t_k)
             update = self._mission.verify_state(t_k, dict(zip(msg.name, msg.velocity)))
             self._goals.after_tick(t_k)
         except (MissionError, OperatingStateError, KeyError, ValueError) as error:

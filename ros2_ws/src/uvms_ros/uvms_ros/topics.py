@@ -39,6 +39,8 @@ SCENE_MARKERS = "uvms/scene_markers"
 # The mission's operator services (std_srvs/Trigger).
 HOLD_SERVICE = "uvms/hold"
 RESUME_SERVICE = "uvms/resume"
+# The mission's operating-state request (uvms_msgs/SetOperatingState).
+SET_OPERATING_STATE_SERVICE = "uvms/set_operating_state"
 # The mission's task action (uvms_msgs/action/ExecuteTask): goals sent at run time.
 EXECUTE_TASK_ACTION = "uvms/execute_task"
 # The URDF under the topic name robot_state_publisher and RViz use, in the node's namespace.

@@ -21,6 +21,9 @@ Conditions
       joint-limit margin), entered below (above) ``enter`` and left above
       (below) ``leave``.
 
+    * ``operator`` -- a request to keep a system in one of its states
+      (:meth:`OperatingStateMachine.request_state`), until released.
+
     Each guard has hysteresis: between the two thresholds the guard keeps its
     value, so a signal oscillating inside the band cannot make it chatter
     (:class:`Hysteresis`).
@@ -28,7 +31,7 @@ Conditions
 Composition and precedence
     Several conditions may hold at once on one system. The *state* of the
     system is the state of its dominant condition, by precedence
-    ``fault > obstacle > event`` (ties: the earlier one, then declaration
+    ``fault > obstacle > event > operator`` (ties: the earlier one, then declaration
     order); with none it is ``initial_state``. The partition is composed so
     that no condition undoes another:
 

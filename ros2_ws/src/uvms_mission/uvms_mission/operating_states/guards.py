@@ -27,6 +27,7 @@ class Precedence(IntEnum):
     FAULT = 0
     OBSTACLE = 1
     EVENT = 2
+    OPERATOR = 3   # an operator's request: every guard outranks it
 
 
 # --------------------------------------------------------------------------- guards

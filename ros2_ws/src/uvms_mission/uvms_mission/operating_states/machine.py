@@ -126,6 +126,40 @@ class OperatingStateMachine:
             raise OperatingStateError(f"lock position of {variable!r} is not finite: {position}")
         self._reported.append((float(t), variable, float(position), system, state))
 
+    def state_request_problem(self, system: str, state: str) -> str:
+        """Why an operator may not keep ``system`` in ``state`` now ('' when it may): an unknown system
+        or state, or a guard condition (fault, obstacle, event) holding on the system for another state,
+        which outranks any request. An empty ``state`` (release) is refused only for an unknown system."""
+        problem = self._unknown_state(system, state)
+        guard = None if problem or not state else self._dominant(system, below=Precedence.OPERATOR)
+        if guard is not None and guard.state != state:
+            return (f"{system} is {guard.state} because of {guard.name} ({guard.reason}); a guard outranks an "
+                    "operator request")
+        return problem
+
+    def _unknown_state(self, system: str, state: str) -> str:
+        """Why (``system``, ``state``) names no state of the scenario ('' when it does; '' state: any)."""
+        systems = self._scenario.spec.systems
+        if system not in systems:
+            return f"{system!r} is not a system of the scenario (systems: {sorted(systems)})"
+        if state and state not in systems[system].states:
+            return f"{state!r} is not a state of {system} (states: {sorted(systems[system].states)})"
+        return ""
+
+    def request_state(self, t: float, system: str, state: str) -> None:
+        """From tick ``t`` (s) on, keep ``system`` in ``state`` whenever no guard condition holds on it
+        (a guard that holds outranks the request: the request waits under it), or release the system to
+        its guards (``state`` ''); :class:`OperatingStateError` for an unknown system or state. Applied
+        at the next :meth:`update`."""
+        problem = self._unknown_state(system, state)
+        if problem:
+            raise OperatingStateError(problem)
+        key = (Precedence.OPERATOR, system)
+        self._conditions.pop(key, None)
+        if state:
+            self._conditions[key] = Condition(Precedence.OPERATOR, "operator", system, state, t,
+                                              f"operator request: keep {state}", {}, len(self._conditions))
+
     def move_obstacle(self, name: str, position: Iterable[float]) -> None:
         """A new position (m, world frame, 3 values) of the scenario's obstacle ``name``, e.g. from
         perception; its guard reads it from the next tick. A chain o already added keeps its base."""
@@ -292,8 +326,9 @@ class OperatingStateMachine:
 
     # ------------------------------------------------------------------ composition
 
-    def _dominant(self, system: str) -> Condition | None:
-        mine = [c for c in self._conditions.values() if c.system == system]
+    def _dominant(self, system: str, below: Precedence | None = None) -> Condition | None:
+        """The condition deciding ``system``'s state (of the kinds stronger than ``below``, if given)."""
+        mine = [c for c in self._conditions.values() if c.system == system and (below is None or c.kind < below)]
         return min(mine, key=lambda c: (c.kind, c.since, c.order), default=None)
 
     def _compose(self) -> tuple[tuple[str, ...], dict[str, float], dict[str, Condition]]:
