@@ -47,7 +47,7 @@ class Operator:
         self.rclpy, self.ExecuteTask = rclpy, ExecuteTask
         self.node = rclpy.create_node("operator")
         self.now = 0.0
-        self.feedback: list[Any] = []
+        self.feedback: dict[str, list[Any]] = {}   # goal name → its feedback messages
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.live_stream_qos())
         self.client = ActionClient(self.node, ExecuteTask, topics.EXECUTE_TASK_ACTION)
 
@@ -60,10 +60,11 @@ class Operator:
             self.rclpy.spin_once(self.node, timeout_sec=0.005)
         assert self.now >= t, f"sim time {self.now} s did not reach {t} s"
 
-    def send(self, variables: list[str], times: list[float], positions: list[float]) -> Any:
-        """Send a goal; its goal handle (``accepted`` says whether the mission took it)."""
+    def send(self, name: str, variables: list[str], times: list[float], positions: list[float]) -> Any:
+        """Send goal ``name``; its goal handle (``accepted`` says whether the mission took it)."""
         goal = self.ExecuteTask.Goal(variables=variables, times=times, positions=positions)
-        future = self.client.send_goal_async(goal, feedback_callback=lambda m: self.feedback.append(m.feedback))
+        received = self.feedback.setdefault(name, [])
+        future = self.client.send_goal_async(goal, feedback_callback=lambda m: received.append(m.feedback))
         self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=30)
         return future.result()
 
@@ -72,6 +73,14 @@ class Operator:
         future = handle.get_result_async()
         self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=120)
         return future.result()
+
+    def started(self, name: str, process: Any, deadline: float) -> float:
+        """The task time (s) goal ``name`` started at: the stamp of its first feedback (sent at its start)."""
+        while not self.feedback.get(name) and process.poll() is None and time.monotonic() < deadline:
+            self.rclpy.spin_once(self.node, timeout_sec=0.005)
+        assert self.feedback.get(name), f"goal {name} sent no feedback"
+        stamp = self.feedback[name][0].stamp
+        return stamp.sec + stamp.nanosec * 1e-9
 
     def cancel(self, handle: Any) -> None:
         """Ask the mission to cancel the goal of ``handle``."""
@@ -108,8 +117,9 @@ def _applied_at(message: str) -> float:
 
 
 def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: Path) -> None:
-    """§7.1.1: goal A at 2 s, preempted at 4 s by goal B (reached in 5 s), a goal naming an unknown
-    variable rejected, goal C at 12 s cancelled at 13 s."""
+    """§7.1.1: goal A (4 s) sent at 2 s, preempted 2 s after its start (half-way) by goal B (reached in
+    5 s), a goal naming an unknown variable rejected, goal C sent at 12 s cancelled 1 s after its start.
+    Each step waits on the mission's answer to the one before (a loaded machine delays goals)."""
     require_built_workspace()
     scenario = SCENARIOS / "7.1.1.yaml"
     x0, y0 = 3.9355752458347397, 3.6820888817035087
@@ -118,14 +128,14 @@ def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: P
         deadline = time.monotonic() + 240
         assert operator.client.wait_for_server(timeout_sec=60)
         operator.wait_until(2.0, process, deadline)
-        a = operator.send(["q_t1", "q_t2"], [4.0], [x0 + 1.0, y0 - 0.6])
-        operator.wait_until(4.0, process, deadline)
-        b = operator.send(["q_t1", "q_t2"], [5.0], [x0 + 0.3, y0 + 0.4])
-        unknown = operator.send(["q_z9"], [1.0], [0.0])
+        a = operator.send("a", ["q_t1", "q_t2"], [4.0], [x0 + 1.0, y0 - 0.6])
+        operator.wait_until(operator.started("a", process, deadline) + 2.0, process, deadline)
+        b = operator.send("b", ["q_t1", "q_t2"], [5.0], [x0 + 0.3, y0 + 0.4])
+        unknown = operator.send("unknown", ["q_z9"], [1.0], [0.0])
         result_a, result_b = operator.result(a), operator.result(b)
         operator.wait_until(12.0, process, deadline)
-        c = operator.send(["q_t1", "q_t2"], [4.0], [x0 + 1.2, y0])
-        operator.wait_until(13.0, process, deadline)
+        c = operator.send("c", ["q_t1", "q_t2"], [4.0], [x0 + 1.2, y0])
+        operator.wait_until(operator.started("c", process, deadline) + 1.0, process, deadline)
         operator.cancel(c)
         result_c = operator.result(c)
         output = process.communicate(timeout=240)[0]
@@ -134,12 +144,15 @@ def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: P
     results = (result_a.result, result_b.result, result_c.result)
     assert [r.outcome for r in results] == ["preempted", "succeeded", "canceled"], [r.message for r in results]
     assert result_b.status == 4 and result_c.status == 5 and result_a.status == 6   # SUCCEEDED, CANCELED, ABORTED
-    assert operator.feedback and all(f.variables == ["q_t1", "q_t2"] for f in operator.feedback)
-    assert operator.feedback[-1].systems[0].state_name == "stationary"
+    feedback = [f for name in "abc" for f in operator.feedback[name]]
+    assert all(f.variables == ["q_t1", "q_t2"] for f in feedback) and not operator.feedback["unknown"]
+    assert all(f.systems[0].state_name == "stationary" for f in feedback)
+    assert operator.feedback["b"][-1].progress > 1.0 - 1e-9 and operator.feedback["a"][-1].progress < 1.0
 
     times, joints, effector, goals = _recorded(tmp_path / "bag", scenario)
     started = [_applied_at(m) for _, m, v in goals if v.get("goal") == "started"]
-    assert len(started) == 3 and 2.0 <= started[0] < 4.0 <= started[1] < 12.0 <= started[2], started
+    assert len(started) == 3 and 2.0 <= started[0] and started[0] + 2.0 <= started[1] < started[0] + 4.0, started
+    assert 12.0 <= started[2], started
     assert [v["goal"] for _, _, v in goals if v.get("goal") not in (None, "started")] == \
         ["preempted", "succeeded", "canceled"]
     rejected = [(m, v) for _, m, v in goals if "rejection" in v]
@@ -177,15 +190,16 @@ def test_a_goal_towards_the_elbow_singularity_makes_the_vehicle_join(tmp_path: P
         deadline = time.monotonic() + 240
         assert operator.client.wait_for_server(timeout_sec=60)
         operator.wait_until(1.0, process, deadline)
-        goal = operator.send(["q_t1"], [5.0], [x0 + 2.6])
+        goal = operator.send("stretch", ["q_t1"], [5.0], [x0 + 2.6])
         result = operator.result(goal)
         output = process.communicate(timeout=240)[0]
     assert process.returncode == 0, output[-3000:]
     assert goal.accepted and result.result.outcome == "succeeded", result.result.message
-    times, joints, effector, _ = _recorded(tmp_path / "bag", scenario)
+    times, joints, effector, goals = _recorded(tmp_path / "bag", scenario)
     assert joints["q_m2"].min() > 0.0
     assert np.ptp(joints["q_v1"]) > 0.1                        # the vehicle moved in
-    end = int(np.argmin(np.abs(times - (1.01 + 5.0))))
+    start = next(_applied_at(m) for _, m, v in goals if v.get("goal") == "started")
+    end = int(np.argmin(np.abs(times - (start + 5.0))))
     assert abs(effector[end, 0] - (x0 + 2.6)) <= REACHED_ERROR_M
     states = [d for m, d in decode_messages(tmp_path / "bag") if m.topic == "/uvms/operating_state"]
     assert "mobile" in {s.state_name for state in states for s in state.systems}
@@ -193,9 +207,9 @@ def test_a_goal_towards_the_elbow_singularity_makes_the_vehicle_join(tmp_path: P
 
 class RealtimeGoals:
     """On a realtime run: goal A 1.5 s after the first tick (the end effector's height q_t3 moved in 1.5 s),
-    goal C (down 2 cm in 2 s) at 4.0 s cancelled at 4.6 s; keeps each goal's handle and result."""
+    then goal C (down 2 cm in 2 s) cancelled 0.6 s after it was sent; keeps each goal's handle and result."""
 
-    A_AT, C_AT, CANCEL_AT = 1.5, 4.0, 4.6
+    A_AT, CANCEL_AFTER = 1.5, 0.6
 
     def __init__(self, target_a: float, target_c: float) -> None:
         self.targets = {"a": target_a, "c": target_c}
@@ -222,16 +236,17 @@ class RealtimeGoals:
         self.handles[name] = self._wait(self.client.send_goal_async(goal))
 
     def act(self, first_tick: float) -> None:
-        """Send A, send C, cancel C, then wait for both results."""
+        """Send A; once A ended, send C and cancel it 0.6 s later; then let the run go on 1 s (the task
+        time of a loaded machine lags the wall clock, so each step waits for the one before)."""
         assert self.client.wait_for_server(timeout_sec=10)
         time.sleep(max(0.0, first_tick + self.A_AT - time.monotonic()))
         self._send("a", 1.5)
-        time.sleep(max(0.0, first_tick + self.C_AT - time.monotonic()))
+        self.results["a"] = self._wait(self.handles["a"].get_result_async())
         self._send("c", 2.0)
-        time.sleep(max(0.0, first_tick + self.CANCEL_AT - time.monotonic()))
+        time.sleep(self.CANCEL_AFTER)
         self._wait(self.handles["c"].cancel_goal_async())
-        for name, handle in self.handles.items():
-            self.results[name] = self._wait(handle.get_result_async())
+        self.results["c"] = self._wait(self.handles["c"].get_result_async())
+        time.sleep(1.0)
 
 
 def test_realtime_goals_with_the_fake_controller_are_reached_and_cancelled() -> None:
@@ -269,6 +284,8 @@ def test_realtime_goals_with_the_fake_controller_are_reached_and_cancelled() -> 
     assert reached and max(errors) <= REACHED_ERROR_M, max(errors)
     cancelled_at = _applied_at(operator.results["c"].result.message)
     held = [s for s in run.references if s.stamp_ns * 1e-9 - t0 > cancelled_at + STOPPED_WITHIN_S]
-    positions, stamps = np.array([s.positions for s in held]), np.array([s.stamp_ns * 1e-9 for s in held])
+    by_stamp = {s.stamp_ns: s.positions for s in held}          # a reference sent again counts once
+    stamps = np.array(sorted(by_stamp)) * 1e-9
+    positions = np.array([by_stamp[k] for k in sorted(by_stamp)])
     speeds = np.abs(np.diff(positions, axis=0) / np.diff(stamps)[:, None])
-    assert len(held) > 100 and speeds.max() < AT_REST, speeds.max()
+    assert len(stamps) > 100 and speeds.max() < AT_REST, speeds.max()

@@ -75,7 +75,7 @@ NODE_TOPICS: dict[str, NodeTopics] = {
     RECORDER: NodeTopics("uvms_recorder", (), tuple(RECORDED_TOPICS)),
     "uvms_mission/mission_node": NodeTopics(
         "uvms_mission", (topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.TASK_REFERENCE, topics.DIAGNOSTICS),
-        (topics.JOINT_STATES, topics.ENVIRONMENT, topics.CLOCK)),
+        (topics.JOINT_STATES, topics.ENVIRONMENT, topics.SERVO_TWIST, topics.CLOCK)),
     "uvms_guidance/guidance_node": NodeTopics(
         "uvms_guidance", (topics.REFERENCE_JOINT_STATES, topics.GUIDANCE_STATUS, topics.DIAGNOSTICS),
         (topics.ACTIVE_CHAIN, topics.TASK_REFERENCE, topics.JOINT_STATES, topics.CLOCK)),

@@ -15,6 +15,7 @@
       - uvms/environment
       - uvms/scene_markers
       - robot_description
+      - uvms/servo_twist
     # Bag folder (rosbag2 layout: metadata.yaml + <folder>_0.mcap); empty: runs/<UTC timestamp>.
     output: ""
     # Bytes of messages per MCAP chunk; a killed recorder loses at most the open chunk.

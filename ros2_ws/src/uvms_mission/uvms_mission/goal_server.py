@@ -111,6 +111,11 @@ class TaskGoalServer:
         result: ExecuteTask.Result = await entry.done
         return result
 
+    @property
+    def running(self) -> bool:
+        """True while a goal runs."""
+        return self._running is not None
+
     def before_tick(self, t: float) -> bool:
         """Cancels and starts due at tick ``t`` (s), before the guards run; True when the task changed."""
         changed = False

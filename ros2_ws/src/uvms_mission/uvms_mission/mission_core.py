@@ -50,7 +50,9 @@ from uvms_core.reconfiguration import (
 )
 from uvms_core.scenario import MEASURES, WORLD, Scenario, ScenarioError
 from uvms_core.scene_builder import BuiltScene, build_scene
+from uvms_core.scene_geometry import task_chain
 from uvms_mission.operating_states import ChainChange, ModelUpdate, OperatingStateMachine
+from uvms_mission.servo import SERVO_FRAME, ServoError, ServoLimits, TwistServo, twist_rates
 from uvms_mission.task import SwitchingMode, Task, TickTable
 from uvms_mission.task_goal import GoalTracker, TaskGoal, check_goal, goal_generators
 from uvms_mission.trajectories import TrajectorySample
@@ -130,12 +132,13 @@ class MissionSupervisor:
             its own and sets the measured joints with :meth:`observe`.
         step: Δt (s) of the tick grid the task is tabulated on (:attr:`table`);
             default the scenario's ``time.step``.
+        servo_limits: timeout and rate limits of the twist servo (:mod:`uvms_mission.servo`).
     """
 
     def __init__(self, scenario: Scenario, switching: SwitchingMode = "smooth",
                  transition_time: float = DEFAULT_TRANSITION_TIME,
                  weight_blend_time: float = DEFAULT_WEIGHT_BLEND_TIME, built: BuiltScene | None = None,
-                 step: float | None = None) -> None:
+                 step: float | None = None, servo_limits: ServoLimits | None = None) -> None:
         if switching not in ("smooth", "abrupt"):
             raise MissionError(f"switching must be 'smooth' or 'abrupt', got {switching!r}")
         if not (math.isfinite(weight_blend_time) and weight_blend_time > 0.0):
@@ -162,6 +165,7 @@ class MissionSupervisor:
         self.added: dict[str, RuntimeChain] = {}  # run-time chains in the order they were added
         self._measures = [n for n in self.machine.signals_needed() if n.partition(":")[0] in MEASURES]
         self.step = scenario.spec.time.step if step is None else float(step)
+        self.servo = TwistServo(servo_limits or ServoLimits(), self.step)
         self._last_tick = tick_count(scenario.spec.time.duration, self.step) + 1  # RK4's last stage
         self._tabulate(0.0)
 
@@ -208,10 +212,13 @@ class MissionSupervisor:
         """Weights of every scenario variable (default 1; run-time chains keep the solver's default)."""
         return {v: float(weights.get(v, 1.0)) for v in self.scenario.variables()}
 
-    def _tabulate(self, t: float) -> None:
-        """After a model change at ``t`` (s): tabulate the task from ``t`` on and index the
-        columns :meth:`observe` writes (the scene's columns change with its chains)."""
-        self.table = TickTable(self.task, self.step, int(round(t / self.step)), self._last_tick)
+    def _tabulate(self, t: float, ticks: int | None = None) -> None:
+        """After a model change at ``t`` (s): tabulate the task from ``t`` on (the next ``ticks`` ticks
+        only, given: the table evaluates the generators beyond) and index the columns :meth:`observe`
+        writes (the scene's columns change with its chains)."""
+        first = int(round(t / self.step))
+        last = self._last_tick if ticks is None else min(self._last_tick, first + ticks)
+        self.table = TickTable(self.task, self.step, first, last)
         columns = {v: k for k, v in enumerate(self.variables)}
         virtual = {v for c in self.scenario.chains if c.virtual for v in c.spec.variables}
         virtual.update(v for chain in self.added.values() for v in chain.variables)
@@ -300,6 +307,7 @@ class MissionSupervisor:
         (:meth:`Task.hold <uvms_mission.task.Task.hold>`); the guards go on deciding the partition.
         False when the task is held already."""
         changed = self.task.hold(t)
+        self.servo.stop()
         if changed:
             self._tabulate(t)
         return changed
@@ -336,6 +344,7 @@ class MissionSupervisor:
         then its generators drive its variables from their reference (:meth:`Task.set_goal
         <uvms_mission.task.Task.set_goal>`)."""
         check_goal(replace(goal, start=None), self, t - self.step)
+        self.servo.stop()
         reference = {v: TrajectorySample(*self._reference(v, t)) for v in goal.variables}
         self.task.set_goal(t, goal_generators(goal, t, reference))
         self._tabulate(t)
@@ -346,6 +355,39 @@ class MissionSupervisor:
         (:meth:`Task.cancel <uvms_mission.task.Task.cancel>`)."""
         self.task.cancel(t, goal.variables)
         self._tabulate(t)
+
+    def servo_command(self, now: float, stamp: float | None, frame: str, linear: Sequence[float],
+                      angular: Sequence[float]) -> None:
+        """A twist of the task chain's end frame (m/s, rad/s, in ``frame``) for the servo, at task time
+        ``now`` (s), stamped ``stamp`` (None: now); :class:`~uvms_mission.servo.ServoError` with the reason
+        when refused (see :mod:`uvms_mission.servo`). Applied from the next :meth:`servo_tick`."""
+        if frame not in ("", SERVO_FRAME):
+            raise ServoError(f"frame_id {frame!r}: twists are given in {SERVO_FRAME!r}")
+        if not all(math.isfinite(x) for x in [*linear, *angular, *([stamp] if stamp is not None else [])]):
+            raise ServoError("the twist and its stamp must be finite numbers")
+        if self.task.held_since is not None:
+            raise ServoError("the task is held (uvms/resume first)")
+        chain = task_chain(self.built)
+        if chain is None:
+            raise ServoError("the scenario has no task chain to servo")
+        names = next(c.spec.variables for c in self.scenario.chains if c.name == chain)
+        rates = twist_rates(self.scene, chain, linear, angular, self.scene.system.rows)
+        primary = set(self.primary)
+        moved = [v for v, r in zip(names, rates) if v not in primary and abs(r) > 1e-12]
+        if moved:
+            raise ServoError(f"the twist moves {moved}, which the task does not impose now")
+        self.servo.command(now, stamp, {v: float(r) for v, r in zip(names, rates) if v in primary})
+
+    def servo_tick(self, t: float) -> bool:
+        """Tick ``t`` (s) of an active servo: its variables follow the shaped rates (:class:`Task.set_servo
+        <uvms_mission.task.Task.set_servo>`), tabulated over the next step only; True when the task changed."""
+        if not self.servo.active:
+            return False
+        reference = {v: TrajectorySample(*self._reference(v, t)) for v in self.servo.target}
+        generators = self.servo.generators(t, reference, self.scenario.spec.time.duration)
+        self.task.set_servo(generators)
+        self._tabulate(t, ticks=2 if generators else None)
+        return True
 
     def _reference(self, variable: str, t: float) -> tuple[float, float]:
         """(q_d, q̇_d) of primary ``variable`` at ``t`` (s)."""

@@ -58,6 +58,17 @@ states, or release it (empty state); the weakest condition of the system
 refused with the reason while a guard holds on the system for another state,
 applied at the next tick with an OK diagnostic.
 
+Servo: ``/uvms/servo_twist`` (``geometry_msgs/TwistStamped``, frame
+``world``, the velocity of the task chain's end frame at its origin: the end
+effector, or the object of a closed chain) drives the task's variables
+through the task chain's screws (:mod:`uvms_mission.servo`): rates shaped at
+``servo_max_acceleration``, a command above ``servo_max_velocity``, stamped
+more than ``servo_timeout`` s off the node's clock, non-finite, in another
+frame, while held or while a goal runs, refused with a WARN; without a
+command for ``servo_timeout`` s the servo decelerates to a hold. A stamp's age
+is read on the node's clock (sim time in lockstep); a zero stamp counts as
+now.
+
 The mission's scene holds the measured joints and, for the virtual primary
 variables, the task reference (:meth:`MissionSupervisor.observe
 <uvms_mission.mission_core.MissionSupervisor.observe>`). Virtual variables
@@ -68,6 +79,7 @@ position and velocity.
 
 from __future__ import annotations
 
+from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from uvms_msgs.msg import ActiveChain, Environment, OperatingState, SystemOperatingState, TaskReference
@@ -88,6 +100,7 @@ from uvms_core.scene_builder import load_and_build
 from uvms_mission.goal_server import TaskGoalServer
 from uvms_mission.mission_core import MissionError, MissionSupervisor, state_code, tick_sample_stamps
 from uvms_mission.operating_states import OperatingStateError
+from uvms_mission.servo import ServoError, ServoLimits
 from uvms_mission.trajectories import TrajectorySample
 from uvms_ros import topics
 from uvms_ros.authority import OwnedSubscription
@@ -111,8 +124,14 @@ class MissionNode(CountingNode):
         recorders = int(declare(self, "recorders", 0, "recording subscriptions, besides guidance, the mission's first "
                                 "messages (model, samples, diagnostics) wait for", NON_NEGATIVE))
         try:
-            self._mission = MissionSupervisor(built.scenario, switching, built=built)
-        except MissionError as error:
+            limits = ServoLimits(
+                declare(self, "servo_timeout", 0.2, "s without a twist command before the servo decelerates to a "
+                        "hold", POSITIVE),
+                declare(self, "servo_max_velocity", 0.5, "m/s or rad/s: the largest rate a twist may ask of a task "
+                        "variable (faster commands are refused)", POSITIVE),
+                declare(self, "servo_max_acceleration", 2.0, "m/s² or rad/s² of the servo's shaped rates", POSITIVE))
+            self._mission = MissionSupervisor(built.scenario, switching, built=built, servo_limits=limits)
+        except (MissionError, ServoError) as error:
             raise NodeConfigurationError(str(error)) from None
         spec = built.scenario.spec
         self._variable_bound = variable_bound(spec)  # the longest array a suite message of this scene holds
@@ -141,6 +160,7 @@ class MissionNode(CountingNode):
                                   "the running task goal", POSITIVE)
         self._goals = TaskGoalServer(self, self._mission, self.diagnostics, self._system_states, feedback_period)
         self.create_service(SetOperatingState, topics.SET_OPERATING_STATE_SERVICE, self._on_state_request)
+        self.create_subscription(TwistStamped, topics.SERVO_TWIST, self._on_twist, topics.live_stream_qos())
         OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
                           topics.live_stream_qos())
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
@@ -218,6 +238,26 @@ class MissionNode(CountingNode):
                                 f"{system} released to its guards from the next tick")
         return response
 
+    def _on_twist(self, msg: TwistStamped) -> None:
+        """A twist for the servo (world frame, at the task frame's origin); refused with a WARN."""
+        if self._schedule.last_tick < 0:
+            problem = "before the mission's first tick"
+        elif self._stopped or self._goals.running:
+            problem = self._stopped or "a task goal is running (cancel it first)"
+        else:
+            stamp_ns = stamp_nanoseconds(msg.header.stamp)
+            now = self._schedule.last_tick * self._step_ns / NANOSECONDS_PER_SECOND   # task time (s)
+            # The stamp is of the sender's ROS clock: its age on this node's clock, as task time.
+            age = (self.get_clock().now().nanoseconds - stamp_ns) / NANOSECONDS_PER_SECOND if stamp_ns else 0.0
+            linear, angular = msg.twist.linear, msg.twist.angular
+            try:
+                self._mission.servo_command(now, now - age, msg.header.frame_id, (linear.x, linear.y, linear.z),
+                                            (angular.x, angular.y, angular.z))
+                return
+            except ServoError as error:
+                problem = str(error)
+        self.diagnostics.report(DiagnosticsReporter.WARN, f"{topics.SERVO_TWIST} refused: {problem}")
+
     def _apply_state_requests(self, t: float) -> None:
         """Hand the queued operating-state requests to the state machine at tick ``t`` (s)."""
         for system, state in self._state_requests:
@@ -266,6 +306,7 @@ class MissionNode(CountingNode):
             commanded = self._apply_operator_commands(t_k)
             commanded = self._goals.before_tick(t_k) or commanded
             self._apply_state_requests(t_k)
+            commanded = self._mission.servo_tick(t_k) or commanded
             update = self._mission.verify_state(t_k, dict(zip(msg.name, msg.velocity)))
             self._goals.after_tick(t_k)
         except (MissionError, OperatingStateError, KeyError, ValueError) as error:

@@ -182,6 +182,7 @@ class MissionStepper:
         positions = dict(zip(before, self.scene.positions.tolist()))
         measured = [positions[v] for v in self._hardware]
         self.supervisor.observe(self._hardware, measured, t)
+        self.supervisor.servo_tick(t)
         update = self.supervisor.verify_state(t, dict(zip(before, self._qdot.tolist())))
         if update.changed:
             self._configure(t)

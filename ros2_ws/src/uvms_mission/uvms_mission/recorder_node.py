@@ -77,6 +77,7 @@ SUITE_TOPICS = [
     topics.ENVIRONMENT,
     topics.SCENE_MARKERS,
     topics.ROBOT_DESCRIPTION,
+    topics.SERVO_TWIST,
 ]
 # Types the suite fixes; the other suite topics are typed from the graph.
 SUITE_TOPIC_TYPES = {
@@ -91,6 +92,7 @@ SUITE_TOPIC_TYPES = {
     topics.ENVIRONMENT: "uvms_msgs/msg/Environment",
     topics.SCENE_MARKERS: "visualization_msgs/msg/MarkerArray",
     topics.ROBOT_DESCRIPTION: "std_msgs/msg/String",
+    topics.SERVO_TWIST: "geometry_msgs/msg/TwistStamped",
 }
 LATCHED_TOPICS = frozenset({topics.ACTIVE_CHAIN, topics.OPERATING_STATE, topics.ENVIRONMENT, topics.ROBOT_DESCRIPTION})
 # The recorder's subscriptions keep every sample until its callback has taken it

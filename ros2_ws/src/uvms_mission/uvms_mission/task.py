@@ -220,6 +220,17 @@ class Task:
             # Stored so that the delay of the holds before now does not apply to it (_file_generator).
             self._file_generators[variable] = Delayed(generator, -self._delay) if self._delay else generator
 
+    def set_servo(self, generators: Mapping[str, TrajectoryGenerator]) -> None:
+        """A servo tick's ``generators`` (each starting at its variable's reference state) drive their
+        primaries as they are; the scenario's generators of those variables are dropped, so a variable
+        that becomes primary again stops where the servo left it. KeyError for a secondary variable."""
+        missing = [v for v in generators if v not in self._active]
+        if missing:
+            raise KeyError(f"servo variables {missing} are not primary")
+        for variable, generator in generators.items():
+            self._active[variable] = generator
+            self._file_generators.pop(variable, None)
+
     def cancel(self, t: float, variables: Iterable[str]) -> None:
         """Cancel a goal at ``t`` (s): the task holds (:meth:`hold`, if not held already), and the goal's
         ``variables`` stay where they stop, also after a :meth:`resume` or when they become primary again."""

@@ -41,6 +41,8 @@ HOLD_SERVICE = "uvms/hold"
 RESUME_SERVICE = "uvms/resume"
 # The mission's operating-state request (uvms_msgs/SetOperatingState).
 SET_OPERATING_STATE_SERVICE = "uvms/set_operating_state"
+# The mission's servo input (geometry_msgs/TwistStamped, frame world).
+SERVO_TWIST = "uvms/servo_twist"
 # The mission's task action (uvms_msgs/action/ExecuteTask): goals sent at run time.
 EXECUTE_TASK_ACTION = "uvms/execute_task"
 # The URDF under the topic name robot_state_publisher and RViz use, in the node's namespace.
