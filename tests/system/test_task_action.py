@@ -9,6 +9,7 @@ recorded positions, the goals' history from ``/diagnostics``.
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,19 @@ REACHED_ERROR_M = 2e-3
 STOPPED_WITHIN_S = 0.2
 AT_REST = 1e-3         # m/s or rad/s: the largest joint speed of a scene that stopped
 
+HEADING = 1.57079632   # rad: §7.1.1's end-effector heading, kept
+
 pytestmark = pytest.mark.dds
+
+
+def _planar_pose(x: float, y: float, heading: float) -> Any:
+    """A ``geometry_msgs/Pose`` at (x, y, 0) m turned ``heading`` rad about z."""
+    from geometry_msgs.msg import Pose
+
+    pose = Pose()
+    pose.position.x, pose.position.y = x, y
+    pose.orientation.z, pose.orientation.w = math.sin(heading / 2), math.cos(heading / 2)
+    return pose
 
 
 class Operator:
@@ -60,9 +73,12 @@ class Operator:
             self.rclpy.spin_once(self.node, timeout_sec=0.005)
         assert self.now >= t, f"sim time {self.now} s did not reach {t} s"
 
-    def send(self, name: str, variables: list[str], times: list[float], positions: list[float]) -> Any:
-        """Send goal ``name``; its goal handle (``accepted`` says whether the mission took it)."""
-        goal = self.ExecuteTask.Goal(variables=variables, times=times, positions=positions)
+    def send(self, name: str, variables: list[str], times: list[float], positions: list[float],
+             poses: list[Any] | None = None) -> Any:
+        """Send goal ``name`` (variables and positions, or world ``poses``); its goal handle (``accepted``
+        says whether the mission took it)."""
+        goal = self.ExecuteTask.Goal(variables=variables, times=times, positions=positions, poses=poses or [],
+                                     frame_id="world")
         received = self.feedback.setdefault(name, [])
         future = self.client.send_goal_async(goal, feedback_callback=lambda m: received.append(m.feedback))
         self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=30)
@@ -117,9 +133,10 @@ def _applied_at(message: str) -> float:
 
 
 def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: Path) -> None:
-    """§7.1.1: goal A (4 s) sent at 2 s, preempted 2 s after its start (half-way) by goal B (reached in
-    5 s), a goal naming an unknown variable rejected, goal C sent at 12 s cancelled 1 s after its start.
-    Each step waits on the mission's answer to the one before (a loaded machine delays goals)."""
+    """§7.1.1: goal A (4 s) sent at 2 s, preempted 2 s after its start (half-way) by goal B (a world pose
+    of the end effector, reached in 5 s), a goal naming an unknown variable rejected, goal C sent at 12 s
+    cancelled 1 s after its start. Each step waits on the mission's answer to the one before (a loaded
+    machine delays goals)."""
     require_built_workspace()
     scenario = SCENARIOS / "7.1.1.yaml"
     x0, y0 = 3.9355752458347397, 3.6820888817035087
@@ -130,7 +147,7 @@ def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: P
         operator.wait_until(2.0, process, deadline)
         a = operator.send("a", ["q_t1", "q_t2"], [4.0], [x0 + 1.0, y0 - 0.6])
         operator.wait_until(operator.started("a", process, deadline) + 2.0, process, deadline)
-        b = operator.send("b", ["q_t1", "q_t2"], [5.0], [x0 + 0.3, y0 + 0.4])
+        b = operator.send("b", [], [5.0], [], [_planar_pose(x0 + 0.3, y0 + 0.4, HEADING)])
         unknown = operator.send("unknown", ["q_z9"], [1.0], [0.0])
         result_a, result_b = operator.result(a), operator.result(b)
         operator.wait_until(12.0, process, deadline)
@@ -145,7 +162,9 @@ def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: P
     assert [r.outcome for r in results] == ["preempted", "succeeded", "canceled"], [r.message for r in results]
     assert result_b.status == 4 and result_c.status == 5 and result_a.status == 6   # SUCCEEDED, CANCELED, ABORTED
     feedback = [f for name in "abc" for f in operator.feedback[name]]
-    assert all(f.variables == ["q_t1", "q_t2"] for f in feedback) and not operator.feedback["unknown"]
+    assert all(f.variables == ["q_t1", "q_t2"] for name in "ac" for f in operator.feedback[name])
+    assert all(f.variables == ["q_t1", "q_t2", "q_t3"] for f in operator.feedback["b"])   # a pose: x, y, heading
+    assert not operator.feedback["unknown"]
     assert all(f.systems[0].state_name == "stationary" for f in feedback)
     assert operator.feedback["b"][-1].progress > 1.0 - 1e-9 and operator.feedback["a"][-1].progress < 1.0
 
@@ -163,7 +182,7 @@ def test_goals_are_reached_preempted_smoothly_cancelled_and_rejected(tmp_path: P
     # B reached within its duration: the recorded end effector at its end.
     b_end = started[1] + 5.0
     k = int(np.argmin(np.abs(times - b_end)))
-    assert np.abs(effector[k, :2] - [x0 + 0.3, y0 + 0.4]).max() <= REACHED_ERROR_M, effector[k]
+    assert np.abs(effector[k] - [x0 + 0.3, y0 + 0.4, HEADING]).max() <= REACHED_ERROR_M, effector[k]
     # The preemption: no step in the arm's velocities, against the step an abrupt switch into B (at rest) makes.
     arm = np.column_stack([joints[n] for n in ARM])
     before = (times > started[1] - 0.05) & (times <= started[1])

@@ -29,6 +29,7 @@ on a side its limits leave open (a vehicle's travel along an inertial axis).
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
@@ -99,6 +100,21 @@ def _parent_link(built: BuiltScene, base: str) -> str:
     chain, _, k = base.partition(":")
     k = k or str(built.scene.chain(chain).dof)
     return f"{chain}_base" if k == "0" else f"{chain}_link_{k}"
+
+
+def frame_pose(built: BuiltScene, frame: str) -> np.ndarray | None:
+    """Pose (4×4, world) of the URDF frame ``frame`` now: ``world`` (or ''), ``<chain>_base`` (the chain's
+    base frame) or ``<chain>_link_<k>`` (the scene's link k of the chain); None for any other name."""
+    if frame in ("", WORLD_LINK):
+        return np.eye(4)
+    chains = set(built.scene.chain_names)
+    base = re.fullmatch(r"(.+)_base", frame)
+    if base and base.group(1) in chains:
+        return built.scene.base_pose(base.group(1))
+    link = re.fullmatch(r"(.+)_link_(\d+)", frame)
+    if link and link.group(1) in chains and 1 <= int(link.group(2)) <= built.scene.chain(link.group(1)).dof:
+        return built.scene.link_pose(f"{link.group(1)}:{link.group(2)}")
+    return None
 
 
 def robot_description(built: BuiltScene) -> str:

@@ -72,8 +72,8 @@ def test_stale_future_and_fast_commands_are_refused(stamp: float, rates: dict, r
 
 def test_the_mission_refuses_a_bad_frame_a_non_finite_twist_and_a_held_task() -> None:
     mission = _mission()
-    with pytest.raises(ServoError, match="frame_id 'm1_link_3': twists are given in 'world'"):
-        mission.servo_command(1.0, None, "m1_link_3", (0.1, 0.0, 0.0), (0.0, 0.0, 0.0))
+    with pytest.raises(ServoError, match="frame_id 'camera' is not world or a link of the robot description"):
+        mission.servo_command(1.0, None, "camera", (0.1, 0.0, 0.0), (0.0, 0.0, 0.0))
     with pytest.raises(ServoError, match="finite"):
         mission.servo_command(1.0, None, "world", (math.nan, 0.0, 0.0), (0.0, 0.0, 0.0))
     mission.hold(1.0)
@@ -105,3 +105,13 @@ def test_a_servoed_object_held_by_two_arms_moves_along_the_twist_and_the_grasps_
     assert moved == pytest.approx(0.05 * 2.0, rel=0.02)
     assert max(grasp_errors) <= 1e-3
     assert not stepper.supervisor.servo.active and x[29.0] == pytest.approx(x[28.6], abs=1e-12)   # held
+
+
+def test_a_twist_in_a_link_frame_is_turned_into_world_axes() -> None:
+    """0.1 m/s along the x axis of §7.1.1's first arm link is 0.1 m/s along that axis in the world."""
+    mission = _mission()
+    axis = mission.scene.link_pose("m1:1")[:2, 0]
+    mission.servo_command(0.0, None, "m1_link_1", (0.1, 0.0, 0.0), (0.0, 0.0, 0.0))
+    target = mission.servo.target
+    np.testing.assert_allclose([target["q_t1"], target["q_t2"], target["q_t3"]], [*(0.1 * axis), 0.0], atol=1e-12)
+    assert abs(axis[1]) > 0.1                                     # the link is turned: a real rotation

@@ -9,7 +9,7 @@ import pytest
 
 from uvms_core.scenario import load_scenario, parse_scenario, resolve_scenario_file
 from uvms_mission.mission_core import MissionSupervisor
-from uvms_mission.task_goal import REJECTIONS, GoalRejected, GoalTracker, TaskGoal, check_goal
+from uvms_mission.task_goal import REJECTIONS, GoalRejected, GoalTracker, TaskGoal, check_goal, pose_goal
 
 SCENARIOS = resolve_scenario_file("package://uvms_core/scenarios")
 LIBRARY = [resolve_scenario_file("package://uvms_core/chains")]
@@ -49,6 +49,16 @@ REJECTED = [
     ("out_of_reach", lambda m, x: TaskGoal(("q_t1",), (1.0,), ((x + 6.0,),)), "the circuits do not close"),
     ("out_of_reach", lambda m, x: TaskGoal(("q_t1",), (1.0, 2.0), ((x,), (x + 6.0,))), "waypoint 2 of 2"),
 ]
+
+
+def _pose(x: float, y: float, heading: float) -> np.ndarray:
+    """A planar pose (4×4): at (x, y) m, turned ``heading`` rad about z."""
+    c, s = math.cos(heading), math.sin(heading)
+    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
+REJECTED.append(("unknown_frame", lambda m, x: pose_goal(m, "camera", (1.0,), (_pose(x, 0.0, 0.0),)),
+                 "frame_id 'camera' is not world or a link of the robot description"))
 
 
 @pytest.mark.parametrize("rejection, build, reason", REJECTED, ids=[f"{r}-{i}" for i, (r, _, _) in enumerate(REJECTED)])
@@ -158,3 +168,37 @@ def test_the_tracker_reports_progress_and_ends_later_by_a_hold() -> None:
     assert (tracker.last_error, tracker.max_error) == (0.001, 0.003)
     tracker.delay(1.5)
     assert not tracker.reached(6.0) and tracker.reached(7.5)
+
+
+def test_a_pose_goal_is_the_task_chain_coordinates_of_the_pose() -> None:
+    """§7.1.1's task chain is (x, y, heading) of the end effector: a world pose maps to them, a pose in
+    the first arm link's frame is placed there first, and a heading is unwrapped next to the current."""
+    mission = _mission()
+    x0 = _initial(mission)
+    world = pose_goal(mission, "world", (2.0,), (_pose(x0["q_t1"] + 0.3, x0["q_t2"] + 0.4, -3 * math.pi / 2),))
+    assert world.variables == ("q_t1", "q_t2", "q_t3")
+    np.testing.assert_allclose(world.positions[0], [x0["q_t1"] + 0.3, x0["q_t2"] + 0.4, math.pi / 2], atol=1e-12)
+    link = mission.scene.link_pose("m1:1")
+    local = pose_goal(mission, "m1_link_1", (2.0,), (_pose(0.5, 0.2, 0.1),))
+    placed = link @ _pose(0.5, 0.2, 0.1)
+    np.testing.assert_allclose(local.positions[0][:2], placed[:2, 3], atol=1e-12)
+    assert check_goal(world, mission, None) == 0.0
+    with pytest.raises(GoalRejected, match="not_finite"):
+        pose_goal(mission, "world", (2.0,), (_pose(math.nan, 0.0, 0.0),))
+
+
+def test_a_pose_goal_drives_only_the_coordinates_the_task_imposes() -> None:
+    """3d-ur5-stationary imposes the whole end-effector pose; a variant imposing its position only
+    takes the position of a pose goal and leaves the orientation to guidance."""
+    whole = MissionSupervisor(load_scenario(SCENARIOS / "3d-ur5-stationary.yaml"))
+    end = whole.scene.link_pose("t")
+    goal = pose_goal(whole, "", (1.0,), (end,))
+    names = ("q_t1", "q_t2", "q_t3", "q_t4", "q_t5", "q_t6")
+    assert goal.variables == names
+    np.testing.assert_allclose(goal.positions[0], [whole.built.positions()[n] for n in names], atol=1e-9)
+    text = (SCENARIOS / "3d-ur5-stationary.yaml").read_text().replace(
+        "primary: [q_t1, q_t2, q_t3, q_t4, q_t5, q_t6]", "primary: [q_t1, q_t2, q_t3]")
+    position = MissionSupervisor(parse_scenario(text, str(SCENARIOS / "variant.yaml"), LIBRARY))
+    goal = pose_goal(position, "world", (1.0,), (end,))
+    assert goal.variables == ("q_t1", "q_t2", "q_t3")
+    np.testing.assert_allclose(goal.positions[0], end[:3, 3], atol=1e-9)

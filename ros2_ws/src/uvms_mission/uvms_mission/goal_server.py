@@ -22,6 +22,7 @@ is one status on ``/diagnostics`` (values ``goal``: started or the outcome,
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -32,8 +33,9 @@ from rclpy.task import Future
 from uvms_msgs.action import ExecuteTask
 from uvms_msgs.msg import SystemOperatingState
 
+from uvms_core.poses import PoseError, matrix_from_pose
 from uvms_mission.mission_core import MissionSupervisor
-from uvms_mission.task_goal import GoalRejected, GoalTracker, TaskGoal, check_goal
+from uvms_mission.task_goal import GoalRejected, GoalTracker, TaskGoal, check_goal, pose_goal
 from uvms_ros import topics
 from uvms_ros.conversions import stamp_nanoseconds, time_message
 from uvms_ros.node_support import DiagnosticsReporter
@@ -53,11 +55,27 @@ class _Goal:
     next_feedback: float = 0.0
 
 
-def goal_from_request(request: ExecuteTask.Goal) -> TaskGoal:
-    """The library form of an action goal (a zero ``start`` stamp: the next tick)."""
+def goal_from_request(request: ExecuteTask.Goal, mission: MissionSupervisor) -> TaskGoal:
+    """The library form of an action goal: variables and positions, or poses in ``frame_id``
+    (:func:`~uvms_mission.task_goal.pose_goal`, on ``mission``'s scene now); a zero ``start`` stamp is
+    the next tick. :class:`GoalRejected` for a malformed goal."""
     start_ns = stamp_nanoseconds(request.start)
-    return TaskGoal.from_flat(list(request.variables), list(request.times), list(request.positions),
-                              request.generator, start_ns / NANOSECONDS_PER_SECOND if start_ns else None)
+    start = start_ns / NANOSECONDS_PER_SECOND if start_ns else None
+    if not request.poses:
+        return TaskGoal.from_flat(list(request.variables), list(request.times), list(request.positions),
+                                  request.generator, start)
+    if request.variables or request.positions:
+        raise GoalRejected("malformed", "a goal gives variables and positions, or poses, not both")
+    numbers = [value for pose in request.poses for value in (
+        pose.position.x, pose.position.y, pose.position.z,
+        pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w)]
+    if not all(math.isfinite(value) for value in numbers):
+        raise GoalRejected("not_finite", "poses must hold finite numbers")
+    try:
+        poses = [matrix_from_pose(pose) for pose in request.poses]
+    except PoseError as error:
+        raise GoalRejected("malformed", str(error)) from None
+    return pose_goal(mission, request.frame_id, list(request.times), poses, request.generator, start)
 
 
 def _goal_id(entry: _Goal) -> str:
@@ -94,7 +112,7 @@ class TaskGoalServer:
     def _on_request(self, request: ExecuteTask.Goal) -> GoalResponse:
         """Accept a goal that passes :func:`check_goal` now, else reject it with the reason on /diagnostics."""
         try:
-            check_goal(goal_from_request(request), self._mission, self._last_tick)
+            check_goal(goal_from_request(request, self._mission), self._mission, self._last_tick)
         except GoalRejected as rejected:
             self._diagnostics.report(DiagnosticsReporter.WARN, f"task goal rejected ({rejected})",
                                      {"rejection": rejected.rejection, "variables": " ".join(request.variables)})
@@ -103,7 +121,7 @@ class TaskGoalServer:
 
     async def _execute(self, handle: ServerGoalHandle) -> ExecuteTask.Result:
         """Queue an accepted goal for its tick; the result is set when it ends."""
-        entry = _Goal(handle, goal_from_request(handle.request))
+        entry = _Goal(handle, goal_from_request(handle.request, self._mission))
         if self._closed:
             self._finish(entry, "aborted", self._closed)
         else:

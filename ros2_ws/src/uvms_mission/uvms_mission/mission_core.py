@@ -48,11 +48,12 @@ from uvms_core.reconfiguration import (
     mount_poses,
     remove_runtime_chain,
 )
+from uvms_core.robot_description import frame_pose
 from uvms_core.scenario import MEASURES, WORLD, Scenario, ScenarioError
 from uvms_core.scene_builder import BuiltScene, build_scene
 from uvms_core.scene_geometry import task_chain
 from uvms_mission.operating_states import ChainChange, ModelUpdate, OperatingStateMachine
-from uvms_mission.servo import SERVO_FRAME, ServoError, ServoLimits, TwistServo, twist_rates
+from uvms_mission.servo import ServoError, ServoLimits, TwistServo, twist_rates
 from uvms_mission.task import SwitchingMode, Task, TickTable
 from uvms_mission.task_goal import GoalTracker, TaskGoal, check_goal, goal_generators
 from uvms_mission.trajectories import TrajectorySample
@@ -358,13 +359,17 @@ class MissionSupervisor:
 
     def servo_command(self, now: float, stamp: float | None, frame: str, linear: Sequence[float],
                       angular: Sequence[float]) -> None:
-        """A twist of the task chain's end frame (m/s, rad/s, in ``frame``) for the servo, at task time
+        """A twist of the task chain's end frame (m/s at its origin, rad/s; its axes those of ``frame``, a
+        frame of :func:`~uvms_core.robot_description.frame_pose` where it is now) for the servo, at task time
         ``now`` (s), stamped ``stamp`` (None: now); :class:`~uvms_mission.servo.ServoError` with the reason
         when refused (see :mod:`uvms_mission.servo`). Applied from the next :meth:`servo_tick`."""
-        if frame not in ("", SERVO_FRAME):
-            raise ServoError(f"frame_id {frame!r}: twists are given in {SERVO_FRAME!r}")
         if not all(math.isfinite(x) for x in [*linear, *angular, *([stamp] if stamp is not None else [])]):
             raise ServoError("the twist and its stamp must be finite numbers")
+        placed = frame_pose(self.built, frame)
+        if placed is None:
+            raise ServoError(f"frame_id {frame!r} is not world or a link of the robot description "
+                             "(<chain>_base, <chain>_link_<k>)")
+        linear, angular = placed[:3, :3] @ np.asarray(linear, float), placed[:3, :3] @ np.asarray(angular, float)
         if self.task.held_since is not None:
             raise ServoError("the task is held (uvms/resume first)")
         chain = task_chain(self.built)

@@ -58,12 +58,13 @@ states, or release it (empty state); the weakest condition of the system
 refused with the reason while a guard holds on the system for another state,
 applied at the next tick with an OK diagnostic.
 
-Servo: ``/uvms/servo_twist`` (``geometry_msgs/TwistStamped``, frame
-``world``, the velocity of the task chain's end frame at its origin: the end
-effector, or the object of a closed chain) drives the task's variables
+Servo: ``/uvms/servo_twist`` (``geometry_msgs/TwistStamped``, in the axes of
+``frame_id``: world or a robot-description link; the velocity of the task
+chain's end frame at its origin: the end effector, or the object of a
+closed chain) drives the task's variables
 through the task chain's screws (:mod:`uvms_mission.servo`): rates shaped at
 ``servo_max_acceleration``, a command above ``servo_max_velocity``, stamped
-more than ``servo_timeout`` s off the node's clock, non-finite, in another
+more than ``servo_timeout`` s off the node's clock, non-finite, in an unknown
 frame, while held or while a goal runs, refused with a WARN; without a
 command for ``servo_timeout`` s the servo decelerates to a hold. A stamp's age
 is read on the node's clock (sim time in lockstep); a zero stamp counts as

@@ -1,8 +1,9 @@
 """Servoing the task from a streamed twist of the end effector or the object (no ROS).
 
 A twist command ``(v_P, ω)`` is the velocity of the task chain's end frame
-(the end effector, or the grasped object of a closed chain), in the world
-frame, at that frame's origin P. In the scene's screw formulation (thesis
+(the end effector, or the grasped object of a closed chain) at that frame's
+origin P, in world axes (the mission turns a twist given in another frame's
+axes into them). In the scene's screw formulation (thesis
 §3.2, Eqs. A.4–A.5) the twist about the world origin is
 
     $ = [ω; v_P − ω × p_P]
@@ -37,9 +38,6 @@ from uvms_core.errors import UvmsError
 from uvms_core.kinematics.scene import Scene
 from uvms_mission.trajectories import TrajectoryGenerator, TrajectorySample
 from uvms_mission.trajectories.base import Evaluation, FloatArray
-
-SERVO_FRAME = "world"
-"""The frame a twist command is given in (an empty ``frame_id`` means it too)."""
 
 
 class ServoError(UvmsError, ValueError):

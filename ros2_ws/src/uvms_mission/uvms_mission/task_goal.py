@@ -34,8 +34,11 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 import numpy as np
 
 from uvms_core.errors import UvmsError
+from uvms_core.kinematics.screws import inverse_transform, wrap_angle
 from uvms_core.lockstep import tick_count
+from uvms_core.robot_description import frame_pose
 from uvms_core.scene_builder import CLOSURE_TOLERANCE, close_circuits
+from uvms_core.scene_geometry import task_chain
 from uvms_mission.trajectories import (
     LinearPoly,
     SequenceGenerator,
@@ -52,11 +55,12 @@ GOAL_GENERATORS = ("linear_poly", "spline", "sequence")
 """Generators a goal may name: quintic rest-to-rest per segment, clamped cubic spline, quintic
 segments passing the inner waypoints (as in a scenario file)."""
 
-REJECTIONS = ("malformed", "unknown_variable", "not_imposed", "not_finite", "out_of_reach", "in_the_past",
-              "after_the_run")
+REJECTIONS = ("malformed", "unknown_variable", "unknown_frame", "not_imposed", "not_finite", "out_of_reach",
+              "in_the_past", "after_the_run")
 """Why a goal is rejected: its form (sizes, times, generator), a variable the scenario does not have,
-a variable the task does not impose now, a non-finite number, a waypoint the UVMS cannot reach, a
-start before the mission's last tick, an end after the run's."""
+a frame the robot description does not have, a variable the task does not impose now, a non-finite
+number, a waypoint the UVMS cannot reach, a start before the mission's last tick, an end after the
+run's."""
 
 
 class GoalRejected(UvmsError, ValueError):
@@ -109,6 +113,42 @@ class TaskGoal:
     def duration(self) -> float:
         """Time (s) from the goal's start to its last waypoint."""
         return self.times[-1]
+
+
+def pose_goal(mission: MissionSupervisor, frame: str, times: Sequence[float], poses: Sequence[np.ndarray],
+              generator: str = "", start: float | None = None) -> TaskGoal:
+    """The goal that takes the task chain's end frame through ``poses`` (4×4, in ``frame`` where it is now)
+    at ``times``: each pose in the world, ``T_w = T_frame T``, mapped to the task chain's coordinates by
+    its inverse map (thesis §A.3.2, as for the closure coordinates of Eq. 7.3), angles on the branch
+    nearest the current ones. The goal drives the task chain's primary variables; coordinates the task
+    leaves free (an orientation) are not imposed. :class:`GoalRejected` for an unknown frame, a scene
+    without a task chain, or a non-finite pose."""
+    if len(poses) != len(times):
+        raise GoalRejected("malformed", f"{len(poses)} poses for {len(times)} times")
+    if not all(np.all(np.isfinite(pose)) for pose in poses):
+        raise GoalRejected("not_finite", "poses must hold finite numbers")
+    chain = task_chain(mission.built)
+    if chain is None:
+        raise GoalRejected("malformed", "the scene has no task chain to take poses")
+    placed = frame_pose(mission.built, frame)
+    if placed is None:
+        raise GoalRejected("unknown_frame", f"frame_id {frame!r} is not world or a link of the robot description "
+                                            "(<chain>_base, <chain>_link_<k>)")
+    scene = mission.scene
+    inverse = scene.chain(chain).inverse
+    if inverse is None:
+        raise GoalRejected("malformed", f"task chain {chain!r} has no inverse map to take poses")
+    names = next(c.spec.variables for c in mission.scenario.chains if c.name == chain)
+    part = scene.chain_slice(chain)
+    current, revolute = scene.positions[part], scene.revolute_mask[part]
+    base = inverse_transform(scene.base_pose(chain))
+    rows = []
+    for pose in poses:
+        q = inverse(base @ placed @ pose)
+        rows.append(np.where(revolute, current + wrap_angle(q - current), q))
+    keep = [k for k, name in enumerate(names) if name in mission.primary]
+    return TaskGoal(tuple(names[k] for k in keep), tuple(float(t) for t in times),
+                    tuple(tuple(float(row[k]) for k in keep) for row in rows), generator or "linear_poly", start)
 
 
 def check_goal(goal: TaskGoal, mission: MissionSupervisor, last_tick: float | None) -> float:
