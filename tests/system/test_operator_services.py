@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -41,20 +42,29 @@ def test_the_supervisor_samples_the_held_task_and_the_resumed_one() -> None:
     assert later.positions[index] == pytest.approx(path.at(9.0 - 3.0).position, abs=1e-9)
 
 
-@pytest.mark.dds
-def test_hold_and_resume_over_dds_stop_the_arm_and_go_on_where_it_stopped(tmp_path: Path) -> None:
-    """The main job on the session's domain (``--domain env``); this process calls the services at
-    sim times it reads from ``/clock``."""
+def _operator() -> tuple[Any, list[float]]:
+    """An rclpy node ``operator`` (rclpy initialised here) and the sim time it reads from ``/clock``
+    (``now[0]``, s)."""
     require_built_workspace()
     import rclpy
     from rosgraph_msgs.msg import Clock
-    from std_srvs.srv import Trigger
 
     rclpy.init()
     node = rclpy.create_node("operator")
     now = [0.0]
     node.create_subscription(Clock, topics.CLOCK, lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
                              topics.live_stream_qos())
+    return node, now
+
+
+@pytest.mark.dds
+def test_hold_and_resume_over_dds_stop_the_arm_and_go_on_where_it_stopped(tmp_path: Path) -> None:
+    """The main job on the session's domain (``--domain env``); this process calls the services at
+    sim times it reads from ``/clock``."""
+    import rclpy
+    from std_srvs.srv import Trigger
+
+    node, now = _operator()
     hold, resume = (node.create_client(Trigger, name) for name in (topics.HOLD_SERVICE, topics.RESUME_SERVICE))
     answers = []
     with job_beside(node, SCENARIO, tmp_path) as process:
@@ -109,16 +119,10 @@ def test_an_operating_state_request_moves_the_vehicle_in_and_a_release_stops_it(
     """7.1.2b-hybrid, whose vehicle the guards keep stationary until 7 s: ``uvms1`` kept mobile at 1 s, a
     state the scenario does not have refused, ``uvms1`` released at 4 s. Read from the bag: the recorded
     vehicle moves from the request on and is at rest again after the release."""
-    require_built_workspace()
     import rclpy
-    from rosgraph_msgs.msg import Clock
     from uvms_msgs.srv import SetOperatingState
 
-    rclpy.init()
-    node = rclpy.create_node("operator")
-    now = [0.0]
-    node.create_subscription(Clock, topics.CLOCK, lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
-                             topics.live_stream_qos())
+    node, now = _operator()
     client = node.create_client(SetOperatingState, topics.SET_OPERATING_STATE_SERVICE)
     answers = []
     scenario = SCENARIO.with_name("7.1.2b-hybrid.yaml")

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -49,7 +49,30 @@ from uvms_mission.trajectories import (
 )
 
 if TYPE_CHECKING:
-    from uvms_mission.mission_core import MissionSupervisor
+    from uvms_core.kinematics.scene import Scene
+    from uvms_core.scenario import Scenario
+    from uvms_core.scene_builder import BuiltScene
+
+
+class GoalScene(Protocol):
+    """What the goal checks read of the mission (:class:`~uvms_mission.mission_core.MissionSupervisor`):
+    its scene as observed at the last tick and the model in force."""
+
+    scenario: Scenario
+    built: BuiltScene
+    scene: Scene
+    step: float
+
+    @property
+    def variables(self) -> list[str]:
+        """Scenario names of the scene's variables in column order."""
+
+    @property
+    def primary(self) -> tuple[str, ...]:
+        """Primary variables of the model in force."""
+
+    def movable_variables(self) -> list[str]:
+        """Variables a reach check may solve."""
 
 GOAL_GENERATORS = ("linear_poly", "spline", "sequence")
 """Generators a goal may name: quintic rest-to-rest per segment, clamped cubic spline, quintic
@@ -115,7 +138,7 @@ class TaskGoal:
         return self.times[-1]
 
 
-def pose_goal(mission: MissionSupervisor, frame: str, times: Sequence[float], poses: Sequence[np.ndarray],
+def pose_goal(mission: GoalScene, frame: str, times: Sequence[float], poses: Sequence[np.ndarray],
               generator: str = "", start: float | None = None) -> TaskGoal:
     """The goal that takes the task chain's end frame through ``poses`` (4×4, in ``frame`` where it is now)
     at ``times``: each pose in the world, ``T_w = T_frame T``, mapped to the task chain's coordinates by
@@ -151,7 +174,7 @@ def pose_goal(mission: MissionSupervisor, frame: str, times: Sequence[float], po
                     tuple(tuple(float(row[k]) for k in keep) for row in rows), generator or "linear_poly", start)
 
 
-def check_goal(goal: TaskGoal, mission: MissionSupervisor, last_tick: float | None) -> float:
+def check_goal(goal: TaskGoal, mission: GoalScene, last_tick: float | None) -> float:
     """The task time (s) ``goal`` starts at, or :class:`GoalRejected` with the first reason that refuses it.
 
     ``last_tick``: task time (s) of the last tick the mission ran (None before the first); a goal
@@ -206,7 +229,7 @@ def _check_times(goal: TaskGoal) -> None:
         previous = time
 
 
-def reach_problem(mission: MissionSupervisor, final: Mapping[str, float]) -> str:
+def reach_problem(mission: GoalScene, final: Mapping[str, float]) -> str:
     """Why the scene cannot hold the waypoint ``final`` (scenario names, m or rad), '' when it can.
 
     Sets ``final`` on the mission's scene, closes every circuit over the free variables (those the
