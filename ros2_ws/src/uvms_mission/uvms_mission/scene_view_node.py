@@ -167,17 +167,23 @@ class SceneViewNode(CountingNode):
         self._desired = StampedStream(TaskReference)
         self._markers_pub = self.create_publisher(MarkerArray, topics.SCENE_MARKERS, topics.stream_qos())
         description_pub = self.create_publisher(String, topics.ROBOT_DESCRIPTION, topics.latched_qos())
+        # The inputs are subscribed once the recorders matched the outputs: the sim, which waits for the
+        # view's joint-state subscription before t = 0, then also waits for that match, and a short run
+        # cannot end before the view's first messages can be recorded.
         self._gate = StartGate(self, [(self._markers_pub, recorders), (description_pub, recorders),
-                                      (self.diagnostics.publisher, recorders)])
+                                      (self.diagnostics.publisher, recorders)], on_open=self._subscribe)
         self.diagnostics.gate = self._gate
+        self._gate.publish(description_pub, String(data=robot_description(built)))
+        self.get_logger().info(f"scene of {built.scenario.spec.name!r} on {self._markers_pub.topic_name} at "
+                               f"{rate:g} Hz of stamps, frame {self._frame_id!r}")
+
+    def _subscribe(self) -> None:
+        """The view's inputs: joint states and task reference (raw, from their owners), obstacles."""
         OwnedSubscription(self, self.diagnostics, JointState, topics.JOINT_STATES, self._on_joint_states,
                           topics.live_stream_qos(), raw=True)
         OwnedSubscription(self, self.diagnostics, TaskReference, topics.TASK_REFERENCE, self._on_desired,
                           topics.live_stream_qos(), raw=True)
         self.create_subscription(Environment, topics.ENVIRONMENT, self._on_environment, topics.latched_qos())
-        self._gate.publish(description_pub, String(data=robot_description(built)))
-        self.get_logger().info(f"scene of {built.scenario.spec.name!r} on {self._markers_pub.topic_name} at "
-                               f"{rate:g} Hz of stamps, frame {self._frame_id!r}")
 
     def _refused(self, topic: str, msg: object, arrays: Sequence[str]) -> bool:
         """True (with a WARN) when an array of ``msg`` is longer than the scene's variables."""

@@ -355,10 +355,14 @@ class StartGate:
     them and stays open for the rest of the run (a subscriber leaving later
     does not stop the node). While closed it polls every ``poll_period`` s and
     logs once, after ``warn_after`` s of wall time, which counts are missing.
+    ``on_open`` is called once the gate opens (at once when nothing is expected):
+    an observer makes its input subscriptions there, so that a run which waits
+    for its subscriptions (the sim's ``expected_subscribers``) waits for its
+    recorder match too.
     """
 
     def __init__(self, node: Node, expected: Sequence[tuple[Publisher, int]], poll_period: float = 0.01,
-                 warn_after: float = 5.0) -> None:
+                 warn_after: float = 5.0, on_open: Callable[[], None] | None = None) -> None:
         self._node = node
         self._expected = [(publisher, count) for publisher, count in expected if count > 0]
         self._queue: list[tuple[Publisher, Any]] = []
@@ -366,9 +370,12 @@ class StartGate:
         self._warn_after = warn_after
         self._warned = False
         self._open = not self._expected
+        self._on_open = on_open
         # Wall-time polling: under use_sim_time a node timer would wait for /clock, which waits for this gate.
         self._timer = None if self._open else node.create_timer(poll_period, self._poll,
                                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self._open and on_open is not None:
+            on_open()
 
     @property
     def is_open(self) -> bool:
@@ -399,3 +406,5 @@ class StartGate:
         queued, self._queue = self._queue, []
         for publisher, message in queued:
             publisher.publish(message)
+        if self._on_open is not None:
+            self._on_open()
