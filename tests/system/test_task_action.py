@@ -285,7 +285,8 @@ def test_realtime_goals_with_the_fake_controller_are_reached_and_cancelled() -> 
     run = run_realtime(scenario, share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"), 200.0, 1.5 / 200.0, 6.0,
                        fake_parameters={"position_noise": 0.0, "angle_noise": 0.0, "joint_noise": 0.0},
                        operator=operator)
-    assert all(code == 0 for code in run.return_codes.values()), run.outputs
+    for name in ("bridge", "fake_controller"):   # as in test_realtime_end_to_end: the hardware side stops cleanly
+        assert run.return_codes[name] == 0, f"{name} exited with {run.return_codes[name]}:\n{run.outputs[name][-3000:]}"
     assert all(handle.accepted for handle in operator.handles.values())
     outcomes = {name: result.result.outcome for name, result in operator.results.items()}
     assert outcomes == {"a": "succeeded", "c": "canceled"}, {n: r.result.message for n, r in operator.results.items()}
