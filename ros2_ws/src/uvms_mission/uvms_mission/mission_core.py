@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Mapping, Sequence
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -346,7 +346,7 @@ class MissionSupervisor:
         <uvms_mission.task.Task.set_goal>`)."""
         check_goal(replace(goal, start=None), self, t - self.step)
         self.servo.stop()
-        reference = {v: TrajectorySample(*self._reference(v, t)) for v in goal.variables}
+        reference = self._references(goal.variables, t)
         self.task.set_goal(t, goal_generators(goal, t, reference))
         self._tabulate(t)
         return GoalTracker(goal, t, t + goal.duration)
@@ -388,24 +388,26 @@ class MissionSupervisor:
         <uvms_mission.task.Task.set_servo>`), tabulated over the next step only; True when the task changed."""
         if not self.servo.active:
             return False
-        reference = {v: TrajectorySample(*self._reference(v, t)) for v in self.servo.target}
+        reference = self._references(self.servo.target, t)
         generators = self.servo.generators(t, reference, self.scenario.spec.time.duration)
         self.task.set_servo(generators)
         self._tabulate(t, ticks=2 if generators else None)
         return True
 
-    def _reference(self, variable: str, t: float) -> tuple[float, float]:
-        """(q_d, q̇_d) of primary ``variable`` at ``t`` (s)."""
+    def _references(self, names: Iterable[str], t: float) -> dict[str, TrajectorySample]:
+        """(q_d, q̇_d) of primary ``names`` at ``t`` (s), from one evaluation of the task table."""
         positions, velocities = self.table.at(t)
-        k = self.table.names.index(variable)
-        return float(positions[k]), float(velocities[k])
+        row = {v: k for k, v in enumerate(self.table.names)}
+        return {v: TrajectorySample(float(positions[row[v]]), float(velocities[row[v]])) for v in names}
 
     def task_errors(self, names: Sequence[str], t: float) -> np.ndarray:
         """``e = q_d(t) − q_a`` of primary ``names`` (m or rad, angles wrapped) on the scene set by
         :meth:`observe`: a hardware variable's measured value, a virtual one's closure coordinate
         (its chain's actual pose, thesis Eq. 7.3)."""
-        desired = np.array([self._reference(v, t)[0] for v in names])
+        reference = self._references(names, t)
+        desired = np.array([reference[v].position for v in names])
         actual = np.empty(len(names))
+        positions = self.scene.positions   # a copy, once
         closed: dict[str, np.ndarray] = {}
         for k, name in enumerate(names):
             chain = self.built.scene_name[name].partition(".")[0]
@@ -416,7 +418,7 @@ class MissionSupervisor:
                 start = self.scene.chain_slice(chain).start or 0
                 actual[k] = closed[chain][column - start]
             else:
-                actual[k] = self.scene.positions[column]
+                actual[k] = positions[column]
         errors = desired - actual
         revolute = self.scene.revolute_mask[[self._columns[n] for n in names]]
         errors[revolute] = wrap_angle(errors[revolute])
