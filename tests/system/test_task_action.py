@@ -31,6 +31,10 @@ JUMP_RATIO = 10.0      # a preemption's largest velocity change per tick, at lea
 REACHED_ERROR_M = 2e-3
 STOPPED_WITHIN_S = 0.2
 AT_REST = 1e-3         # m/s or rad/s: the largest joint speed of a scene that stopped
+REALTIME_JUMP_RATIO = 5.0   # realtime: the same, above the loop's own jitter (see the realtime test)
+SWITCH_OVER_JITTER = 1.5    # realtime: a preemption's largest velocity change against the loop's own
+STALE_TIMEOUT_S = 0.05  # realtime: joint states this old make guidance hold (a goal's start costs the mission
+                        # some ms of its tick; 1.5 ticks, the benchmark's setting, would hold on it)
 
 HEADING = 1.57079632   # rad: §7.1.1's end-effector heading, kept
 
@@ -225,14 +229,17 @@ def test_a_goal_towards_the_elbow_singularity_makes_the_vehicle_join(tmp_path: P
 
 
 class RealtimeGoals:
-    """On a realtime run: goal A 1.5 s after the first tick (the end effector's height q_t3 moved in 1.5 s),
-    then goal C (down 2 cm in 2 s) cancelled 0.6 s after it was sent; keeps each goal's handle and result."""
+    """On a realtime §7.1.1 run: pose goal A 1.0 s after the first tick, preempted half-way by pose goal B;
+    once B ended, goal C, cancelled 0.6 s after it was sent. Keeps each goal's handle, feedback and result;
+    each step waits for the mission's answer to the one before (a loaded machine's task time lags)."""
 
-    A_AT, CANCEL_AFTER = 1.5, 0.6
+    A_AT, CANCEL_AFTER = 1.0, 0.6
+    DURATIONS = {"a": 2.0, "b": 2.5, "c": 2.0}
 
-    def __init__(self, target_a: float, target_c: float) -> None:
-        self.targets = {"a": target_a, "c": target_c}
+    def __init__(self, poses: dict[str, Any]) -> None:
+        self.poses = poses
         self.handles: dict[str, Any] = {}
+        self.feedback: dict[str, list[Any]] = {}
         self.results: dict[str, Any] = {}
 
     def attach(self, node: Any) -> None:
@@ -244,68 +251,121 @@ class RealtimeGoals:
         self.client = ActionClient(node, ExecuteTask, topics.EXECUTE_TASK_ACTION)
 
     @staticmethod
-    def _wait(future: Any, timeout: float = 30.0) -> Any:
+    def _wait(until: Any, timeout: float = 30.0) -> None:
         deadline = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < deadline:
+        while not until() and time.monotonic() < deadline:
             time.sleep(0.002)
-        return future.result()
 
-    def _send(self, name: str, duration: float) -> None:
-        goal = self.ExecuteTask.Goal(variables=["q_t3"], times=[duration], positions=[self.targets[name]])
-        self.handles[name] = self._wait(self.client.send_goal_async(goal))
+    def _send(self, name: str) -> None:
+        goal = self.ExecuteTask.Goal(times=[self.DURATIONS[name]], poses=[self.poses[name]], frame_id="world")
+        received = self.feedback.setdefault(name, [])
+        future = self.client.send_goal_async(goal, feedback_callback=lambda m: received.append(m.feedback))
+        self._wait(future.done)
+        self.handles[name] = future.result()
+
+    def _result(self, name: str) -> None:
+        future = self.handles[name].get_result_async()
+        self._wait(future.done)
+        self.results[name] = future.result()
+
+    def started(self, name: str) -> float:
+        """Task time (s) goal ``name`` started at: the stamp of its first feedback (sent at its start)."""
+        stamp = self.feedback[name][0].stamp
+        return stamp.sec + stamp.nanosec * 1e-9
 
     def act(self, first_tick: float) -> None:
-        """Send A; once A ended, send C and cancel it 0.6 s later; then let the run go on 1 s (the task
-        time of a loaded machine lags the wall clock, so each step waits for the one before)."""
+        """A, B half-way through A, C after B, C's cancel; then 1 s more of the run."""
         assert self.client.wait_for_server(timeout_sec=10)
         time.sleep(max(0.0, first_tick + self.A_AT - time.monotonic()))
-        self._send("a", 1.5)
-        self.results["a"] = self._wait(self.handles["a"].get_result_async())
-        self._send("c", 2.0)
+        self._send("a")
+        self._wait(lambda: bool(self.feedback["a"]))
+        time.sleep(self.DURATIONS["a"] / 2)
+        self._send("b")
+        self._result("a")
+        self._result("b")
+        self._send("c")
         time.sleep(self.CANCEL_AFTER)
-        self._wait(self.handles["c"].cancel_goal_async())
-        self.results["c"] = self._wait(self.handles["c"].get_result_async())
+        future = self.handles["c"].cancel_goal_async()
+        self._wait(future.done)
+        self._result("c")
         time.sleep(1.0)
 
 
-def test_realtime_goals_with_the_fake_controller_are_reached_and_cancelled() -> None:
-    """BlueROV2 + arm, guidance at 200 Hz, the bridge and the fake controller (its rates and delays, its
-    noise off so that "stopped" can be read from single samples): goal A raises the end effector 3 cm in
-    1.5 s while the vehicle and q_t1, q_t2 follow the scenario, reached within 2 mm (the end effector from
-    the joint states the bridge published, over the 0.3 s after the goal's end); goal C is cancelled:
-    guidance's references of every joint stop within 0.2 s."""
+def _commanded_velocities(samples: list[Any], names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Task times (s: the bridge stamps tick k with k·Δt) and the velocities of ``names`` guidance commanded
+    (the Davies q̇ each reference carries, which the bridge sends the controller as feed-forward), one row
+    per tick (a reference sent again counts once)."""
+    columns = [samples[0].names.index(n) for n in names]
+    rows = {s.stamp_ns: [s.velocities[k] for k in columns] for s in samples}
+    stamps = sorted(rows)
+    return np.array(stamps) * 1e-9, np.array([rows[k] for k in stamps])
+
+
+def test_realtime_pose_goals_with_the_fake_controller_are_reached_preempted_and_cancelled() -> None:
+    """§7.1.1 in realtime at 200 Hz (``uvms_bridge/scenarios/7.1.1-realtime.yaml``: the thesis's scene with
+    gains for a loop through a controller) through the bridge (its default parameters, sequenced) and the
+    fake controller (its delays; arm joint states at the tick rate; noise off so that "stopped" can be read
+    from single samples).
+    Pose goal A is preempted half-way by pose goal B without a step in the commanded joint velocities;
+    B is reached within its duration (task error ≤ 2 mm, the end effector from the joint states the bridge
+    published from its end until C starts, at most 0.3 s); goal C is cancelled and guidance's references of
+    every joint stop within 0.2 s."""
     require_built_workspace()
     from uvms_bridge.realtime_run import run_realtime, share
     from uvms_core.scenario import resolve_scenario_file
 
-    scenario = "package://uvms_bridge/scenarios/bluerov2_5fn_arm.yaml"
+    scenario = "package://uvms_bridge/scenarios/7.1.1-realtime.yaml"
     built = build_scene(load_scenario(resolve_scenario_file(scenario)))
-    height = built.positions()["q_t3"]
-    operator = RealtimeGoals(height + 0.03, height + 0.01)   # the arm starts near its reach downwards
-    run = run_realtime(scenario, share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"), 200.0, 1.5 / 200.0, 6.0,
-                       fake_parameters={"position_noise": 0.0, "angle_noise": 0.0, "joint_noise": 0.0},
+    x0, y0 = (built.positions()[n] for n in ("q_t1", "q_t2"))
+    targets = {"a": (x0 + 0.5, y0 + 0.25), "b": (x0 + 0.1, y0 + 0.35), "c": (x0 + 0.5, y0)}
+    operator = RealtimeGoals({name: _planar_pose(x, y, HEADING) for name, (x, y) in targets.items()})
+    run = run_realtime(scenario, share("uvms_bridge", "config/bridge.yaml"), 200.0, STALE_TIMEOUT_S, 3.0,
+                       fake_parameters={"position_noise": 0.0, "angle_noise": 0.0, "joint_noise": 0.0,
+                                        "joint_state_rate": 200.0},
+                       bridge_parameters={"guidance_topic": "/uvms/joint_states_sequenced", "expected_subscribers": 1},
                        operator=operator)
     for name in ("bridge", "fake_controller"):   # as in test_realtime_end_to_end: the hardware side stops cleanly
         assert run.return_codes[name] == 0, f"{name} exited with {run.return_codes[name]}:\n{run.outputs[name][-3000:]}"
     assert all(handle.accepted for handle in operator.handles.values())
     outcomes = {name: result.result.outcome for name, result in operator.results.items()}
-    assert outcomes == {"a": "succeeded", "c": "canceled"}, {n: r.result.message for n, r in operator.results.items()}
-    a_started = _applied_at(operator.results["a"].result.message) - 1.5      # "reached at t = …" minus its duration
+    assert outcomes == {"a": "preempted", "b": "succeeded", "c": "canceled"}, \
+        {n: r.result.message for n, r in operator.results.items()}
     virtual = {v for c in built.scenario.chains if c.virtual for v in c.spec.variables}
 
     def effector(sample: Any) -> np.ndarray:
         built.scene.set_positions({built.scene_name[n]: p for n, p in zip(sample.names, sample.positions)
                                    if n not in virtual})
-        return built.scene.closure_coordinates("t")[:3].copy()
+        return built.scene.closure_coordinates("t").copy()
 
-    t0 = run.actual[0].stamp_ns * 1e-9
-    reached = [effector(s) for s in run.actual if a_started + 1.5 <= s.stamp_ns * 1e-9 - t0 <= a_started + 1.8]
-    errors = [abs(pose[2] - operator.targets["a"]) for pose in reached]
+    b_end = operator.started("b") + RealtimeGoals.DURATIONS["b"]
+    c_start = operator.started("c")
+    reached = [effector(s) for s in run.actual if b_end <= s.stamp_ns * 1e-9 < min(b_end + 0.3, c_start)]
+    errors = [np.abs(pose - [*targets["b"], HEADING]).max() for pose in reached]
     assert reached and max(errors) <= REACHED_ERROR_M, max(errors)
+    assert operator.results["b"].result.final_error <= REACHED_ERROR_M
+
+    # The preemption: no step in the arm velocities guidance commanded. In realtime each tick's q_a is up
+    # to one controller period old, by how the two clocks fall; the CLIK term K_p (q_d − q_a) turns that
+    # into a tick-to-tick change of up to K_p Δt = 0.1 of the speed with no switch at all. So the switch's
+    # window is held to that jitter, measured during A in the same run, and to a fifth of the speed an
+    # abrupt switch would stop (a hold, zero velocity, would be such a step).
+    times, velocities = _commanded_velocities([s for s in run.references if all(n in s.names for n in ARM)], ARM)
+    switch = operator.started("b")
+    speed_at_switch = np.abs(velocities[(times > switch - 0.05) & (times <= switch)]).max()
+
+    def largest_change(first: float, last: float) -> float:
+        window = (times >= first) & (times <= last)
+        return float(np.abs(np.diff(velocities[window], axis=0)).max())
+
+    jitter = largest_change(operator.started("a") + 0.3, switch - 0.05)
+    change = largest_change(switch - 0.02, switch + 0.6)
+    assert change <= SWITCH_OVER_JITTER * jitter and change * REALTIME_JUMP_RATIO <= speed_at_switch, \
+        (change, jitter, speed_at_switch)
+
+    # The cancel: every joint's reference stops within 0.2 s of the tick the cancel applied at.
     cancelled_at = _applied_at(operator.results["c"].result.message)
-    held = [s for s in run.references if s.stamp_ns * 1e-9 - t0 > cancelled_at + STOPPED_WITHIN_S]
-    by_stamp = {s.stamp_ns: s.positions for s in held}          # a reference sent again counts once
-    stamps = np.array(sorted(by_stamp)) * 1e-9
-    positions = np.array([by_stamp[k] for k in sorted(by_stamp)])
+    held = {s.stamp_ns: s.positions for s in run.references if s.stamp_ns * 1e-9 > cancelled_at + STOPPED_WITHIN_S}
+    stamps = np.array(sorted(held)) * 1e-9
+    positions = np.array([held[k] for k in sorted(held)])
     speeds = np.abs(np.diff(positions, axis=0) / np.diff(stamps)[:, None])
     assert len(stamps) > 100 and speeds.max() < AT_REST, speeds.max()

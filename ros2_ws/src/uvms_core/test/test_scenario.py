@@ -143,3 +143,17 @@ def test_extends_missing_base_is_reported(tmp_path: Path) -> None:
     child = _write(tmp_path, "child.yaml", "extends: nowhere.yaml\n")
     with pytest.raises(ScenarioError, match=r"child.yaml:1: extends: base scenario nowhere.yaml: cannot read the file"):
         load_scenario(child, LIBRARY)
+
+
+def test_extends_takes_a_scenario_installed_with_a_package(tmp_path: Path) -> None:
+    child = _write(tmp_path, "child.yaml", "extends: package://uvms_core/scenarios/7.1.1.yaml\nname: child\n"
+                   "clik_gains: {q_t1: 20.0, q_t2: 20.0, q_t3: 20.0}\n")
+    scenario = load_scenario(child, LIBRARY)
+    assert scenario.spec.clik_gains == {"q_t1": 20.0, "q_t2": 20.0, "q_t3": 20.0}
+    assert scenario.spec.time.step == 0.01 and [c.name for c in scenario.chains] == ["v1", "m1", "t"]   # the base's
+
+
+def test_extends_names_a_package_url_inside_the_share_folder(tmp_path: Path) -> None:
+    child = _write(tmp_path, "child.yaml", "extends: package://uvms_core/../etc/passwd\n")
+    with pytest.raises(ScenarioError, match=r"child.yaml:1: extends: .*inside the package's share folder"):
+        load_scenario(child, LIBRARY)

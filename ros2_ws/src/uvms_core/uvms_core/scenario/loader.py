@@ -122,7 +122,12 @@ def _document(text: str, file: str, ancestors: frozenset[Path]) -> tuple[dict[st
         return data, own
     if not isinstance(parent, str) or not parent:
         raise ScenarioError(file, ("extends",), "extends names a scenario file path", lines.get(("extends",)))
-    parent_path = (Path(file).parent / parent).resolve()
+    # A package:// parent is a scenario installed with a package; any other path is relative to this file.
+    try:
+        parent_path = (resolve_scenario_file(parent) if parent.startswith(PACKAGE_PREFIX)
+                       else Path(file).parent / parent).resolve()
+    except ScenarioError as error:
+        raise ScenarioError(file, ("extends",), error.reason, lines.get(("extends",))) from None
     if parent_path in ancestors:
         raise ScenarioError(file, ("extends",), f"{parent} extends this file again (a cycle)", lines.get(("extends",)))
     if len(ancestors) >= MAX_EXTENDS_DEPTH:
