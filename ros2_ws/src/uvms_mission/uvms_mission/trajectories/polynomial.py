@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numpy.polynomial import polynomial as power_series  # imported now, not lazily in a tick
 from numpy.typing import ArrayLike, NDArray
 
 from uvms_mission.trajectories.base import (
@@ -90,8 +91,8 @@ class _PiecewisePolynomial:
     def __init__(self, knots: FloatArray, coefficients: FloatArray) -> None:
         self.knots = knots
         self.position = coefficients
-        self.velocity = np.polynomial.polynomial.polyder(coefficients, axis=1)
-        self.acceleration = np.polynomial.polynomial.polyder(self.velocity, axis=1)
+        self.velocity = power_series.polyder(coefficients, axis=1)
+        self.acceleration = power_series.polyder(self.velocity, axis=1)
 
     def evaluate(self, t: FloatArray) -> Evaluation:
         """Positions, velocities and accelerations at the 1-D times ``t``."""
@@ -133,7 +134,7 @@ def _dispatch(
     p = np.empty_like(t)
     v = np.empty_like(t)
     a = np.empty_like(t)
-    for i in np.unique(index):
+    for i in np.flatnonzero(np.bincount(index)):   # the pieces present (np.unique imports numpy.ma lazily)
         mask = index == i
         p[mask], v[mask], a[mask] = evaluators[i](t[mask])
     return p, v, a

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.polynomial import polynomial as power_series  # imported now, not lazily in a tick
 
 from uvms_mission.trajectories.base import (
     Evaluation,
@@ -78,13 +79,13 @@ class Transition(_PiecewiseGenerator):
         """
         velocity = self._polynomial.velocity[0]
         acceleration = self._polynomial.acceleration[0]
-        jerk = np.polynomial.polynomial.polyder(acceleration)
+        jerk = power_series.polyder(acceleration)
         T = self.duration
 
         def peak(poly: FloatArray, derivative: FloatArray) -> float:
-            roots = np.polynomial.polynomial.polyroots(derivative).real
+            roots = power_series.polyroots(derivative).real
             candidates = np.concatenate(([0.0, T], roots[(roots > 0.0) & (roots < T)]))
-            return float(np.max(np.abs(np.polynomial.polynomial.polyval(candidates, poly))))
+            return float(np.max(np.abs(power_series.polyval(candidates, poly))))
 
         return peak(velocity, acceleration), peak(acceleration, jerk)
 
