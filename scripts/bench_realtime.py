@@ -27,7 +27,8 @@ Run in ``./uvms shell`` (or after ``source scripts/env.sh``)::
 
     python scripts/bench_realtime.py --repeat 3
 
-A short run: ``--repeat 2 --steady 2``.
+A short run: ``--repeat 2 --steady 2``. ``--layouts separate composed`` runs mission, guidance and bridge
+as three processes and in one (``uvms_bringup realtime_container``), interleaved, against the same floor.
 
 Not a test: the figures depend on the machine and its load, nothing is asserted.
 """
@@ -61,6 +62,7 @@ SCENARIO = Path(share("uvms_bridge", "scenarios/bluerov2_5fn_arm.yaml"))
 PARAMS = share("uvms_bridge", "config/bluerov2_5fn_arm.yaml")
 FLOOR_TOPIC = "/bench_floor/joint_states"
 FLOOR_JOINTS = 12  # joints of the floor's JointState (a 6-DOF vehicle and a 6-joint arm)
+LAYOUTS = ("separate", "composed")
 
 
 def scenario_at(rate: float, folder: Path) -> str:
@@ -71,10 +73,13 @@ def scenario_at(rate: float, folder: Path) -> str:
     return str(path)
 
 
-def one_run(rate: float, scenario: str, steady: float, sequenced: bool, command_rate: float) -> dict[str, float]:
-    """Figures of one run (periods in ms, latency in ticks)."""
+def one_run(rate: float, scenario: str, steady: float, sequenced: bool, command_rate: float,
+            layout: str) -> dict[str, float]:
+    """Figures of one run (periods in ms, latency in ticks); ``layout`` ``composed``: mission, guidance and
+    bridge in one process (``uvms_bringup realtime_container``), else three."""
     record = run_realtime(scenario, PARAMS, rate, 1.5 / rate, steady + 1.1, stop_feedback_after=steady + 0.5,
-                          sequenced=sequenced, bridge_parameters={"command_rate": float(command_rate)})
+                          sequenced=sequenced, bridge_parameters={"command_rate": float(command_rate)},
+                          composed=layout == "composed")
     bad = {name: code for name, code in record.return_codes.items() if code != 0}
     if not record.actual or bad:
         raise RuntimeError(f"run at {rate} Hz failed: exit codes {bad}, {len(record.actual)} q_a received\n"
@@ -188,6 +193,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="the bridge's command_rate (Hz; 0: a command round per reference)")
     parser.add_argument("--unsequenced", action="store_true",
                         help="guidance reads /uvms/joint_states directly (no bridge sequencing)")
+    parser.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=["separate"],
+                        help="separate: mission, guidance and bridge as three processes; composed: in one "
+                             "(uvms_bringup realtime_container); runs of the layouts interleaved")
     parser.add_argument("--floor-publisher", type=float, metavar="RATE", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.floor_publisher is not None:
@@ -196,30 +204,39 @@ def main(argv: list[str] | None = None) -> int:
     print(f"realtime chain: mission + guidance (realtime) + bridge + fake controller; median of {args.repeat} "
           f"run(s), {args.steady:g} s steady each, {'un' if args.unsequenced else ''}sequenced guidance input, "
           f"command_rate {args.command_rate:g} Hz")
-    print("| rate Hz | guidance period p50 / p99 ms | bridge period p50 / p99 ms | achieved Hz | held | RTF "
-          "| max task error mm | stale hold after (ticks) |")
-    print("|---|---|---|---|---|---|---|---|")
-    medians = {}
+    print("| rate Hz | layout | guidance period p50 / p99 ms | bridge period p50 / p99 ms | achieved Hz | held "
+          "| RTF | max task error mm | stale hold after (ticks) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    medians: dict[tuple[float, str], dict[str, float]] = {}
+    floors: dict[float, dict[str, float]] = {}
     with tempfile.TemporaryDirectory() as folder:
         for rate in args.rates:
             scenario = scenario_at(rate, Path(folder))
-            runs = [{**floor_run(rate, args.steady),
-                     **one_run(rate, scenario, args.steady, not args.unsequenced, args.command_rate)}
-                    for _ in range(args.repeat)]
-            m = medians[rate] = {key: median_of_finite([r[key] for r in runs]) for key in runs[0]}
-            print(f"| {rate:g} | {m['guidance_p50']:.2f} / {m['guidance_p99']:.2f} | {m['bridge_p50']:.2f} / "
-                  f"{m['bridge_p99']:.2f} | {m['rate']:.0f} | {100 * m['held']:.1f} % | {m['rtf']:.2f} | "
-                  f"{m['task_error_mm']:.2f} | {m['hold_ticks']:.2f} |", flush=True)
+            floor_runs, runs = [], {layout: [] for layout in args.layouts}
+            for _ in range(args.repeat):
+                floor_runs.append(floor_run(rate, args.steady))
+                for layout in args.layouts:
+                    runs[layout].append(one_run(rate, scenario, args.steady, not args.unsequenced,
+                                                args.command_rate, layout))
+            floors[rate] = {key: median_of_finite([r[key] for r in floor_runs]) for key in floor_runs[0]}
+            for layout, layout_runs in runs.items():
+                m = medians[rate, layout] = {key: median_of_finite([r[key] for r in layout_runs])
+                                             for key in layout_runs[0]}
+                print(f"| {rate:g} | {layout} | {m['guidance_p50']:.2f} / {m['guidance_p99']:.2f} | "
+                      f"{m['bridge_p50']:.2f} / {m['bridge_p99']:.2f} | {m['rate']:.0f} | {100 * m['held']:.1f} % | "
+                      f"{m['rtf']:.2f} | {m['task_error_mm']:.2f} | {m['hold_ticks']:.2f} |", flush=True)
     print(f"\nfloor: a bare rclpy timer (EventsExecutor) publishing a {FLOOR_JOINTS}-joint JointState at the same "
-          f"rate, one floor run before each suite run; medians of {args.repeat} run(s); difference = suite − floor")
-    print("| rate Hz | floor period p50 / p99 ms | guidance period p50 / p99 ms | difference p50 / p99 ms "
+          f"rate, one floor run before each round of suite runs; medians of {args.repeat} run(s); difference = "
+          "suite − floor")
+    print("| rate Hz | layout | floor period p50 / p99 ms | guidance period p50 / p99 ms | difference p50 / p99 ms "
           "| floor achieved Hz | guidance achieved Hz | difference Hz |")
-    print("|---|---|---|---|---|---|---|")
-    for rate, m in medians.items():
-        print(f"| {rate:g} | {m['floor_p50']:.2f} / {m['floor_p99']:.2f} | {m['guidance_p50']:.2f} / "
-              f"{m['guidance_p99']:.2f} | {m['guidance_p50'] - m['floor_p50']:+.2f} / "
-              f"{m['guidance_p99'] - m['floor_p99']:+.2f} | {m['floor_rate']:.0f} | {m['rate']:.0f} | "
-              f"{m['rate'] - m['floor_rate']:+.0f} |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (rate, layout), m in medians.items():
+        f = floors[rate]
+        print(f"| {rate:g} | {layout} | {f['floor_p50']:.2f} / {f['floor_p99']:.2f} | {m['guidance_p50']:.2f} / "
+              f"{m['guidance_p99']:.2f} | {m['guidance_p50'] - f['floor_p50']:+.2f} / "
+              f"{m['guidance_p99'] - f['floor_p99']:+.2f} | {f['floor_rate']:.0f} | {m['rate']:.0f} | "
+              f"{m['rate'] - f['floor_rate']:+.0f} |")
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Realtime end to end: mission + guidance (realtime, 200 Hz) + bridge + fake controller on a spatial scenario.
+"""Realtime end to end: mission + guidance (realtime, 200 Hz) + bridge + fake controller on a spatial scenario,
+with mission, guidance and bridge as three processes and in one (``uvms_bringup realtime_container``).
 
 The fake controller speaks the BlueROV2 example's topics (MAVROS setpoints and odometry at 50 Hz with 20 ms
 delay, ros2_control trajectory/forward commands and joint states at 100 Hz with 5 ms delay, Gaussian noise).
@@ -24,23 +25,26 @@ DURATION = 4.5              # s after the first tick
 SCENARIO = "package://uvms_bridge/scenarios/bluerov2_5fn_arm.yaml"
 
 
-@pytest.fixture(scope="module")
-def run() -> RunRecord:
+@pytest.fixture(scope="module", params=["separate", "composed"])
+def run(request: pytest.FixtureRequest) -> RunRecord:
+    """The run with mission, guidance and bridge as three processes, or in one (``realtime_container``)."""
     require_built_workspace()
     return run_realtime(SCENARIO,
                         share("uvms_bridge", "config/bluerov2_5fn_arm.yaml"), RATE, STALE_TIMEOUT, DURATION,
-                        stop_feedback_after=STOP_AFTER)
+                        stop_feedback_after=STOP_AFTER, composed=request.param == "composed")
 
 
 def test_every_process_ran_and_the_bridge_processes_stopped_cleanly(run: RunRecord) -> None:
     assert run.actual, "the bridge never published /uvms/joint_states"
     assert run.statuses and run.references, "guidance never answered"
-    for name in ("bridge", "fake_controller"):
+    hardware_side = ["fake_controller"] if "container" in run.return_codes else ["bridge", "fake_controller"]
+    for name in hardware_side:
         assert run.return_codes[name] == 0, f"{name} exited with {run.return_codes[name]}:\n{run.outputs[name][-3000:]}"
-        assert "Traceback" not in run.outputs[name], run.outputs[name][-3000:]
+    for name, output in run.outputs.items():
+        assert "Traceback" not in output, f"{name}: {output[-3000:]}"
     # mission and guidance are the suite's own nodes: a failure to stop is reported, not this package's to test.
-    for name in ("mission", "guidance"):
-        if run.return_codes[name] != 0:
+    for name in ("mission", "guidance", "container"):
+        if run.return_codes.get(name, 0) != 0:
             print(f"\nnote: {name} exited with {run.return_codes[name]} on SIGINT: {run.outputs[name][-300:]}")
 
 

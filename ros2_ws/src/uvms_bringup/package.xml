@@ -14,6 +14,7 @@
   <exec_depend>uvms_guidance</exec_depend>
   <exec_depend>uvms_mission</exec_depend>
   <exec_depend>uvms_sim</exec_depend>
+  <exec_depend>uvms_bridge</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -28,6 +28,7 @@ setup(
         "console_scripts": [
             'run_suite = uvms_bringup.run_suite:entry_point',
             'suite_container = uvms_bringup.suite_container:main',
+            'realtime_container = uvms_bringup.realtime_container:main',
             'security_policy = uvms_bringup.security_policy:entry_point',
         ],
     },

@@ -115,8 +115,11 @@ def stamp_seconds(msg: JointState) -> float:
 class BridgeNode(Node):
     """Thin ROS wrapper of :class:`~uvms_bridge.mapping.BridgeMapping` and the realtime tick source."""
 
-    def __init__(self, argv: Sequence[str] | None = None) -> None:
-        super().__init__(NODE, automatically_declare_parameters_from_overrides=True)
+    def __init__(self, argv: Sequence[str] | None = None, cli_args: list[str] | None = None) -> None:
+        """``argv``: the command line whose ``--params-file`` files and ``-p`` overrides the parameters are
+        read and checked from (default ``sys.argv``); ``cli_args``: this node's own ROS arguments, when it
+        shares its process with other nodes (``uvms_bringup realtime_container``)."""
+        super().__init__(NODE, cli_args=cli_args, automatically_declare_parameters_from_overrides=True)
         from uvms_core.scenario import DEFAULT_SCENARIO
         from uvms_core.scene_builder import load_and_build
 

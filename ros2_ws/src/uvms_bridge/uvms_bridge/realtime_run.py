@@ -209,7 +209,7 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
                  bridge_parameters: dict[str, object] | None = None, startup_timeout: float = 60.0,
                  domain_id: int | None = None, sequenced: bool = True,
                  relay: Relay | None = None, restart_bridge_after: float | None = None,
-                 operator: RunOperator | None = None) -> RunRecord:
+                 operator: RunOperator | None = None, composed: bool = False) -> RunRecord:
     """Run the chain for ``duration`` s of ticks (after the first q_a) and return what the probe recorded.
 
     ``stop_feedback_after`` (s after the first tick): cut every feedback stream of the fake controller.
@@ -222,6 +222,8 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
     the rest of ``duration`` counts from the new bridge's first tick (its start takes seconds), and
     the killed bridge's output is ``outputs["killed bridge"]``. ``operator``: its entities are made on
     the probe node before the run, and :meth:`RunOperator.act` runs once the first tick arrived.
+    ``composed``: mission, guidance and bridge run in one process (``uvms_bringup realtime_container``,
+    each with the arguments it takes alone); its output and exit code are those of ``"container"``.
     """
     if restart_bridge_after is not None and stop_feedback_after is not None:
         raise ValueError("restart_bridge_after and stop_feedback_after cannot be combined")
@@ -271,6 +273,12 @@ def run_realtime(scenario: str, bridge_params: str, rate: float, stale_timeout: 
         if owned in DEFAULT_OWNERS:
             commands[relay.reader] += ["-p", f"{owner_parameter(owned)}:={relay.node}"]
         commands["relay"] = relay.command
+    if composed:
+        if relay is not None or restart_bridge_after is not None:
+            raise ValueError("a composed run takes no relay and no bridge restart (its nodes share a process)")
+        hosted = [token for name in ("mission", "guidance", "bridge")
+                  for token in ("--node", name, *commands.pop(name)[1:])]
+        commands = {"container": [executable("uvms_bringup", "realtime_container"), *hosted], **commands}
     record = RunRecord()
     # The probe keeps each sample serialised, with its arrival (monotonic s) and its source timestamp, and
     # decodes after the run (:func:`_decode`): converting five streams to Python as they come took the
