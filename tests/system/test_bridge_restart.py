@@ -37,8 +37,9 @@ def test_the_restarted_bridge_goes_on_after_the_mission_s_last_answer(run: RunRe
     before = [a.stamp_ns for a in run.actual if a.arrival < run.restart_time]
     after = [a.stamp_ns for a in run.actual if a.arrival > run.restart_time]
     assert before and after, (len(before), len(after), run.outputs["bridge"][-2000:])
-    # Task time goes on, tick after tick (not from 0): a gap of the ticks the outage took at most.
-    assert after[0] > before[-1], (before[-1], after[:5])
+    # Task time goes on, tick after tick (not from 0): from the tick after the mission's last answer, so the
+    # killed bridge's last tick again if the mission had not answered it yet, or a gap of the outage at most.
+    assert after[0] >= before[-1], (before[-1], after[:5])
     # (A q_a the mission has not answered is sent again, same stamp: the new bridge's first, while the mission
     # waits to take the restarted bridge as the successor of the killed one, still in its graph.)
     ticks = sorted(set(after))

@@ -66,8 +66,9 @@ def test_the_task_is_tracked_in_real_time(run: RunRecord) -> None:
     bound = 0.01 if achieved >= 0.5 * RATE else 0.1
     print(f"guidance achieved {achieved:.0f} Hz; task error up to {worst * 1e3:.2f} mm (bound {bound * 1e3:g} mm)")
     assert worst < bound, f"task error up to {worst:.4f} m at {achieved:.0f} Hz"
-    # q_a ticks are consecutive multiples of Δt (the mission gets every tick) ...
-    stamps = [a.stamp_ns for a in run.actual]
+    # q_a ticks are consecutive multiples of Δt (the mission gets every tick; a tick it has not answered
+    # within MISSION_SILENCE is sent again, same stamp, so repeats in a row count once) ...
+    stamps = [a.stamp_ns for k, a in enumerate(run.actual) if k == 0 or a.stamp_ns != run.actual[k - 1].stamp_ns]
     assert stamps == [k * 5_000_000 for k in range(len(stamps))], "q_a ticks are not consecutive multiples of Δt"
     # ... and the feedback shows the vehicle following q_v1 (0 -> 0.2 m over t = 1..6 s, quintic rest to rest).
     progress = min(max((task_time - 1.0) / 5.0, 0.0), 1.0)
