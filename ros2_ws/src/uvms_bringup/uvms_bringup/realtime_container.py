@@ -8,8 +8,9 @@ DDS, so the controllers, a recorder or ``ros2 topic echo`` in other processes se
 before; between the hosted nodes Fast DDS hands each message over in the publishing thread
 (intra-process delivery) instead of waking another process. In a realtime tick the bridge's
 ``q_a(t_k)`` goes to the mission, the mission's answer back to the bridge and the sequenced ``q_a``
-to guidance: three hops in series, which on a 2-core machine cost as much as the planning
-(``scripts/bench_realtime.py --layouts separate composed``).
+to guidance: three hops in series, here within the process, while the three nodes' work shares one
+thread. On a 2-core machine the two layouts differ by less than the spread between runs
+(``scripts/bench_realtime.py --layouts separate composed``, docs/benchmarks.md).
 
 The hardware side (the controllers, or ``uvms_bridge fake_controller``) stays a process of its own.
 The process ends on a signal or when a node ends its run; its exit code is the first non-zero one of
